@@ -1,0 +1,7 @@
+# Benchmarks: bench_<area>, each printing one JSON object on stdout.
+file(GLOB SPROUT_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${SPROUT_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE sprout_runner sprout_agents sprout_nn sprout_envs sprout_protocol sprout_util)
+endforeach()

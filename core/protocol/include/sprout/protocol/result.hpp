@@ -1,0 +1,58 @@
+#pragma once
+// The result of one job: its curves, transfers, status, actor parameters, wall time and build id.
+// PROTOCOL.md documents the JSON form (result_json.hpp).
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sprout::protocol {
+
+// One learning episode (with exploration).
+struct LearningEpisode {
+  int episode = 0;                 // learning episode index from 0
+  int steps = 0;                   // control steps played
+  double return_ = 0.0;            // undiscounted: sum of step rewards (reset reward excluded)
+  double discounted_return = 0.0;  // sum_k gamma^k r_k, k = 0 the reset state's reward
+  int stage = 0;                   // number of transfers done before this episode
+};
+
+// One test episode (no noise), played after learning episode `episode`.
+struct TestEpisode {
+  int episode = 0;
+  int index = 0;                   // which test episode after that learning episode
+  int steps = 0;
+  double return_ = 0.0;
+  double discounted_return = 0.0;
+};
+
+struct Transfer {
+  int episode = 0;  // the learning episode that started with the new stage enabled
+  int stage = 0;    // the stage enabled (1 for the first transfer)
+};
+
+enum class JobStatus { completed, diverged };
+
+// A flat parameter vector of the actor with its layout, for eval and analysis.
+struct ActorSnapshot {
+  std::vector<double> parameters;         // weights and biases, in the network's flat layout
+  std::vector<double> bn_running;         // BN running statistics: count, then means, then variances
+  std::vector<double> state_mask;         // DL_s gates (1 enabled, 0 disabled)
+  std::vector<double> action_mask;        // DL_a gates
+  int episode = -1;                       // the learning episode after which it was taken
+};
+
+struct JobResult {
+  std::string job_id;
+  std::string build_id;
+  JobStatus status = JobStatus::completed;
+  std::optional<int> diverged_episode;  // set when status == diverged
+  std::string diverged_reason;
+  std::vector<LearningEpisode> learning;
+  std::vector<TestEpisode> tests;
+  std::vector<Transfer> transfers;
+  ActorSnapshot final_actor;
+  ActorSnapshot best_actor;             // the acting actor of the test episode with the best discounted return
+  double wall_time_s = 0.0;
+};
+
+}  // namespace sprout::protocol

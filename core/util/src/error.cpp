@@ -1,0 +1,23 @@
+#include "sprout/util/error.hpp"
+
+namespace sprout::util {
+
+std::string format_error(const std::string& message, const ErrorContext& c) {
+  std::string out;
+  if (!c.file.empty()) out += c.file + ": ";
+  if (!c.path.empty()) out += c.path + ": ";
+  out += message;
+  if (!c.value.empty() || !c.expected.empty()) {
+    out += " (";
+    if (!c.value.empty()) out += "got " + c.value;
+    if (!c.value.empty() && !c.expected.empty()) out += ", ";
+    if (!c.expected.empty()) out += "expected " + c.expected;
+    out += ")";
+  }
+  return out;
+}
+
+Error::Error(const std::string& message, ErrorContext context)
+    : std::runtime_error(format_error(message, context)), message_(message), context_(std::move(context)) {}
+
+}  // namespace sprout::util

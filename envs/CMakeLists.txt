@@ -1,0 +1,4 @@
+# sprout_envs: the env interface, the registry, the test envs and the ODE envs.
+add_library(sprout_envs src/registry.cpp src/point_mass.cpp src/dummy_env.cpp)
+target_include_directories(sprout_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_envs PUBLIC sprout_util PRIVATE PkgConfig::ODE)

@@ -1,0 +1,57 @@
+#include "sprout/envs/dummy_env.hpp"
+
+#include <cmath>
+
+namespace sprout::envs {
+
+const std::vector<ParamSpec>& DummyEnv::param_specs() {
+  using K = ParamSpec::Kind;
+  static const std::vector<ParamSpec> specs = {
+      {"steps", K::integer, 10, 1, 1e6, "episode length in steps"},
+      {"obs_dim", K::integer, 2, 1, 1024, "observation size"},
+      {"action_dim", K::integer, 1, 1, 1024, "action size"},
+  };
+  return specs;
+}
+
+DummyEnv::DummyEnv(const EnvParams& p) : steps_(static_cast<long>(p.at("steps"))) {
+  info_.name = "dummy";
+  info_.obs_dim = static_cast<int>(p.at("obs_dim"));
+  info_.action_dim = static_cast<int>(p.at("action_dim"));
+  info_.reward_term_names = {"control"};
+  for (int i = 0; i < info_.obs_dim; ++i) info_.observation_names.push_back("o" + std::to_string(i));
+  for (int i = 0; i < info_.action_dim; ++i) info_.action_names.push_back("a" + std::to_string(i));
+  std::vector<int> all_state(info_.obs_dim), all_action(info_.action_dim);
+  for (int i = 0; i < info_.obs_dim; ++i) all_state[i] = i;
+  for (int i = 0; i < info_.action_dim; ++i) all_action[i] = i;
+  info_.limb_groups.push_back({"all", all_state, all_action});
+  obs_.assign(info_.obs_dim, 0.0);
+  terms_.assign(1, 0.0);
+}
+
+void DummyEnv::observe() {
+  for (int i = 0; i < info_.obs_dim; ++i) obs_[i] = std::sin(static_cast<double>(t_ + i));
+}
+
+std::span<const double> DummyEnv::reset(std::uint64_t) {
+  t_ = 0;
+  observe();
+  return obs_;
+}
+
+const StepResult& DummyEnv::step(std::span<const double> action) {
+  check_action_finite(info_.name, t_, action);
+  double c = 0.0;
+  for (double a : action) c += a * a;
+  ++t_;
+  observe();
+  terms_[0] = -c;
+  result_ = StepResult{};
+  result_.observation = obs_;
+  result_.reward = terms_[0];
+  result_.reward_terms = terms_;
+  result_.truncated = t_ >= steps_;
+  return result_;
+}
+
+}  // namespace sprout::envs

@@ -1,0 +1,96 @@
+#include "sprout/envs/point_mass.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sprout::envs {
+
+const std::vector<ParamSpec>& PointMass::param_specs() {
+  using K = ParamSpec::Kind;
+  static const std::vector<ParamSpec> specs = {
+      {"dims", K::integer, 4, 1, 64, "number of dimensions (obs_dim = action_dim = dims)"},
+      {"max_steps", K::integer, 50, 1, 1e6, "episode length in steps (time limit, truncates)"},
+      {"step_size", K::real, 0.1, 1e-6, 1.0, "displacement per unit action"},
+      {"target", K::real, 0.5, -1.0, 1.0, "target position of every dim"},
+      {"control_cost", K::real, 0.0, 0.0, 100.0, "weight of the control cost term"},
+      {"wall", K::boolean, 0, 0, 1, "touching |x| = 1 is absorbing with reward -100"},
+  };
+  return specs;
+}
+
+PointMass::PointMass(const EnvParams& p)
+    : dims_(static_cast<int>(p.at("dims"))),
+      max_steps_(static_cast<int>(p.at("max_steps"))),
+      step_size_(p.at("step_size")),
+      target_(p.at("target")),
+      control_cost_(p.at("control_cost")),
+      wall_(p.at("wall") != 0.0),
+      x_(dims_, 0.0),
+      terms_(2, 0.0) {
+  info_.name = "point_mass";
+  info_.obs_dim = dims_;
+  info_.action_dim = dims_;
+  info_.reward_term_names = {"distance", "control"};
+  for (int i = 0; i < dims_; ++i) {
+    info_.observation_names.push_back("x" + std::to_string(i));
+    info_.action_names.push_back("push" + std::to_string(i));
+    info_.limb_groups.push_back({"dim" + std::to_string(i), {i}, {i}});
+  }
+  std::vector<int> first, second;
+  for (int i = 0; i < dims_; ++i) (i < (dims_ + 1) / 2 ? first : second).push_back(i);
+  info_.limb_groups.push_back({"first_half", first, first});
+  if (!second.empty()) info_.limb_groups.push_back({"second_half", second, second});
+}
+
+double PointMass::distance_term() const {
+  double d = 0.0;
+  for (double xi : x_) d += std::abs(xi - target_);
+  return -d;
+}
+
+std::span<const double> PointMass::reset(std::uint64_t) {
+  std::fill(x_.begin(), x_.end(), 0.0);
+  t_ = 0;
+  return x_;
+}
+
+double PointMass::reset_reward() const { return -dims_ * std::abs(target_); }
+
+const StepResult& PointMass::step(std::span<const double> action) {
+  check_action_finite(info_.name, t_, action);
+  double control = 0.0;
+  bool hit_wall = false;
+  for (int i = 0; i < dims_; ++i) {
+    const double a = std::clamp(action[i], -1.0, 1.0);
+    control += a * a;
+    x_[i] = std::clamp(x_[i] + step_size_ * a, -1.0, 1.0);
+    hit_wall = hit_wall || std::abs(x_[i]) >= 1.0;
+  }
+  ++t_;
+  result_ = StepResult{};
+  result_.observation = x_;
+  if (wall_ && hit_wall) {
+    terms_ = {-100.0, 0.0};
+    result_.terminated = true;
+  } else {
+    terms_ = {distance_term(), -control_cost_ * control};
+  }
+  result_.reward = terms_[0] + terms_[1];
+  result_.reward_terms = terms_;
+  result_.truncated = !result_.terminated && t_ >= max_steps_;
+  return result_;
+}
+
+double PointMass::optimal_return() const {
+  double total = 0.0;
+  double distance = std::abs(target_);
+  for (int t = 0; t < max_steps_; ++t) {
+    const double move = std::min(distance, step_size_);
+    distance -= move;
+    const double a = move / step_size_;
+    total += -dims_ * distance - control_cost_ * dims_ * a * a;
+  }
+  return total;
+}
+
+}  // namespace sprout::envs
