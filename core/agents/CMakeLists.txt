@@ -1,0 +1,3 @@
+add_library(sprout_agents INTERFACE)
+target_include_directories(sprout_agents INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_agents INTERFACE sprout_nn sprout_protocol sprout_util)

@@ -1,0 +1,3 @@
+add_library(sprout_runner INTERFACE)
+target_include_directories(sprout_runner INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_runner INTERFACE sprout_agents sprout_envs sprout_protocol sprout_util)
