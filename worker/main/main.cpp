@@ -1,1 +1,94 @@
-int main() { return 0; }
+// sprout-worker: runs jobs. `run` runs one job locally with no network.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <unistd.h>
+
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/result_json.hpp"
+#include "sprout/runner/runner.hpp"
+#include "sprout/util/build_info.hpp"
+#include "sprout/util/error.hpp"
+#include "sprout/util/log.hpp"
+
+namespace {
+
+using namespace sprout;
+
+// Writes text to path atomically (a temporary file renamed over it): a reader never sees half a result.
+void write_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw util::Error("cannot write result", {path, "", "", "a writable path"});
+    out << text;
+    out.flush();
+    if (!out) throw util::Error("cannot write result", {path, "", "", "a writable path with free space"});
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+// One progress line on stderr: rewritten in place on a terminal, every 10 % otherwise.
+void show_progress(const runner::Progress& p, bool tty) {
+  const bool milestone = p.total < 10 || p.episode % (p.total / 10) == 0 || p.episode == p.total;
+  if (!tty && !milestone) return;
+  const double eta = p.episode > 0 ? p.elapsed_s / p.episode * (p.total - p.episode) : 0.0;
+  std::fprintf(stderr, "%sepisode %d/%d  stage %d  train %.4g  test %.4g  best(disc) %.4g  %.1fs  eta %.0fs%s",
+               tty ? "\r" : "", p.episode, p.total, p.stage, p.train_return, p.test_return, p.best_test_discounted,
+               p.elapsed_s, eta, tty ? "   " : "\n");
+  if (tty && p.episode == p.total) std::fputc('\n', stderr);
+}
+
+int run_command(const std::string& job_path, const std::string& out_path, bool quiet) {
+  const protocol::JobSpec spec = protocol::load_job_spec(job_path);
+  spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  runner::RunOptions options;
+  if (!quiet) options.on_progress = [tty](const runner::Progress& p) { show_progress(p, tty); };
+  const protocol::JobResult result = runner::run_job(spec, options);
+  write_atomically(out_path, protocol::to_json(result).dump() + "\n");
+  const bool diverged = result.status == protocol::JobStatus::diverged;
+  double best = -1e300;
+  for (const auto& t : result.tests) best = std::max(best, t.return_);
+  std::fprintf(stdout, "%s: %zu learning episodes, %zu transfers, best test return %.4f, %.1f s -> %s\n",
+               diverged ? ("diverged at episode " + std::to_string(*result.diverged_episode) + " (" +
+                           result.diverged_reason + ")").c_str()
+                        : "completed",
+               result.learning.size(), result.transfers.size(), result.tests.empty() ? 0.0 : best,
+               result.wall_time_s, out_path.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sprout-worker: runs Sprout jobs (simulation and training)"};
+  app.require_subcommand(1);
+  std::string log_level = "warn";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+  app.set_version_flag("--version", sprout::util::build_id());
+
+  auto* run = app.add_subcommand("run", "run one job locally from a JSON job spec, with no network");
+  std::string job_path, out_path;
+  bool quiet = false;
+  run->add_option("JOB", job_path, "the job spec (JSON)")->required();
+  run->add_option("--out,-o", out_path, "where to write the result (JSON)")->required();
+  run->add_flag("--quiet,-q", quiet, "no progress lines");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    sprout::util::setup_logging(log_level);
+    if (*run) return run_command(job_path, out_path, quiet);
+  } catch (const sprout::util::InputError& e) {
+    std::fprintf(stderr, "sprout-worker: invalid input: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sprout-worker: job failed: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,3 +1,4 @@
-add_library(sprout_runner INTERFACE)
-target_include_directories(sprout_runner INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sprout_runner INTERFACE sprout_agents sprout_envs sprout_protocol sprout_util)
+# sprout_runner: one job -> one result, no network.
+add_library(sprout_runner src/runner.cpp)
+target_include_directories(sprout_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_runner PUBLIC sprout_agents sprout_envs sprout_protocol sprout_util)

@@ -16,4 +16,15 @@ const CatalogueEntry* find_catalogue_entry(const std::string& name) {
   return nullptr;
 }
 
+EnvDims resolved_dims(const CatalogueEntry& entry, const std::map<std::string, double>& params) {
+  const auto value_of = [&](const std::string& param, int fallback) {
+    if (param.empty()) return fallback;
+    if (const auto it = params.find(param); it != params.end()) return static_cast<int>(it->second);
+    for (const auto& p : entry.params)
+      if (p.name == param) return static_cast<int>(p.default_value);
+    return fallback;
+  };
+  return {value_of(entry.obs_dim_param, entry.obs_dim), value_of(entry.action_dim_param, entry.action_dim)};
+}
+
 }  // namespace sprout::protocol

@@ -12,6 +12,8 @@ CatalogueEntry point_mass_entry() {
   e.name = "point_mass";
   e.obs_dim = 4;
   e.action_dim = 4;
+  e.obs_dim_param = "dims";
+  e.action_dim_param = "dims";
   for (int i = 0; i < 4; ++i) {
     e.observation_names.push_back("x" + std::to_string(i));
     e.action_names.push_back("push" + std::to_string(i));
@@ -35,6 +37,8 @@ CatalogueEntry dummy_entry() {
   e.name = "dummy";
   e.obs_dim = 2;
   e.action_dim = 1;
+  e.obs_dim_param = "obs_dim";
+  e.action_dim_param = "action_dim";
   e.observation_names = {"o0", "o1"};
   e.action_names = {"a0"};
   e.limb_groups = {{"all", {0, 1}, {0}}};

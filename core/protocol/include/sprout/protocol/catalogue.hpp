@@ -1,6 +1,7 @@
 #pragma once
 // The env catalogue: what the coordinator knows of each env without linking ODE (names, dims, limb groups,
 // parameters with defaults and bounds). Data only. A test checks every real env against its entry.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,11 +32,22 @@ struct CatalogueEntry {
   std::vector<CatalogueLimbGroup> limb_groups;
   std::vector<CatalogueParam> params;
   double total_mass = 0.0;
+  // When non-empty, the integer parameter that sets obs_dim (action_dim); the fields above are its default.
+  std::string obs_dim_param;
+  std::string action_dim_param;
+};
+
+// The observation and action sizes of an env with given parameters.
+struct EnvDims {
+  int obs_dim = 0;
+  int action_dim = 0;
 };
 
 // Every env the system knows, in a stable order.
 const std::vector<CatalogueEntry>& env_catalogue();
 // The entry of `name`, or nullptr.
 const CatalogueEntry* find_catalogue_entry(const std::string& name);
+// The dims of `entry` under `params` (a missing parameter takes its default). No throw.
+EnvDims resolved_dims(const CatalogueEntry& entry, const std::map<std::string, double>& params);
 
 }  // namespace sprout::protocol

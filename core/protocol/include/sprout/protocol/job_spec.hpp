@@ -15,6 +15,8 @@ inline constexpr int kJobSpecVersion = 1;
 struct EnvSpec {
   std::string name = "point_mass";
   std::map<std::string, double> params;  // bools as 0/1
+
+  bool operator==(const EnvSpec&) const = default;
 };
 
 enum class HiddenActivation { leaky_relu, tanh, relu, linear };
@@ -26,6 +28,8 @@ struct NetworkSpec {
   HiddenActivation activation = HiddenActivation::leaky_relu;  // slope 0.01
   bool actor_input_batch_norm = true;  // BN on the actor's input only (after DL_s), no learnable scale
   double init_std = 0.01;              // weights and biases ~ N(0, init_std)
+
+  bool operator==(const NetworkSpec&) const = default;
 };
 
 enum class DdpgNoise { ornstein_uhlenbeck, truncated_gaussian };
@@ -47,6 +51,8 @@ struct DdpgSpec {
   bool reset_replay_at_transfer = false;
   double adam_beta1 = 0.0;
   double adam_beta2 = 0.999;
+
+  bool operator==(const DdpgSpec&) const = default;
 };
 
 // NFAC(lambda)-V hyperparameters (REFERENCE.md 11).
@@ -63,6 +69,8 @@ struct NfacSpec {
   bool update_critic_first = false;
   bool update_delta_neg = false;
   bool vnn_from_scratch = false;
+
+  bool operator==(const NfacSpec&) const = default;
 };
 
 // The `dummy` agent's knobs, for the sweep system's tests: no learning, deterministic curves.
@@ -70,6 +78,8 @@ struct DummyAgentSpec {
   int sleep_ms = 0;       // per learning episode
   int fail_at = -1;       // throw at this learning episode (-1: never)
   int diverge_at = -1;    // report divergence at this learning episode (-1: never)
+
+  bool operator==(const DummyAgentSpec&) const = default;
 };
 
 enum class Algorithm { ddpg, nfac, dummy };
@@ -79,6 +89,8 @@ struct AlgorithmSpec {
   DdpgSpec ddpg;    // used when name == ddpg
   NfacSpec nfac;    // used when name == nfac
   DummyAgentSpec dummy;
+
+  bool operator==(const AlgorithmSpec&) const = default;
 };
 
 // One stage entry of a plan: a limb group, or only its state or action part.
@@ -86,6 +98,8 @@ struct StageEntry {
   enum class Part { both, state, action };
   std::string group;      // a limb group name of the env
   Part part = Part::both;
+
+  bool operator==(const StageEntry&) const = default;
 };
 using Stage = std::vector<StageEntry>;
 
@@ -97,6 +111,8 @@ struct TriggerSpec {
   int sm = 10;                  // smoothing: scores per mean
   int wi = 20;                  // window shift between the two means
   std::vector<int> episodes;    // fixed_episodes: learning episode at which stage k+1 is enabled
+
+  bool operator==(const TriggerSpec&) const = default;
 };
 
 // The development plan and pi+. Dims in no stage are always enabled; stage 0 is enabled at episode 0.
@@ -105,6 +121,8 @@ struct DevelopmentSpec {
   std::vector<double> pi_plus;      // one value per action dim (filled with 0.0 by default)
   bool informed = true;             // disabled action dims get pi+ after the noise (false: keep the noise)
   TriggerSpec trigger;
+
+  bool operator==(const DevelopmentSpec&) const = default;
 };
 
 enum class TransferMethod { none, initialization, ewc };
@@ -117,12 +135,16 @@ struct TransferSpec {
   double ewc_fisher_beta = 0.99;  // decay of the Fisher estimate per actor update
   bool reset_batch_norm = false;  // option: reset the actor's BN running statistics at a transfer
   bool reset_adam = false;        // option: reset the Adam state at a transfer
+
+  bool operator==(const TransferSpec&) const = default;
 };
 
 // The run length.
 struct BudgetSpec {
   int learning_episodes = 2000;
   int test_episodes = 1;  // test episodes (no noise) after every learning episode
+
+  bool operator==(const BudgetSpec&) const = default;
 };
 
 struct JobSpec {
@@ -134,6 +156,8 @@ struct JobSpec {
   TransferSpec transfer;
   std::uint64_t seed = 0;
   BudgetSpec budget;
+
+  bool operator==(const JobSpec&) const = default;
 };
 
 }  // namespace sprout::protocol

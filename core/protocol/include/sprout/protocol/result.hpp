@@ -14,6 +14,8 @@ struct LearningEpisode {
   double return_ = 0.0;            // undiscounted: sum of step rewards (reset reward excluded)
   double discounted_return = 0.0;  // sum_k gamma^k r_k, k = 0 the reset state's reward
   int stage = 0;                   // number of transfers done before this episode
+
+  bool operator==(const LearningEpisode&) const = default;
 };
 
 // One test episode (no noise), played after learning episode `episode`.
@@ -23,11 +25,15 @@ struct TestEpisode {
   int steps = 0;
   double return_ = 0.0;
   double discounted_return = 0.0;
+
+  bool operator==(const TestEpisode&) const = default;
 };
 
 struct Transfer {
   int episode = 0;  // the learning episode that started with the new stage enabled
   int stage = 0;    // the stage enabled (1 for the first transfer)
+
+  bool operator==(const Transfer&) const = default;
 };
 
 enum class JobStatus { completed, diverged };
@@ -39,6 +45,8 @@ struct ActorSnapshot {
   std::vector<double> state_mask;         // DL_s gates (1 enabled, 0 disabled)
   std::vector<double> action_mask;        // DL_a gates
   int episode = -1;                       // the learning episode after which it was taken
+
+  bool operator==(const ActorSnapshot&) const = default;
 };
 
 struct JobResult {
@@ -53,6 +61,8 @@ struct JobResult {
   ActorSnapshot final_actor;
   ActorSnapshot best_actor;             // the acting actor of the test episode with the best discounted return
   double wall_time_s = 0.0;
+
+  bool operator==(const JobResult&) const = default;
 };
 
 }  // namespace sprout::protocol

@@ -1,0 +1,62 @@
+#pragma once
+// Development: which state and action dims are enabled, the stage counter and the transfer trigger
+// (REFERENCE.md 7.4 and 8).
+#include <vector>
+
+#include "sprout/nn/types.hpp"
+
+namespace sprout::agents {
+
+// For each obs dim and action dim, the stage at which it is enabled (0 = from the start).
+// Dims that no stage names are 0.
+struct StagedDims {
+  std::vector<int> state_stage;
+  std::vector<int> action_stage;
+};
+
+// The intrinsic-motivation rule on the scores since the last transfer, s_0..s_e (s_e the previous learning
+// episode's discounted return): A = mean(s_e..s_{e-sm+1}), B = mean(s_{e-wi}..s_{e-wi-sm+1});
+// true iff e >= sm + wi and A - B <= 0.
+bool intrinsic_motivation_fires(const std::vector<double>& scores, int sm, int wi);
+
+struct TriggerConfig {
+  enum class Kind { intrinsic_motivation, fixed_episodes };
+  Kind kind = Kind::intrinsic_motivation;
+  int sm = 10;
+  int wi = 20;
+  std::vector<int> episodes;  // fixed_episodes: the learning episode that starts with stage k+1 enabled
+};
+
+class Development {
+ public:
+  Development(StagedDims dims, TriggerConfig trigger);
+
+  // At the start of a learning episode: true when the trigger fires and something is left to enable.
+  // The first call enables stage 0 (not a transfer) and returns false.
+  bool should_transfer(int learning_episode);
+  // Enables the next stage (dims with stage <= counter), counter += 1, empties the score list.
+  void transfer();
+  // The previous learning episode's discounted training return.
+  void record_score(double discounted_return) { scores_.push_back(discounted_return); }
+
+  // The reference's rule: a transfer is allowed while some dim with stage <= counter + 1 is disabled.
+  bool can_transfer() const;
+  int counter() const { return counter_; }
+  int transfers() const { return transfers_; }
+  // DL theta (1 enabled, 0 disabled) of the state and action dims.
+  const nn::Vector& state_theta() const { return state_theta_; }
+  const nn::Vector& action_theta() const { return action_theta_; }
+  const std::vector<double>& scores() const { return scores_; }
+
+ private:
+  void enable_up_to(int stage);
+  StagedDims dims_;
+  TriggerConfig trigger_;
+  nn::Vector state_theta_, action_theta_;
+  std::vector<double> scores_;
+  int counter_ = 0;
+  int transfers_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace sprout::agents

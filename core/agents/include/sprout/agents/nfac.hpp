@@ -1,0 +1,45 @@
+#pragma once
+// NFAC(lambda) with a V critic and developmental layers, as REFERENCE.md 11 and 19 describe the authors' agent:
+//  - on-policy: one learning episode's transitions, updated at its end, then forgotten;
+//  - exploration: per dim a Gaussian (sigma) truncated to [-1, 1] around the actor's output (clamped to
+//    [-1 - 3 sigma, 1 + 3 sigma]), then pi+;
+//  - actor (CACLA): delta_t = r_t + gamma V(s_{t+1}) [not absorbing] - V(s_t); samples with delta > 0 pull the
+//    output toward the executed action, error = output (running BN statistics) - target, summed over samples;
+//    `actor_steps` full-batch Adam steps with the same targets;
+//  - critic: `fitted_iterations` times, lambda-return targets from the current V, then `critic_steps` full-batch
+//    Adam steps on (1/2N) sum (V - Y)^2.
+#include "sprout/agents/actor_agent.hpp"
+
+namespace sprout::agents {
+
+class Nfac final : public ActorAgent {
+ public:
+  Nfac(const protocol::JobSpec& spec, int obs_dim, int action_dim, StagedDims dims);
+
+  const nn::Mlp& critic() const { return critic_; }
+  // Number of positive-delta samples of the last actor update.
+  int last_positive_samples() const { return last_positive_; }
+
+ private:
+  void explore(std::vector<double>& action) override;
+  void store(const nn::Matrix& obs, const std::vector<double>& action, double reward, std::span<const double> next_obs,
+             bool absorbing) override;
+  void on_begin_learning_episode() override;
+  void on_end_learning_episode() override;
+  void on_transfer() override;
+  void update_actor();
+  void update_critic();
+  nn::Vector temporal_differences();
+
+  const protocol::NfacSpec params_;
+  nn::Mlp critic_;
+  nn::Adam critic_adam_;
+  nn::Vector playing_params_;      // the actor that plays the current episode (theta_source candidate)
+  std::vector<double> policy_action_;
+  // The episode's transitions, one per column.
+  std::vector<nn::Scalar> obs_data_, action_data_, policy_data_, next_obs_data_;
+  std::vector<nn::Scalar> reward_data_, not_absorbing_data_;
+  int last_positive_ = 0;
+};
+
+}  // namespace sprout::agents

@@ -1,0 +1,157 @@
+#include "sprout/agents/actor_agent.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sprout/util/seed.hpp"
+
+namespace sprout::agents {
+
+using nn::Scalar;
+using protocol::TransferMethod;
+
+nn::Activation to_activation(protocol::HiddenActivation a) {
+  switch (a) {
+    case protocol::HiddenActivation::leaky_relu: return nn::Activation::leaky_relu;
+    case protocol::HiddenActivation::tanh: return nn::Activation::tanh;
+    case protocol::HiddenActivation::relu: return nn::Activation::relu;
+    case protocol::HiddenActivation::linear: return nn::Activation::linear;
+  }
+  return nn::Activation::leaky_relu;
+}
+
+nn::MlpShape actor_shape(const protocol::JobSpec& spec, int obs_dim, int action_dim) {
+  return {obs_dim, spec.network.actor_hidden, action_dim, to_activation(spec.network.activation),
+          spec.network.actor_input_batch_norm};
+}
+
+nn::MlpShape critic_shape(const protocol::JobSpec& spec, int input_dim) {
+  return {input_dim, spec.network.critic_hidden, 1, to_activation(spec.network.activation), false};
+}
+
+namespace {
+TriggerConfig trigger_config(const protocol::TriggerSpec& t) {
+  TriggerConfig c;
+  c.kind = t.kind == protocol::TriggerKind::fixed_episodes ? TriggerConfig::Kind::fixed_episodes
+                                                           : TriggerConfig::Kind::intrinsic_motivation;
+  c.sm = t.sm;
+  c.wi = t.wi;
+  c.episodes = t.episodes;
+  return c;
+}
+}  // namespace
+
+ActorAgent::ActorAgent(const protocol::JobSpec& spec, int obs_dim, int action_dim, StagedDims dims, double gamma,
+                       double alpha_actor, double adam_beta1, double adam_beta2)
+    : spec_(spec),
+      obs_dim_(obs_dim),
+      action_dim_(action_dim),
+      gamma_(gamma),
+      init_rng_(util::stream_rng(spec.seed, util::stream::kInitialWeights)),
+      explore_rng_(util::stream_rng(spec.seed, util::stream::kExploration)),
+      actor_(actor_shape(spec, obs_dim, action_dim)),
+      acting_(actor_.shape()),
+      actor_adam_(actor_.num_params(), {alpha_actor, adam_beta1, adam_beta2, 1e-8}),
+      obs_(obs_dim, 1),
+      action_(static_cast<std::size_t>(action_dim), 0.0) {
+  actor_.init_normal(init_rng_, static_cast<Scalar>(spec.network.init_std));
+  if (spec.transfer.method != TransferMethod::none) {
+    development_.emplace(std::move(dims), trigger_config(spec.development.trigger));
+    pi_plus_ = spec.development.pi_plus;
+    pi_plus_.resize(static_cast<std::size_t>(action_dim), 0.0);
+    gate_actor_like(actor_);
+  }
+  if (spec.transfer.method == TransferMethod::ewc)
+    ewc_.emplace(actor_.num_params(),
+                 EwcConfig{spec.transfer.ewc_beta, spec.transfer.ewc_eta, spec.transfer.ewc_fisher_beta});
+  acting_.copy_from(actor_);
+}
+
+void ActorAgent::gate_actor_like(nn::Mlp& net) const {
+  if (!development_) return;
+  net.input_dl().set_theta(development_->state_theta());
+  net.output_dl().set_theta(development_->action_theta());
+}
+
+void ActorAgent::gate_q_input(nn::Mlp& net) const {
+  if (!development_) return;
+  nn::Vector theta(obs_dim_ + action_dim_);
+  theta << development_->state_theta(), development_->action_theta();
+  net.input_dl().set_theta(theta);
+}
+
+void ActorAgent::gate_v_input(nn::Mlp& net) const {
+  if (development_) net.input_dl().set_theta(development_->state_theta());
+}
+
+void ActorAgent::begin_episode(std::span<const double> obs, double reset_reward, bool learning) {
+  learning_ = learning;
+  if (learning && development_ && development_->should_transfer(learning_episode_)) transfer();
+  for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<Scalar>(obs[static_cast<std::size_t>(i)]);
+  discounted_return_ = reset_reward;
+  discount_ = 1.0;
+  if (learning) on_begin_learning_episode();
+}
+
+void ActorAgent::transfer() {
+  if (ewc_) ewc_->transfer(actor_.params());
+  development_->transfer();
+  gate_actor_like(actor_);
+  if (spec_.transfer.reset_batch_norm) actor_.batch_norm().reset_running();
+  if (spec_.transfer.reset_adam) actor_adam_.reset();
+  acting_.copy_from(actor_);
+  on_transfer();
+}
+
+void ActorAgent::overwrite_disabled_actions() {
+  if (!development_ || !spec_.development.informed) return;
+  const auto& gate = acting_.output_dl();
+  for (int j = 0; j < action_dim_; ++j)
+    if (!gate.enabled(j)) action_[static_cast<std::size_t>(j)] = pi_plus_[static_cast<std::size_t>(j)];
+}
+
+std::span<const double> ActorAgent::act() {
+  const nn::Matrix& out = acting_.forward(obs_, nn::Mode::infer);
+  for (int j = 0; j < action_dim_; ++j) action_[static_cast<std::size_t>(j)] = static_cast<double>(out(j, 0));
+  if (learning_) explore(action_);
+  overwrite_disabled_actions();
+  for (double a : action_)
+    if (!std::isfinite(a)) {
+      mark_diverged("non-finite action from the actor");
+      std::fill(action_.begin(), action_.end(), 0.0);
+      break;
+    }
+  return action_;
+}
+
+void ActorAgent::observe(double reward, std::span<const double> next_obs, bool absorbing) {
+  discount_ *= gamma_;
+  discounted_return_ += discount_ * reward;
+  if (learning_) store(obs_, action_, reward, next_obs, absorbing);
+  for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<Scalar>(next_obs[static_cast<std::size_t>(i)]);
+}
+
+void ActorAgent::end_episode() {
+  if (!learning_) return;
+  on_end_learning_episode();
+  if (development_) development_->record_score(discounted_return_);
+  if (ewc_) ewc_->end_learning_episode();
+  if (!actor_.params().allFinite()) mark_diverged("non-finite actor weight");
+  ++learning_episode_;
+}
+
+void ActorAgent::actor_step(double batch_size) {
+  nn::Vector& grad = actor_.grads();
+  if (ewc_) {
+    ewc_->accumulate_fisher(grad, batch_size);
+    ewc_->add_penalty(grad, actor_.params());
+  }
+  actor_adam_.step(actor_.params(), grad);
+}
+
+void ActorAgent::load_actor(const nn::MlpState& state) {
+  actor_.set_state(state);
+  acting_.copy_from(actor_);
+}
+
+}  // namespace sprout::agents

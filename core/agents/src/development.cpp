@@ -1,0 +1,63 @@
+#include "sprout/agents/development.hpp"
+
+#include <numeric>
+
+namespace sprout::agents {
+
+bool intrinsic_motivation_fires(const std::vector<double>& scores, int sm, int wi) {
+  const long e = static_cast<long>(scores.size()) - 1;
+  if (e < sm + wi) return false;
+  const auto mean = [&](long last) {
+    return std::accumulate(scores.begin() + (last - sm + 1), scores.begin() + last + 1, 0.0) / sm;
+  };
+  return mean(e) - mean(e - wi) <= 0.0;
+}
+
+Development::Development(StagedDims dims, TriggerConfig trigger)
+    : dims_(std::move(dims)),
+      trigger_(std::move(trigger)),
+      state_theta_(nn::Vector::Zero(static_cast<Eigen::Index>(dims_.state_stage.size()))),
+      action_theta_(nn::Vector::Zero(static_cast<Eigen::Index>(dims_.action_stage.size()))) {
+  // Before the first learning episode only stage 0 is visible (test episodes never come first, but a
+  // consistent view costs nothing).
+  enable_up_to(0);
+}
+
+void Development::enable_up_to(int stage) {
+  for (std::size_t i = 0; i < dims_.state_stage.size(); ++i)
+    if (dims_.state_stage[i] <= stage) state_theta_[static_cast<Eigen::Index>(i)] = 1;
+  for (std::size_t i = 0; i < dims_.action_stage.size(); ++i)
+    if (dims_.action_stage[i] <= stage) action_theta_[static_cast<Eigen::Index>(i)] = 1;
+}
+
+bool Development::can_transfer() const {
+  for (std::size_t i = 0; i < dims_.state_stage.size(); ++i)
+    if (dims_.state_stage[i] <= counter_ + 1 && state_theta_[static_cast<Eigen::Index>(i)] == 0) return true;
+  for (std::size_t i = 0; i < dims_.action_stage.size(); ++i)
+    if (dims_.action_stage[i] <= counter_ + 1 && action_theta_[static_cast<Eigen::Index>(i)] == 0) return true;
+  return false;
+}
+
+bool Development::should_transfer(int learning_episode) {
+  if (!started_) {
+    started_ = true;
+    enable_up_to(0);
+    counter_ = 1;
+    return false;
+  }
+  if (!can_transfer()) return false;
+  if (trigger_.kind == TriggerConfig::Kind::fixed_episodes) {
+    const auto k = static_cast<std::size_t>(transfers_);
+    return k < trigger_.episodes.size() && learning_episode >= trigger_.episodes[k];
+  }
+  return intrinsic_motivation_fires(scores_, trigger_.sm, trigger_.wi);
+}
+
+void Development::transfer() {
+  enable_up_to(counter_);
+  ++counter_;
+  ++transfers_;
+  scores_.clear();
+}
+
+}  // namespace sprout::agents

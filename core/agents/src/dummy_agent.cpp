@@ -1,0 +1,34 @@
+#include "sprout/agents/dummy_agent.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace sprout::agents {
+
+DummyAgent::DummyAgent(const protocol::JobSpec& spec, int obs_dim, int action_dim)
+    : knobs_(spec.algorithm.dummy),
+      seed_(spec.seed),
+      action_(static_cast<std::size_t>(action_dim), 0.0),
+      actor_(nn::MlpShape{obs_dim, {}, action_dim, nn::Activation::linear, false}) {}
+
+void DummyAgent::begin_episode(std::span<const double>, double, bool learning) {
+  learning_ = learning;
+  if (learning) {
+    if (learning_episode_ == knobs_.fail_at)
+      throw std::runtime_error("dummy agent: fail_at reached at learning episode " + std::to_string(learning_episode_));
+    if (learning_episode_ == knobs_.diverge_at) diverged_ = "dummy agent: diverge_at reached";
+    if (knobs_.sleep_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(knobs_.sleep_ms));
+  }
+  // Actions shrink as "learning" goes on, so the reward -sum a^2 rises toward 0: a curve that improves.
+  const double scale = 1.0 / (1.0 + 0.1 * learning_episode_);
+  for (std::size_t j = 0; j < action_.size(); ++j)
+    action_[j] = scale * std::sin(static_cast<double>(seed_ % 1000) + static_cast<double>(j));
+}
+
+void DummyAgent::end_episode() {
+  if (learning_) ++learning_episode_;
+}
+
+}  // namespace sprout::agents

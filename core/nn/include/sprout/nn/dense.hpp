@@ -1,0 +1,34 @@
+#pragma once
+// Inner product (fully connected) layer. Its weights live in a flat parameter vector owned by the network:
+// W (out x in, column-major) at `offset`, then the bias b (out) right after it.
+//   forward:  Y = W X + b 1^T                (X: in x N, Y: out x N)
+//   backward: dW = dY X^T, db = dY 1, dX = W^T dY
+#include "sprout/nn/types.hpp"
+
+namespace sprout::nn {
+
+class Dense {
+ public:
+  Dense(int in, int out, int offset) : in_(in), out_(out), offset_(offset) {}
+
+  int in() const { return in_; }
+  int out() const { return out_; }
+  int offset() const { return offset_; }
+  // Number of parameters: in*out weights then out biases.
+  int size() const { return in_ * out_ + out_; }
+
+  ConstMatrixMap weights(const Scalar* params) const { return {params + offset_, out_, in_}; }
+  ConstVectorMap bias(const Scalar* params) const { return {params + offset_ + in_ * out_, out_}; }
+
+  // Y = W X + b (Y is resized).
+  void forward(const Scalar* params, const Matrix& x, Matrix& y) const;
+  // Writes dW and db into grads (same layout as params): overwrites, does not accumulate.
+  void param_grads(const Matrix& x, const Matrix& dy, Scalar* grads) const;
+  // dX = W^T dY (dx is resized).
+  void input_grad(const Scalar* params, const Matrix& dy, Matrix& dx) const;
+
+ private:
+  int in_, out_, offset_;
+};
+
+}  // namespace sprout::nn

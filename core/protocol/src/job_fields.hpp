@@ -1,0 +1,68 @@
+#pragma once
+// The job spec's scalar fields as tables (internal): JSON key, struct member, bounds. Reading and writing go
+// through the same tables, so the two cannot disagree on a key or a type.
+#include <vector>
+
+#include "json_read.hpp"
+#include "sprout/protocol/job_spec.hpp"
+
+namespace sprout::protocol::detail {
+
+template <class S>
+struct FieldTable {
+  struct Real {
+    const char* key;
+    double S::*member;
+    RealRange range;
+  };
+  struct Int {
+    const char* key;
+    int S::*member;
+    int lo;
+    int hi;
+  };
+  struct Bool {
+    const char* key;
+    bool S::*member;
+  };
+  std::vector<Real> reals;
+  std::vector<Int> ints;
+  std::vector<Bool> bools;
+};
+
+// Reads every field of `table` present in `reader` into `out` (absent fields keep their value).
+template <class S>
+void read_fields(ObjectReader& reader, S& out, const FieldTable<S>& table) {
+  for (const auto& f : table.reals) reader.real(f.key, out.*f.member, f.range);
+  for (const auto& f : table.ints) reader.integer(f.key, out.*f.member, f.lo, f.hi);
+  for (const auto& f : table.bools) reader.boolean(f.key, out.*f.member);
+}
+
+// Writes every field of `table` into the object `out`: reals as JSON reals, ints as JSON integers.
+template <class S>
+void write_fields(json& out, const S& in, const FieldTable<S>& table) {
+  for (const auto& f : table.reals) out[f.key] = static_cast<double>(in.*f.member);
+  for (const auto& f : table.ints) out[f.key] = static_cast<int>(in.*f.member);
+  for (const auto& f : table.bools) out[f.key] = static_cast<bool>(in.*f.member);
+}
+
+const FieldTable<DdpgSpec>& ddpg_fields();
+const FieldTable<NfacSpec>& nfac_fields();
+const FieldTable<DummyAgentSpec>& dummy_fields();
+const FieldTable<NetworkSpec>& network_fields();       // without actor_hidden, critic_hidden, activation
+const FieldTable<TriggerSpec>& intrinsic_fields();     // sm, wi
+const FieldTable<TransferSpec>& ewc_fields();          // the "ewc" object: beta, eta, fisher_beta
+const FieldTable<TransferSpec>& transfer_fields();     // reset_batch_norm, reset_adam
+const FieldTable<BudgetSpec>& budget_fields();
+
+const NameTable<Algorithm>& algorithm_names();
+const NameTable<DdpgNoise>& noise_names();
+const NameTable<HiddenActivation>& activation_names();
+const NameTable<TriggerKind>& trigger_names();
+const NameTable<TransferMethod>& method_names();
+
+inline constexpr int kMaxHiddenLayers = 16;
+inline constexpr int kMaxHiddenWidth = 100000;
+inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;  // exact in every JSON implementation
+
+}  // namespace sprout::protocol::detail

@@ -1,0 +1,114 @@
+// The canonical JSON form of job specs and the job id (the writing half of job_json.hpp).
+#include <cstdint>
+
+#include "job_fields.hpp"
+#include "sprout/protocol/catalogue.hpp"
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/plan.hpp"
+#include "sprout/util/sha256.hpp"
+
+namespace sprout::protocol {
+namespace {
+
+using detail::json;
+
+json write_env(const EnvSpec& env) {
+  json params = json::object();
+  const CatalogueEntry* entry = find_catalogue_entry(env.name);
+  for (const auto& [name, value] : env.params) {
+    CatalogueParam::Kind kind = CatalogueParam::Kind::real;
+    if (entry)
+      for (const auto& p : entry->params)
+        if (p.name == name) kind = p.kind;
+    switch (kind) {
+      case CatalogueParam::Kind::real: params[name] = value; break;
+      case CatalogueParam::Kind::integer: params[name] = static_cast<std::int64_t>(value); break;
+      case CatalogueParam::Kind::boolean: params[name] = value != 0.0; break;
+    }
+  }
+  return {{"name", env.name}, {"params", params}};
+}
+
+json write_algorithm(const AlgorithmSpec& a) {
+  json params = json::object();
+  switch (a.name) {
+    case Algorithm::ddpg:
+      detail::write_fields(params, a.ddpg, detail::ddpg_fields());
+      params["noise"] = detail::name_of(a.ddpg.noise, detail::noise_names());
+      break;
+    case Algorithm::nfac: detail::write_fields(params, a.nfac, detail::nfac_fields()); break;
+    case Algorithm::dummy: detail::write_fields(params, a.dummy, detail::dummy_fields()); break;
+  }
+  return {{"name", algorithm_name(a.name)}, {"params", params}};
+}
+
+json write_network(const NetworkSpec& n) {
+  json out = json::object();
+  out["actor_hidden"] = n.actor_hidden;
+  out["critic_hidden"] = n.critic_hidden;
+  out["activation"] = detail::name_of(n.activation, detail::activation_names());
+  detail::write_fields(out, n, detail::network_fields());
+  return out;
+}
+
+json write_development(const DevelopmentSpec& d) {
+  json plan = json::array();
+  for (const auto& stage : d.plan) {
+    json entries = json::array();
+    for (const auto& e : stage) entries.push_back(stage_entry_text(e));
+    plan.push_back(std::move(entries));
+  }
+  json trigger = {{"kind", detail::name_of(d.trigger.kind, detail::trigger_names())}};
+  if (d.trigger.kind == TriggerKind::intrinsic_motivation)
+    detail::write_fields(trigger, d.trigger, detail::intrinsic_fields());
+  else
+    trigger["episodes"] = d.trigger.episodes;
+  json out = {{"plan", plan}, {"informed", d.informed}, {"trigger", trigger}};
+  if (!d.pi_plus.empty()) {  // empty: the default (0.0 per action dim), filled in by the parser
+    json pi = json::array();
+    for (double x : d.pi_plus) pi.push_back(x);
+    out["pi_plus"] = pi;
+  }
+  return out;
+}
+
+json write_transfer(const TransferSpec& t) {
+  json out = {{"method", transfer_method_name(t.method)}};
+  if (t.method == TransferMethod::ewc) {
+    json ewc = json::object();
+    detail::write_fields(ewc, t, detail::ewc_fields());
+    out["ewc"] = ewc;
+  } else {
+    out["ewc"] = nullptr;
+  }
+  detail::write_fields(out, t, detail::transfer_fields());
+  return out;
+}
+
+// The spec as it is, in the JSON shape (no validation, no defaults beyond what is empty).
+json write_raw(const JobSpec& s) {
+  json j = json::object();
+  j["spec_version"] = s.spec_version;
+  j["env"] = write_env(s.env);
+  j["algorithm"] = write_algorithm(s.algorithm);
+  j["network"] = write_network(s.network);
+  j["development"] = s.transfer.method == TransferMethod::none ? json(nullptr) : write_development(s.development);
+  j["transfer"] = write_transfer(s.transfer);
+  j["seed"] = s.seed;
+  json budget = json::object();
+  detail::write_fields(budget, s.budget, detail::budget_fields());
+  j["budget"] = budget;
+  return j;
+}
+
+}  // namespace
+
+JobSpec canonicalize(const JobSpec& spec) { return parse_job_spec(write_raw(spec), "<job spec>"); }
+
+json to_json(const JobSpec& spec) { return write_raw(canonicalize(spec)); }
+
+std::string canonical_text(const JobSpec& spec) { return to_json(spec).dump(); }
+
+std::string job_id(const JobSpec& spec) { return util::sha256_hex(canonical_text(spec)).substr(0, 32); }
+
+}  // namespace sprout::protocol

@@ -1,0 +1,81 @@
+#include "ode/ode_scene.hpp"
+
+#include <cmath>
+
+#include "ode/ode_runtime.hpp"
+#include "sprout/envs/ode_types.hpp"
+
+namespace sprout::envs::ode {
+
+Scene::Scene(SpaceKind kind) {
+  ensure_ready();
+  world_.reset(dWorldCreate());
+  space_.reset(kind == SpaceKind::hash ? dHashSpaceCreate(nullptr) : dSimpleSpaceCreate(nullptr));
+  contacts_.reset(dJointGroupCreate(0));
+  dWorldSetGravity(world(), 0.0, 0.0, -9.81);
+  ground_ = dCreatePlane(space(), 0.0, 0.0, 1.0, 0.0);
+}
+
+dBodyID Scene::add_body(const Vec3& position) {
+  dBodyID b = dBodyCreate(world());
+  dBodySetPosition(b, position[0], position[1], position[2]);
+  return b;
+}
+
+dGeomID Scene::add_capsule(dBodyID body, double radius, double length, const Vec3& offset, const dMatrix3& R) {
+  dGeomID g = dCreateCapsule(space(), radius, length);
+  dGeomSetBody(g, body);
+  dGeomSetOffsetPosition(g, offset[0], offset[1], offset[2]);
+  dGeomSetOffsetRotation(g, R);
+  return g;
+}
+
+dGeomID Scene::add_sphere(dBodyID body, double radius, const Vec3& offset) {
+  dGeomID g = dCreateSphere(space(), radius);
+  dGeomSetBody(g, body);
+  dGeomSetOffsetPosition(g, offset[0], offset[1], offset[2]);
+  return g;
+}
+
+void Scene::step(double dt) {
+  if (dWorldStep(world(), dt) == 0) throw OdeError("ODE dWorldStep failed (out of step memory)");
+  dJointGroupEmpty(contacts());
+}
+
+void rotation_about(dMatrix3 R, const Vec3& axis, double angle) {
+  dRFromAxisAndAngle(R, axis[0], axis[1], axis[2], angle);
+}
+
+void add_reference_armature(dMass& mass, double k) {
+  mass.I[0] += k;
+  mass.I[3] += k;
+  mass.I[6] += k;
+}
+
+std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std::span<const char* const> names,
+                                           double max_linear, double max_angular) {
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const dReal* v = dBodyGetLinearVel(bodies[i]);
+    const dReal* w = dBodyGetAngularVel(bodies[i]);
+    const double linear = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const double angular = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    // Written so that NaN speeds count as violations too.
+    if (!(linear <= max_linear))
+      return "body " + std::string(names[i]) + " linear speed " + std::to_string(linear) + " m/s exceeds " +
+             std::to_string(max_linear);
+    if (!(angular <= max_angular))
+      return "body " + std::string(names[i]) + " angular speed " + std::to_string(angular) + " rad/s exceeds " +
+             std::to_string(max_angular);
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> non_finite_observation(std::span<const double> obs,
+                                                  std::span<const std::string> names) {
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    if (!std::isfinite(obs[i]))
+      return "observation " + names[i] + " (dim " + std::to_string(i) + ") is " + std::to_string(obs[i]);
+  return std::nullopt;
+}
+
+}  // namespace sprout::envs::ode

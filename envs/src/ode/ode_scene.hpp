@@ -1,0 +1,78 @@
+#pragma once
+// RAII ownership of one ODE simulation: a world, a collision space, a contact joint group and the ground
+// plane z = 0. Bodies and joints belong to the world and geoms to the space, so they are released with them.
+// Also the small geometric helpers both ODE envs use. Internal to sprout_envs.
+#include <ode/ode.h>
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+
+namespace sprout::envs::ode {
+
+using Vec3 = std::array<double, 3>;
+
+struct WorldDeleter {
+  void operator()(dxWorld* w) const noexcept { dWorldDestroy(w); }
+};
+struct SpaceDeleter {
+  void operator()(dxSpace* s) const noexcept { dSpaceDestroy(s); }
+};
+struct JointGroupDeleter {
+  void operator()(dxJointGroup* g) const noexcept { dJointGroupDestroy(g); }
+};
+
+// Which broad phase the space uses (Half-Cheetah: hash, Humanoid: simple).
+enum class SpaceKind { hash, simple };
+
+// One world with gravity (0, 0, -9.81), ODE's default ERP/CFM, a space holding the ground plane, and an empty
+// contact group. Not copyable; not thread-safe (one thread at a time, like all of ODE).
+class Scene {
+ public:
+  explicit Scene(SpaceKind kind);
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  dWorldID world() const { return world_.get(); }
+  dSpaceID space() const { return space_.get(); }
+  dJointGroupID contacts() const { return contacts_.get(); }
+  dGeomID ground() const { return ground_; }
+
+  // A body at `position` with identity orientation.
+  dBodyID add_body(const Vec3& position);
+  // A capsule (radius, cylinder length, along geom z) fixed to `body` at `offset` with rotation `R`.
+  dGeomID add_capsule(dBodyID body, double radius, double length, const Vec3& offset, const dMatrix3& R);
+  // A sphere fixed to `body` at `offset`.
+  dGeomID add_sphere(dBodyID body, double radius, const Vec3& offset);
+  // One integration step of `dt` seconds with dWorldStep (exact LCP), then empties the contact group.
+  // Throws OdeError if ODE reports a failure.
+  void step(double dt);
+
+ private:
+  // Declaration order = reverse destruction order: contacts, then the space (and its geoms), then the world.
+  std::unique_ptr<dxWorld, WorldDeleter> world_;
+  std::unique_ptr<dxSpace, SpaceDeleter> space_;
+  std::unique_ptr<dxJointGroup, JointGroupDeleter> contacts_;
+  dGeomID ground_ = nullptr;
+};
+
+// Rotation matrix of `angle` radians about `axis` (normalised by ODE).
+void rotation_about(dMatrix3 R, const Vec3& axis, double angle);
+
+// Adds `k` to flat elements 0, 3 and 6 of ODE's 3x4 inertia storage: Ixx, a padding slot and the upper
+// off-diagonal I_yz. This is the reference's "armature" (REFERENCE.md 3.5, 19.3); ODE's inverse reads only the
+// lower triangle, so the dynamics see diag(Ixx + k, Iyy, Izz) plus an asymmetric term in the gyroscopic product.
+void add_reference_armature(dMass& mass, double k);
+
+// The first body of `bodies` whose linear speed exceeds `max_linear` (m/s) or angular speed `max_angular`
+// (rad/s), as a reason naming the body and the speed; nullopt if none (allocates only then).
+std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std::span<const char* const> names,
+                                           double max_linear, double max_angular);
+
+// The first non-finite value of `obs` as a reason naming the dim; nullopt if all are finite.
+std::optional<std::string> non_finite_observation(std::span<const double> obs,
+                                                  std::span<const std::string> names);
+
+}  // namespace sprout::envs::ode
