@@ -5,6 +5,8 @@
 
 #include "sprout/envs/dummy_env.hpp"
 #include "sprout/envs/env.hpp"
+#include "sprout/envs/half_cheetah.hpp"
+#include "sprout/envs/humanoid.hpp"
 #include "sprout/envs/point_mass.hpp"
 #include "sprout/util/error.hpp"
 
@@ -21,6 +23,9 @@ const std::vector<Registration>& registry() {
   static const std::vector<Registration> rows = {
       {"point_mass", &PointMass::param_specs, [](const EnvParams& p) { return std::make_unique<PointMass>(p); }},
       {"dummy", &DummyEnv::param_specs, [](const EnvParams& p) { return std::make_unique<DummyEnv>(p); }},
+      {"half_cheetah", &HalfCheetah::param_specs,
+       [](const EnvParams& p) { return std::make_unique<HalfCheetah>(p); }},
+      {"humanoid", &Humanoid::param_specs, [](const EnvParams& p) { return std::make_unique<Humanoid>(p); }},
   };
   return rows;
 }

@@ -9,8 +9,10 @@
 namespace sprout::protocol::detail {
 namespace {
 
+// Bounds in messages: integral values as integers ("1", not "1.0"), others as the JSON writer prints them.
 std::string format_number(double x) {
   if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  if (std::floor(x) == x && std::fabs(x) < 1e15) return std::to_string(static_cast<long long>(x));
   return json(x).dump();
 }
 

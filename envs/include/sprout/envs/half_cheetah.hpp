@@ -34,7 +34,9 @@
 //
 // Diverged: a non-finite observation, a body faster than 100 m/s or 1000 rad/s, or an ODE error during the
 // step (the env then rebuilds itself). Call reset() after a diverged step.
+#include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "sprout/envs/env.hpp"
@@ -84,7 +86,8 @@ class HalfCheetah final : public Env {
   HalfCheetahConfig config_;
   EnvInfo info_;
   std::unique_ptr<Sim> sim_;
-  std::vector<double> obs_, terms_;
+  std::array<double, 18> obs_{};
+  std::array<double, 4> terms_{};  // forward, control, alive, terminal
   std::array<double, 6> action_{};  // clipped action of the current step
   std::array<double, 6> torque_{};  // N m, constant over the sub-steps
   long t_ = 0;

@@ -1,0 +1,343 @@
+// Half-Cheetah (see half_cheetah.hpp). Section numbers refer to /work/shared/spec/REFERENCE.md.
+#include "sprout/envs/half_cheetah.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ode/ode_scene.hpp"
+
+namespace sprout::envs {
+namespace {
+
+using ode::Vec3;
+
+constexpr double kRadius = 0.046;     // every capsule (3.1)
+constexpr double kDensity = 660.9;    // total mass 14 (3.1)
+constexpr double kArmature = 0.1;     // 3.5, 19.3
+constexpr double kDt = 0.01;          // physics step (2)
+constexpr int kSubSteps = 5;          // control period 0.05 s (2)
+constexpr double kControlPeriod = 0.05;
+constexpr double kControlCost = 0.1;  // 3.7
+constexpr double kHeadPenalty = -1000.0;
+constexpr double kMu = 0.4;           // 3.4
+constexpr double kRho = 0.1;
+constexpr double kMaxLinearSpeed = 100.0;    // DEFAULTS.md "diverged when"
+constexpr double kMaxAngularSpeed = 1000.0;
+
+constexpr int kBodies = 7;
+constexpr int kJoints = 6;
+
+// One body: its initial origin, its capsule (cylinder length, offset from the origin, rotation about +y).
+struct BodySpec {
+  const char* name;
+  Vec3 origin;
+  double length;
+  Vec3 offset;
+  double angle_y;
+};
+
+// 3.1, in bone order after the head (the torso's second geom, below).
+constexpr std::array<BodySpec, kBodies> kBodySpecs = {{
+    {"torso", {0.0, 0.0, 0.7}, 1.0, {0.0, 0.0, 0.0}, 1.5708},
+    {"bthigh", {-0.5, 0.0, 0.7}, 0.29, {0.1, 0.0, -0.13}, -3.8},
+    {"bshin", {-0.34, 0.0, 0.45}, 0.30, {-0.14, 0.0, -0.07}, -2.03},
+    {"bfoot", {-0.62, 0.0, 0.31}, 0.188, {0.03, 0.0, -0.097}, -0.27},
+    {"fthigh", {0.5, 0.0, 0.7}, 0.266, {-0.07, 0.0, -0.12}, 0.52},
+    {"fshin", {0.36, 0.0, 0.46}, 0.212, {0.065, 0.0, -0.09}, -0.6},
+    {"ffoot", {0.49, 0.0, 0.28}, 0.14, {0.045, 0.0, -0.07}, -0.6},
+}};
+constexpr double kHeadLength = 0.30;
+constexpr Vec3 kHeadOffset = {0.6, 0.0, 0.1};
+constexpr double kHeadAngleY = 0.87;
+
+constexpr std::array<const char*, kBodies> kBodyNames = {"torso", "bthigh", "bshin", "bfoot",
+                                                         "fthigh", "fshin", "ffoot"};
+
+// One hinge (3.2): child and parent body indices, stops, gear. Axis (0, 1, 0), anchor at the child's origin.
+struct JointSpec {
+  const char* name;
+  int child;
+  int parent;
+  double lo, hi;
+  double gear;
+};
+constexpr std::array<JointSpec, kJoints> kJointSpecs = {{
+    {"bthigh", 1, 0, -0.52, 1.05, 120.0},
+    {"bshin", 2, 1, -0.785, 0.785, 90.0},
+    {"bfoot", 3, 2, -0.4, 0.785, 60.0},
+    {"fthigh", 4, 0, -1.0, 0.7, 90.0},
+    {"fshin", 5, 4, -1.2, 0.87, 60.0},
+    {"ffoot", 6, 5, -0.5, 0.5, 30.0},
+}};
+
+EnvInfo make_info(double total_mass) {
+  EnvInfo info;
+  info.name = "half_cheetah";
+  info.obs_dim = 18;
+  info.action_dim = kJoints;
+  info.observation_names = {"torso_x", "torso_z", "torso_pitch_sinhalf"};
+  for (const auto& j : kJointSpecs) info.observation_names.push_back(std::string(j.name) + "_angle");
+  for (const char* n : {"torso_vx", "torso_vz", "torso_wy"}) info.observation_names.push_back(n);
+  for (const auto& j : kJointSpecs) info.observation_names.push_back(std::string(j.name) + "_rate");
+  for (const auto& j : kJointSpecs) info.action_names.push_back(std::string(j.name) + "_torque");
+  info.reward_term_names = {"forward", "control", "alive", "terminal"};
+  // REFERENCE.md 7.4 / 3.6: joint k has angle 3 + k and rate 12 + k.
+  info.limb_groups = {
+      {"thighs", {3, 6, 12, 15}, {0, 3}},      {"knees", {4, 7, 13, 16}, {1, 4}},
+      {"ankles", {5, 8, 14, 17}, {2, 5}},      {"back_thigh", {3, 12}, {0}},
+      {"front_thigh", {6, 15}, {3}},           {"back_knee", {4, 13}, {1}},
+      {"front_knee", {7, 16}, {4}},            {"back_ankle", {5, 14}, {2}},
+      {"front_ankle", {8, 17}, {5}},
+  };
+  info.total_mass = total_mass;
+  return info;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------
+// The per-episode physics: built from the config at reset, thrown away at the next reset or after an error.
+
+struct HalfCheetah::Sim {
+  ode::Scene scene{ode::SpaceKind::hash};
+  std::array<dBodyID, kBodies> body{};
+  std::array<dJointID, kJoints> joint{};
+  dGeomID head = nullptr;
+  bool head_touched = false;  // set by the collision pass, kept until reset (3.4)
+  dSurfaceParameters surface{};
+
+  explicit Sim(const HalfCheetahConfig& c);
+  void collide();
+  void add_torques(const std::array<double, 6>& torque) const;
+};
+
+HalfCheetah::Sim::Sim(const HalfCheetahConfig& c) {
+  dMatrix3 R;
+  for (int i = 0; i < kBodies; ++i) {
+    const BodySpec& s = kBodySpecs[i];
+    body[i] = scene.add_body(s.origin);
+    // Mass: a z-axis capsule centred on the body origin, geom offsets not applied (2, 3.1).
+    dMass m;
+    dMassSetCapsule(&m, kDensity, 3, kRadius, s.length);
+    if (i == 0) {
+      ode::rotation_about(R, {0.0, 1.0, 0.0}, kHeadAngleY);
+      head = scene.add_capsule(body[0], kRadius, kHeadLength, kHeadOffset, R);
+      dMass head_mass;
+      dMassSetCapsule(&head_mass, kDensity, 3, kRadius, kHeadLength);
+      dMassAdd(&m, &head_mass);
+    }
+    if (c.apply_armature) ode::add_reference_armature(m, kArmature);
+    dBodySetMass(body[i], &m);
+    ode::rotation_about(R, {0.0, 1.0, 0.0}, s.angle_y);
+    scene.add_capsule(body[i], kRadius, s.length, s.offset, R);
+  }
+  for (int k = 0; k < kJoints; ++k) {
+    const JointSpec& s = kJointSpecs[k];
+    const Vec3& anchor = kBodySpecs[s.child].origin;
+    joint[k] = dJointCreateHinge(scene.world(), nullptr);
+    dJointAttach(joint[k], body[s.child], body[s.parent]);
+    dJointSetHingeAnchor(joint[k], anchor[0], anchor[1], anchor[2]);
+    dJointSetHingeAxis(joint[k], 0.0, 1.0, 0.0);
+    dJointSetHingeParam(joint[k], dParamLoStop, s.lo);
+    dJointSetHingeParam(joint[k], dParamHiStop, s.hi);
+  }
+  // Contact surface (3.4, 19.5): Approx1 pyramid, rolling friction rho about 3 axes, mu2 = mu.
+  surface.mode = dContactApprox1 | dContactRolling;
+  surface.mu = kMu;
+  surface.rho = kRho;
+  if (c.soft_cfm >= 0.0) {
+    surface.mode |= dContactSoftCFM;
+    surface.soft_cfm = c.soft_cfm;
+  }
+  if (c.bounce >= 0.0) {
+    surface.mode |= dContactBounce;
+    surface.bounce = c.bounce_vel;  // the reference's quirk: bounce_vel overwrites the coefficient
+    surface.bounce_vel = 0.0;       // and the threshold is never set
+  }
+}
+
+// The collision pass of one sub-step: only (cheetah geom, ground) pairs, up to 2 contacts each; a pair with the
+// head sets the head flag as soon as the broad phase reports it (its AABB reaches z <= 0).
+void HalfCheetah::Sim::collide() {
+  dSpaceCollide(scene.space(), this, [](void* data, dGeomID a, dGeomID b) {
+    auto& sim = *static_cast<Sim*>(data);
+    const dGeomID ground = sim.scene.ground();
+    if (a != ground && b != ground) return;
+    if (a == sim.head || b == sim.head) sim.head_touched = true;
+    dContact contact[2];
+    const int n = dCollide(a, b, 2, &contact[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      contact[i].surface = sim.surface;
+      dJointID j = dJointCreateContact(sim.scene.world(), sim.scene.contacts(), &contact[i]);
+      dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
+    }
+  });
+}
+
+void HalfCheetah::Sim::add_torques(const std::array<double, 6>& torque) const {
+  for (int k = 0; k < kJoints; ++k) dJointAddHingeTorque(joint[k], torque[k]);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
+HalfCheetahConfig HalfCheetahConfig::from_params(const EnvParams& p) {
+  HalfCheetahConfig c;
+  c.max_steps = static_cast<int>(p.at("max_steps"));
+  c.first_substep_double_torque = p.at("first_substep_double_torque") != 0.0;
+  c.apply_armature = p.at("apply_armature") != 0.0;
+  c.pd_controller = p.at("pd_controller") != 0.0;
+  c.soft_cfm = p.at("soft_cfm");
+  c.bounce = p.at("bounce");
+  c.bounce_vel = p.at("bounce_vel");
+  return c;
+}
+
+const std::vector<ParamSpec>& HalfCheetah::param_specs() {
+  using K = ParamSpec::Kind;
+  static const std::vector<ParamSpec> specs = {
+      {"max_steps", K::integer, 500, 1, 1e6, "episode length in control steps (time limit, truncates)"},
+      {"first_substep_double_torque", K::boolean, 1, 0, 1,
+       "reference quirk: the first of the 5 sub-steps receives twice the torque"},
+      {"apply_armature", K::boolean, 1, 0, 1, "reference armature: 0.1 added to raw inertia slots 0, 3, 6"},
+      {"pd_controller", K::boolean, 0, 0, 1, "add the reference PD term (2/pi) atan(-2 q - 0.05 qdot) to the action"},
+      {"soft_cfm", K::real, 0.001, -1, 1, "contact soft CFM (< 0 disables; the paper's era used 0.02)"},
+      {"bounce", K::real, -1, -1, 1, ">= 0 enables contact bounce (coefficient bounce_vel, reference quirk)"},
+      {"bounce_vel", K::real, 0, 0, 1, "bounce coefficient used when bounce >= 0 (threshold stays 0)"},
+      {"damping", K::integer, 0, 0, 0, "reference damping mode; only 0 (none) is usable (REFERENCE.md 19.9)"},
+  };
+  return specs;
+}
+
+HalfCheetah::HalfCheetah(const EnvParams& params)
+    : config_(HalfCheetahConfig::from_params(params)), sim_(std::make_unique<Sim>(config_)) {
+  double total = 0.0;
+  for (const BodyInfo& b : bodies()) total += b.mass;
+  info_ = make_info(total);
+  observe();
+}
+
+HalfCheetah::~HalfCheetah() = default;
+
+std::vector<BodyInfo> HalfCheetah::bodies() const {
+  std::vector<BodyInfo> out;
+  for (int i = 0; i < kBodies; ++i) {
+    dMass m;
+    dBodyGetMass(sim_->body[i], &m);
+    out.push_back({kBodyNames[i], m.mass, {m.I[0], m.I[5], m.I[10]}});
+  }
+  return out;
+}
+
+std::span<const double> HalfCheetah::reset(std::uint64_t) {
+  sim_.reset();  // the old world goes before the new one is built
+  sim_ = std::make_unique<Sim>(config_);
+  t_ = 0;
+  observe();
+  return obs_;
+}
+
+// Stage 1: clip the action (3.3 step 1) and derive the torques, constant over the sub-steps (steps 3, 4).
+void HalfCheetah::clip_action(std::span<const double> action) {
+  for (int k = 0; k < kJoints; ++k) action_[k] = std::clamp(action[k], -1.0, 1.0);
+  for (int k = 0; k < kJoints; ++k) {
+    double p = 0.0;
+    if (config_.pd_controller) {
+      const double angle = dJointGetHingeAngle(sim_->joint[k]);
+      const double rate = dJointGetHingeAngleRate(sim_->joint[k]);
+      p = (2.0 / M_PI) * std::atan(-2.0 * angle - 0.05 * rate);
+    }
+    torque_[k] = kJointSpecs[k].gear * std::clamp(p + action_[k], -1.0, 1.0);
+  }
+}
+
+// Stage 2: the 5 sub-steps (3.3 steps 5, 6): collision pass, torques, dWorldStep, contacts emptied.
+void HalfCheetah::integrate() {
+  Sim& sim = *sim_;
+  if (inject_ode_error_) {
+    inject_ode_error_ = false;
+    (void)dJointGetUniversalAngle1(sim.joint[0]);  // a hinge: ODE's assertion fires
+  }
+  if (config_.first_substep_double_torque) sim.add_torques(torque_);
+  for (int s = 0; s < kSubSteps; ++s) {
+    sim.collide();
+    sim.add_torques(torque_);
+    sim.scene.step(kDt);
+  }
+}
+
+// Stage 3: the observation (3.6).
+void HalfCheetah::observe() {
+  const Sim& sim = *sim_;
+  const dBodyID torso = sim.body[0];
+  const dReal* pos = dBodyGetPosition(torso);
+  const dReal* q = dBodyGetQuaternion(torso);  // (w, x, y, z)
+  const dReal* v = dBodyGetLinearVel(torso);
+  const dReal* w = dBodyGetAngularVel(torso);
+  const double norm = std::sqrt(1.0 - q[3] * q[3]);
+  obs_[0] = pos[0];
+  obs_[1] = pos[2];
+  obs_[2] = norm > 1e-7 ? q[2] / norm : q[2];
+  for (int k = 0; k < kJoints; ++k) obs_[3 + k] = dJointGetHingeAngle(sim.joint[k]);
+  obs_[9] = v[0];
+  obs_[10] = v[2];
+  obs_[11] = w[1];
+  for (int k = 0; k < kJoints; ++k) obs_[12 + k] = dJointGetHingeAngleRate(sim.joint[k]);
+}
+
+// Stage 4: the named reward terms (3.7); the absorbing step's -1000 replaces the others.
+void HalfCheetah::set_reward_terms(double x_before) {
+  if (sim_->head_touched) {
+    terms_ = {0.0, 0.0, 0.0, kHeadPenalty};
+    return;
+  }
+  double squares = 0.0;
+  for (double a : action_) squares += a * a;
+  terms_ = {(obs_[0] - x_before) / kControlPeriod, -kControlCost * squares, 0.0, 0.0};
+}
+
+void HalfCheetah::end_diverged(std::string reason) {
+  terms_.fill(0.0);
+  result_.reward = 0.0;
+  result_.terminated = false;
+  result_.truncated = false;
+  result_.diverged = "half_cheetah step " + std::to_string(t_) + ": " + std::move(reason);
+}
+
+const StepResult& HalfCheetah::step(std::span<const double> action) {
+  if (static_cast<int>(action.size()) != kJoints)
+    throw util::InputError("wrong action size for env half_cheetah",
+                           {"", "action", std::to_string(action.size()), std::to_string(kJoints) + " values"});
+  check_action_finite(info_.name, t_, action);
+  result_ = StepResult{};
+  result_.observation = obs_;
+  result_.reward_terms = terms_;
+  const double x_before = obs_[0];
+  try {
+    clip_action(action);
+    integrate();
+    observe();
+  } catch (const OdeError& e) {
+    sim_.reset();
+    sim_ = std::make_unique<Sim>(config_);
+    observe();
+    ++t_;
+    end_diverged(std::string("ODE error, env rebuilt: ") + e.what());
+    return result_;
+  }
+  ++t_;
+  if (auto bad = ode::non_finite_observation(obs_, info_.observation_names)) {
+    end_diverged(*bad);
+    return result_;
+  }
+  if (auto bad = ode::speed_violation(sim_->body, kBodyNames, kMaxLinearSpeed, kMaxAngularSpeed)) {
+    end_diverged(*bad);
+    return result_;
+  }
+  set_reward_terms(x_before);
+  result_.reward = ((terms_[0] + terms_[1]) + terms_[2]) + terms_[3];
+  result_.terminated = sim_->head_touched;
+  result_.truncated = !result_.terminated && t_ >= config_.max_steps;
+  return result_;
+}
+
+}  // namespace sprout::envs

@@ -1,0 +1,196 @@
+// Job spec JSON: defaults, canonical form, round trips and the job id (job_json.hpp).
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/util/error.hpp"
+
+using nlohmann::json;
+using namespace sprout::protocol;
+
+namespace {
+
+// A DL job on point_mass with every section given.
+json dl_spec() {
+  return json::parse(R"({
+    "spec_version": 1,
+    "env": {"name": "point_mass", "params": {"max_steps": 30, "wall": true}},
+    "algorithm": {"name": "ddpg", "params": {"tau": 0.01, "noise": "truncated_gaussian", "noise_sigma": 0.2}},
+    "network": {"actor_hidden": [8], "critic_hidden": [16, 8], "activation": "tanh"},
+    "development": {"plan": [["dim0", "dim1"], ["dim2.state"], ["dim2.action", "dim3"]],
+                    "pi_plus": [0.1, 0.2, 0.3, -0.4], "informed": false,
+                    "trigger": {"kind": "fixed_episodes", "episodes": [5, 12]}},
+    "transfer": {"method": "ewc", "ewc": {"beta": 2, "eta": -1, "fisher_beta": 0.9}, "reset_adam": true},
+    "seed": 7,
+    "budget": {"learning_episodes": 20, "test_episodes": 2}
+  })");
+}
+
+}  // namespace
+
+TEST_CASE("an empty job spec takes every default", "[protocol]") {
+  const JobSpec spec = parse_job_spec(json::object(), "empty.json");
+  JobSpec expected;
+  expected.env.params = {{"dims", 4}, {"max_steps", 50}, {"step_size", 0.1},
+                         {"target", 0.5}, {"control_cost", 0.0}, {"wall", 0}};
+  expected.development.pi_plus = {0.0, 0.0, 0.0, 0.0};
+  CHECK(spec == expected);
+  CHECK(spec.algorithm.ddpg.tau == 0.001);
+  CHECK(spec.budget.learning_episodes == 2000);
+}
+
+TEST_CASE("parsed values land in the spec", "[protocol]") {
+  const JobSpec s = parse_job_spec(dl_spec(), "dl.json");
+  CHECK(s.env.params.at("max_steps") == 30);
+  CHECK(s.env.params.at("wall") == 1);
+  CHECK(s.algorithm.ddpg.tau == 0.01);
+  CHECK(s.algorithm.ddpg.noise == DdpgNoise::truncated_gaussian);
+  CHECK(s.network.actor_hidden == std::vector<int>{8});
+  CHECK(s.network.activation == HiddenActivation::tanh);
+  REQUIRE(s.development.plan.size() == 3);
+  CHECK(s.development.plan[1] == Stage{{"dim2", StageEntry::Part::state}});
+  CHECK(s.development.pi_plus == std::vector<double>{0.1, 0.2, 0.3, -0.4});
+  CHECK_FALSE(s.development.informed);
+  CHECK(s.development.trigger.kind == TriggerKind::fixed_episodes);
+  CHECK(s.development.trigger.episodes == std::vector<int>{5, 12});
+  CHECK(s.transfer.method == TransferMethod::ewc);
+  CHECK(s.transfer.ewc_beta == 2.0);
+  CHECK(s.transfer.ewc_eta == -1.0);
+  CHECK(s.transfer.reset_adam);
+  CHECK(s.seed == 7);
+  CHECK(s.budget.test_episodes == 2);
+}
+
+TEST_CASE("job specs round-trip through their canonical JSON", "[protocol]") {
+  const std::vector<json> inputs = {
+      json::object(), dl_spec(),
+      json::parse(R"({"algorithm": {"name": "nfac", "params": {"lambda": -1, "gae": true}}})"),
+      json::parse(R"({"env": {"name": "dummy", "params": {"steps": 3}}, "algorithm": {"name": "dummy",
+                      "params": {"fail_at": 2}}, "seed": 9007199254740991})"),
+      json::parse(R"({"transfer": {"method": "initialization"}, "development": {"plan": [["first_half"],
+                      ["second_half"]], "pi_plus": 0.5}})")};
+  for (const auto& input : inputs) {
+    const JobSpec x = parse_job_spec(input, "in.json");
+    CHECK(parse_job_spec(to_json(x), "canonical") == x);
+    CHECK(parse_job_spec(json::parse(canonical_text(x)), "text") == x);
+    CHECK(canonicalize(x) == x);
+    CHECK(canonical_text(parse_job_spec(to_json(x), "again")) == canonical_text(x));
+  }
+}
+
+TEST_CASE("canonical text is the same with and without defaults written out", "[protocol]") {
+  const json full = json::parse(R"({
+    "spec_version": 1,
+    "env": {"name": "point_mass", "params": {"dims": 4, "max_steps": 50, "step_size": 0.1, "target": 0.5,
+                                             "control_cost": 0, "wall": false}},
+    "algorithm": {"name": "ddpg", "params": {"alpha_actor": 0.0001, "alpha_critic": 0.001, "gamma": 0.99,
+                  "minibatch": 64, "replay_capacity": 1e6, "warmup": 250, "tau": 0.001, "force_more_update": 0,
+                  "noise": "ou", "noise_sigma": 0.001, "ou_theta": 0.15, "ou_dt": 0.01,
+                  "reset_replay_at_transfer": false, "adam_beta1": 0, "adam_beta2": 0.999}},
+    "network": {"actor_hidden": [50, 25], "critic_hidden": [50, 25], "activation": "leaky_relu",
+                "actor_input_batch_norm": true, "init_std": 0.01},
+    "transfer": {"method": "none", "ewc": {"beta": 1, "eta": 0.995, "fisher_beta": 0.99},
+                 "reset_batch_norm": false, "reset_adam": false},
+    "seed": 0,
+    "budget": {"learning_episodes": 2000, "test_episodes": 1}
+  })");
+  CHECK(canonical_text(parse_job_spec(full, "full.json")) == canonical_text(parse_job_spec(json::object(), "{}")));
+  CHECK(canonical_text(JobSpec{}) == canonical_text(parse_job_spec(json::object(), "{}")));
+}
+
+TEST_CASE("what does not affect the run does not change the job id", "[protocol]") {
+  const std::string base = job_id(parse_job_spec(json::object(), "a"));
+  // No-DL jobs: the development section and the transfer options are canonicalised away.
+  json with_dev = {{"development", {{"plan", {{"dim0"}, {"dim1"}}}, {"pi_plus", 0.3}}},
+                   {"transfer", {{"method", "none"}, {"reset_adam", true}, {"ewc", {{"beta", 5}}}}}};
+  CHECK(job_id(parse_job_spec(with_dev, "b")) == base);
+  // EWC parameters only matter for the ewc method.
+  json init = {{"transfer", {{"method", "initialization"}}}, {"development", {{"plan", {{"dim0"}, {"dim1"}}}}}};
+  json init_beta = init;
+  init_beta["transfer"]["ewc"] = {{"beta", 3.0}};
+  CHECK(job_id(parse_job_spec(init, "c")) == job_id(parse_job_spec(init_beta, "d")));
+  // Entry order within a stage, and a group's two parts named apart in one stage.
+  const json a = json::parse(R"({"transfer": {"method": "ewc"},
+                                 "development": {"plan": [["dim1", "dim0"], ["dim3", "dim2"]]}})");
+  const json b = json::parse(R"({"transfer": {"method": "ewc"},
+                                 "development": {"plan": [["dim0", "dim1"], ["dim2.action", "dim3", "dim2.state"]]}})");
+  CHECK(job_id(parse_job_spec(a, "e")) == job_id(parse_job_spec(b, "f")));
+  CHECK(parse_job_spec(b, "f").development.plan[1] == Stage{{"dim2", StageEntry::Part::both}, {"dim3", StageEntry::Part::both}});
+  // ... while anything that matters does.
+  CHECK(job_id(parse_job_spec({{"seed", 1}}, "g")) != base);
+  CHECK(job_id(parse_job_spec({{"algorithm", {{"name", "nfac"}}}}, "h")) != base);
+}
+
+TEST_CASE("canonical JSON writes reals as reals and integers as integers", "[protocol]") {
+  const std::string text = canonical_text(parse_job_spec(dl_spec(), "dl.json"));
+  CHECK_THAT(text, Catch::Contains(R"("beta":2.0)"));
+  CHECK_THAT(text, Catch::Contains(R"("eta":-1.0)"));
+  CHECK_THAT(text, Catch::Contains(R"("minibatch":64)"));
+  CHECK_THAT(text, Catch::Contains(R"("max_steps":30)"));
+  CHECK_THAT(text, Catch::Contains(R"("control_cost":0.0)"));
+  CHECK_THAT(text, Catch::Contains(R"("wall":true)"));
+  CHECK_THAT(text, Catch::Contains(R"("alpha_actor":0.0001)"));
+  CHECK_THAT(text, Catch::Contains(R"("plan":[["dim0","dim1"],["dim2.state"],["dim2.action","dim3"]])"));
+  CHECK_THAT(text, Catch::Contains(R"("trigger":{"episodes":[5,12],"kind":"fixed_episodes"})"));
+  CHECK(text.find(R"("lambda")") == std::string::npos);  // only the chosen algorithm's params
+}
+
+TEST_CASE("the job id of the default spec is pinned", "[protocol]") {
+  // PROTOCOL.md quotes this text and id; a change here changes every job id (bump spec_version instead).
+  const std::string expected_text =
+      R"({"algorithm":{"name":"ddpg","params":{"adam_beta1":0.0,"adam_beta2":0.999,"alpha_actor":0.0001,)"
+      R"("alpha_critic":0.001,"force_more_update":0,"gamma":0.99,"minibatch":64,"noise":"ou","noise_sigma":0.001,)"
+      R"("ou_dt":0.01,"ou_theta":0.15,"replay_capacity":1000000,"reset_replay_at_transfer":false,"tau":0.001,)"
+      R"("warmup":250}},"budget":{"learning_episodes":2000,"test_episodes":1},"development":null,)"
+      R"("env":{"name":"point_mass","params":{"control_cost":0.0,"dims":4,"max_steps":50,"step_size":0.1,)"
+      R"("target":0.5,"wall":false}},"network":{"activation":"leaky_relu","actor_hidden":[50,25],)"
+      R"("actor_input_batch_norm":true,"critic_hidden":[50,25],"init_std":0.01},"seed":0,"spec_version":1,)"
+      R"("transfer":{"ewc":null,"method":"none","reset_adam":false,"reset_batch_norm":false}})";
+  const JobSpec spec = parse_job_spec(json::object(), "{}");
+  CHECK(canonical_text(spec) == expected_text);
+  CHECK(job_id(spec) == "41d4689f35151e13c1dd992839baeb42");
+  CHECK(job_id(spec).size() == 32);
+}
+
+TEST_CASE("job spec conveniences: integral reals, broadcast pi_plus, env-sized dims", "[protocol]") {
+  CHECK(parse_job_spec({{"algorithm", {{"params", {{"replay_capacity", 1e5}}}}}}, "a").algorithm.ddpg.replay_capacity ==
+        100000);
+  CHECK(parse_job_spec({{"transfer", {{"method", "ewc"}}}, {"development", {{"plan", {{"dim0"}}}, {"pi_plus", 0.25}}}},
+                       "b")
+            .development.pi_plus == std::vector<double>(4, 0.25));
+  const JobSpec eight = parse_job_spec({{"env", {{"params", {{"dims", 8}}}}}}, "c");
+  CHECK(eight.development.pi_plus.size() == 8);
+  CHECK(parse_job_spec({{"env", nullptr}, {"development", nullptr}}, "d") == parse_job_spec(json::object(), "d"));
+}
+
+TEST_CASE("the example jobs load", "[protocol]") {
+  for (const char* name : {"quick-ddpg.json", "quick-nfac.json", "quick-ddpg-dl.json"}) {
+    const JobSpec s = load_job_spec(std::string(SPROUT_SOURCE_DIR) + "/examples/jobs/" + name);
+    CHECK(s.env.name == "point_mass");
+    CHECK(parse_job_spec(to_json(s), name) == s);
+  }
+  const JobSpec dl = load_job_spec(std::string(SPROUT_SOURCE_DIR) + "/examples/jobs/quick-ddpg-dl.json");
+  CHECK(dl.transfer.method == TransferMethod::ewc);
+  CHECK(dl.development.plan.size() == 2);
+}
+
+TEST_CASE("load_job_spec names the file on unreadable or invalid JSON", "[protocol]") {
+  try {
+    load_job_spec("/nonexistent/dir/job.json");
+    FAIL("no error");
+  } catch (const sprout::util::InputError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("/nonexistent/dir/job.json"));
+  }
+  const std::string path = (std::filesystem::temp_directory_path() / "sprout_protocol_bad_job.json").string();
+  std::ofstream(path) << "{\"seed\": 1,";
+  try {
+    load_job_spec(path);
+    FAIL("no error");
+  } catch (const sprout::util::InputError& e) {
+    CHECK(e.context().file == path);
+    CHECK_THAT(e.what(), Catch::Contains("not valid JSON"));
+  }
+  std::filesystem::remove(path);
+}
