@@ -106,12 +106,17 @@ struct HalfCheetah::Sim {
   bool head_touched = false;  // set by the collision pass, kept until reset (3.4)
   dSurfaceParameters surface{};
 
-  explicit Sim(const HalfCheetahConfig& c);
+  explicit Sim(const HalfCheetahConfig& c) { build(c); }
+  // (Re)builds the model in `scene` in its initial state, removing the previous one.
+  void build(const HalfCheetahConfig& c);
   void collide();
   void add_torques(const std::array<double, 6>& torque) const;
 };
 
-HalfCheetah::Sim::Sim(const HalfCheetahConfig& c) {
+void HalfCheetah::Sim::build(const HalfCheetahConfig& c) {
+  scene.clear_model();
+  head_touched = false;
+  surface = dSurfaceParameters{};
   dMatrix3 R;
   for (int i = 0; i < kBodies; ++i) {
     const BodySpec& s = kBodySpecs[i];
@@ -134,7 +139,7 @@ HalfCheetah::Sim::Sim(const HalfCheetahConfig& c) {
   for (int k = 0; k < kJoints; ++k) {
     const JointSpec& s = kJointSpecs[k];
     const Vec3& anchor = kBodySpecs[s.child].origin;
-    joint[k] = dJointCreateHinge(scene.world(), nullptr);
+    joint[k] = scene.add_joint(dJointCreateHinge(scene.world(), nullptr));
     dJointAttach(joint[k], body[s.child], body[s.parent]);
     dJointSetHingeAnchor(joint[k], anchor[0], anchor[1], anchor[2]);
     dJointSetHingeAxis(joint[k], 0.0, 1.0, 0.0);
@@ -157,21 +162,24 @@ HalfCheetah::Sim::Sim(const HalfCheetahConfig& c) {
 }
 
 // The collision pass of one sub-step: only (cheetah geom, ground) pairs, up to 2 contacts each; a pair with the
-// head sets the head flag as soon as the broad phase reports it (its AABB reaches z <= 0).
+// head sets the head flag as soon as the broad phase reports it (its AABB reaches z <= 0, 19.4).
+// The space is a hash space as in the reference (2), but only the ground's pairs are asked for
+// (dSpaceCollide2): the same pairs in the same order and argument order as dSpaceCollide over the hash space
+// (checked bit for bit over 20,000 random-action steps), without the hash table that space builds at every
+// call (a sixth of the env's time).
 void HalfCheetah::Sim::collide() {
-  dSpaceCollide(scene.space(), this, [](void* data, dGeomID a, dGeomID b) {
-    auto& sim = *static_cast<Sim*>(data);
-    const dGeomID ground = sim.scene.ground();
-    if (a != ground && b != ground) return;
-    if (a == sim.head || b == sim.head) sim.head_touched = true;
-    dContact contact[2];
-    const int n = dCollide(a, b, 2, &contact[0].geom, sizeof(dContact));
-    for (int i = 0; i < n; ++i) {
-      contact[i].surface = sim.surface;
-      dJointID j = dJointCreateContact(sim.scene.world(), sim.scene.contacts(), &contact[i]);
-      dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
-    }
-  });
+  dSpaceCollide2(scene.ground(), reinterpret_cast<dGeomID>(scene.space()), this,
+                 [](void* data, dGeomID a, dGeomID b) {
+                   auto& sim = *static_cast<Sim*>(data);
+                   if (a == sim.head || b == sim.head) sim.head_touched = true;
+                   dContact contact[2];
+                   const int n = dCollide(a, b, 2, &contact[0].geom, sizeof(dContact));
+                   for (int i = 0; i < n; ++i) {
+                     contact[i].surface = sim.surface;
+                     dJointID j = dJointCreateContact(sim.scene.world(), sim.scene.contacts(), &contact[i]);
+                     dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
+                   }
+                 });
 }
 
 void HalfCheetah::Sim::add_torques(const std::array<double, 6>& torque) const {
@@ -229,8 +237,7 @@ std::vector<BodyInfo> HalfCheetah::bodies() const {
 }
 
 std::span<const double> HalfCheetah::reset(std::uint64_t) {
-  sim_.reset();  // the old world goes before the new one is built
-  sim_ = std::make_unique<Sim>(config_);
+  sim_->build(config_);
   t_ = 0;
   observe();
   return obs_;
@@ -317,7 +324,7 @@ const StepResult& HalfCheetah::step(std::span<const double> action) {
     integrate();
     observe();
   } catch (const OdeError& e) {
-    sim_.reset();
+    sim_.reset();  // a fresh world: the old one may be left inconsistent by the error
     sim_ = std::make_unique<Sim>(config_);
     observe();
     ++t_;

@@ -228,7 +228,9 @@ struct Humanoid::Sim {
   std::array<HipFrame, kJoints> hip{};     // hips only
   dSurfaceParameters ground_surface{}, body_surface{};
 
-  explicit Sim(const HumanoidConfig& c);
+  explicit Sim(const HumanoidConfig& c) { build(c); }
+  // (Re)builds the model in `scene` in its initial state, removing the previous one.
+  void build(const HumanoidConfig& c);
   void collide();
   void add_torques(const std::array<double, kActionDim>& torque) const;
   double com_x() const;
@@ -236,7 +238,11 @@ struct Humanoid::Sim {
   std::array<double, 3> hip_angles_now(int k) const;
 };
 
-Humanoid::Sim::Sim(const HumanoidConfig& c) {
+void Humanoid::Sim::build(const HumanoidConfig& c) {
+  scene.clear_model();
+  total_mass = 0.0;
+  ground_surface = dSurfaceParameters{};
+  body_surface = dSurfaceParameters{};
   dMatrix3 R;
   for (int i = 0; i < kBodies; ++i) {
     const BodySpec& s = body_specs()[i];
@@ -277,7 +283,7 @@ Humanoid::Sim::Sim(const HumanoidConfig& c) {
     dJointID j = nullptr;
     switch (s.kind) {
       case JointKind::hinge:
-        j = dJointCreateHinge(scene.world(), nullptr);
+        j = scene.add_joint(dJointCreateHinge(scene.world(), nullptr));
         dJointAttach(j, b1, b2);
         dJointSetHingeAnchor(j, p[0], p[1], p[2]);
         dJointSetHingeAxis(j, a[0], a[1], a[2]);
@@ -285,7 +291,7 @@ Humanoid::Sim::Sim(const HumanoidConfig& c) {
         dJointSetHingeParam(j, dParamHiStop, lim[0][1] * kDeg);
         break;
       case JointKind::universal:
-        j = dJointCreateUniversal(scene.world(), nullptr);
+        j = scene.add_joint(dJointCreateUniversal(scene.world(), nullptr));
         dJointAttach(j, b1, b2);
         dJointSetUniversalAnchor(j, p[0], p[1], p[2]);
         dJointSetUniversalAxis1(j, a[0], a[1], a[2]);
@@ -296,10 +302,10 @@ Humanoid::Sim::Sim(const HumanoidConfig& c) {
         dJointSetUniversalParam(j, dParamHiStop2, lim[1][1] * kDeg);
         break;
       case JointKind::hip: {
-        dJointID ball = dJointCreateBall(scene.world(), nullptr);
+        dJointID ball = scene.add_joint(dJointCreateBall(scene.world(), nullptr));
         dJointAttach(ball, b1, b2);
         dJointSetBallAnchor(ball, p[0], p[1], p[2]);
-        j = dJointCreateAMotor(scene.world(), nullptr);
+        j = scene.add_joint(dJointCreateAMotor(scene.world(), nullptr));
         dJointAttach(j, b1, b2);
         dJointSetAMotorMode(j, dAMotorEuler);
         dJointSetAMotorAxis(j, 0, 1, a[0], a[1], a[2]);
@@ -471,8 +477,7 @@ std::vector<BodyInfo> Humanoid::bodies() const {
 }
 
 std::span<const double> Humanoid::reset(std::uint64_t) {
-  sim_.reset();  // the old world goes before the new one is built
-  sim_ = std::make_unique<Sim>(config_);
+  sim_->build(config_);
   t_ = 0;
   observe();
   com_x_ = sim_->com_x();
@@ -600,7 +605,7 @@ const StepResult& Humanoid::step(std::span<const double> action) {
     integrate();
     observe();
   } catch (const OdeError& e) {
-    sim_.reset();
+    sim_.reset();  // a fresh world: the old one may be left inconsistent by the error
     sim_ = std::make_unique<Sim>(config_);
     observe();
     com_x_ = sim_->com_x();

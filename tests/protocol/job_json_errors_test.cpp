@@ -167,6 +167,13 @@ TEST_CASE("a transfer method other than none needs a plan; stage 0 alone is a pl
   }
 }
 
+TEST_CASE("a plan given with transfer method none is checked, then dropped", "[protocol]") {
+  const json bad = json::parse(R"({"transfer": {"method": "none"}, "development": {"plan": [["dim0"], ["dim9"]]}})");
+  CHECK_THROWS_WITH(parse_job_spec(bad, "x.json"), Catch::Contains("/development/plan/1/0"));
+  const json good = json::parse(R"({"transfer": {"method": "none"}, "development": {"plan": [["dim0"], ["dim1"]]}})");
+  CHECK(parse_job_spec(good, "x.json").development.plan.empty());
+}
+
 TEST_CASE("the root of a job spec must be an object", "[protocol]") {
   CHECK_THROWS_AS(parse_job_spec(json::array(), "x.json"), InputError);
   CHECK_THROWS_AS(parse_job_spec(json(), "x.json"), InputError);

@@ -43,6 +43,32 @@ void show_progress(const runner::Progress& p, bool tty) {
   if (tty && p.episode == p.total) std::fputc('\n', stderr);
 }
 
+// The curve in ten rows: mean train and test return per tenth of the run and the best test return so far.
+void print_curve_summary(const protocol::JobResult& r) {
+  const std::size_t n = r.learning.size();
+  if (n == 0) return;
+  std::printf("transfers:");
+  for (const auto& t : r.transfers) std::printf(" stage %d at episode %d;", t.stage, t.episode);
+  std::printf("%s\n", r.transfers.empty() ? " none" : "");
+  std::printf("%13s %13s %12s %18s\n", "episodes", "train return", "test return", "best test (disc.)");
+  const std::size_t step = std::max<std::size_t>(1, n / 10);
+  double best = -1e300;
+  std::size_t test_index = 0;
+  for (std::size_t start = 0; start < n; start += step) {
+    const std::size_t end = std::min(n, start + step);
+    double train = 0, test = 0;
+    int tests = 0;
+    for (std::size_t i = start; i < end; ++i) train += r.learning[i].return_;
+    for (; test_index < r.tests.size() && static_cast<std::size_t>(r.tests[test_index].episode) < end; ++test_index) {
+      test += r.tests[test_index].return_;
+      best = std::max(best, r.tests[test_index].discounted_return);
+      ++tests;
+    }
+    std::printf("%6zu-%-6zu %13.3f %12.3f %18.3f\n", start, end - 1, train / double(end - start),
+                tests ? test / tests : 0.0, best);
+  }
+}
+
 int run_command(const std::string& job_path, const std::string& out_path, bool quiet) {
   const protocol::JobSpec spec = protocol::load_job_spec(job_path);
   spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
@@ -60,6 +86,7 @@ int run_command(const std::string& job_path, const std::string& out_path, bool q
                         : "completed",
                result.learning.size(), result.transfers.size(), result.tests.empty() ? 0.0 : best,
                result.wall_time_s, out_path.c_str());
+  if (!quiet) print_curve_summary(result);
   return 0;
 }
 

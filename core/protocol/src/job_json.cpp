@@ -207,15 +207,22 @@ void parse_development(const json& v, const Where& at, int action_dim, JobSpec& 
   if (const json* t = r.find("trigger")) d.trigger = parse_trigger(*t, at / "trigger");
   r.finish("development");
 
-  if (spec.transfer.method == TransferMethod::none) {  // canonical: no-DL jobs carry no development section
+  const bool no_dl = spec.transfer.method == TransferMethod::none;
+  if (!no_dl || !d.plan.empty()) {  // a plan given with method none is checked too, then dropped
+    JobSpec checked = spec;
+    checked.development = std::move(d);
+    if (no_dl) checked.transfer.method = TransferMethod::initialization;
+    resolve_plan(checked, *at.source);  // throws on a plan that does not fit the env
+    if (checked.development.trigger.kind == TriggerKind::fixed_episodes)
+      check_fixed_episodes(checked, at / "trigger" / "episodes");
+    d = std::move(checked.development);
+  }
+  if (no_dl) {  // canonical: no-DL jobs carry the default development section (written as null)
     spec.development = DevelopmentSpec{};
     spec.development.pi_plus.assign(action_dim, 0.0);
     return;
   }
   spec.development = std::move(d);
-  resolve_plan(spec, *at.source);  // throws on a plan that does not fit the env
-  if (spec.development.trigger.kind == TriggerKind::fixed_episodes)
-    check_fixed_episodes(spec, at / "trigger" / "episodes");
   for (auto& stage : spec.development.plan) stage = normalize_stage(stage);
 }
 

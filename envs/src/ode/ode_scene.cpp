@@ -18,12 +18,29 @@ Scene::Scene(SpaceKind kind) {
 
 dBodyID Scene::add_body(const Vec3& position) {
   dBodyID b = dBodyCreate(world());
+  bodies_.push_back(b);
   dBodySetPosition(b, position[0], position[1], position[2]);
   return b;
 }
 
+dJointID Scene::add_joint(dJointID joint) {
+  joints_.push_back(joint);
+  return joint;
+}
+
+void Scene::clear_model() {
+  dJointGroupEmpty(contacts());
+  for (dJointID j : joints_) dJointDestroy(j);
+  for (dGeomID g : geoms_) dGeomDestroy(g);
+  for (dBodyID b : bodies_) dBodyDestroy(b);
+  joints_.clear();
+  geoms_.clear();
+  bodies_.clear();
+}
+
 dGeomID Scene::add_capsule(dBodyID body, double radius, double length, const Vec3& offset, const dMatrix3& R) {
   dGeomID g = dCreateCapsule(space(), radius, length);
+  geoms_.push_back(g);
   dGeomSetBody(g, body);
   dGeomSetOffsetPosition(g, offset[0], offset[1], offset[2]);
   dGeomSetOffsetRotation(g, R);
@@ -32,6 +49,7 @@ dGeomID Scene::add_capsule(dBodyID body, double radius, double length, const Vec
 
 dGeomID Scene::add_sphere(dBodyID body, double radius, const Vec3& offset) {
   dGeomID g = dCreateSphere(space(), radius);
+  geoms_.push_back(g);
   dGeomSetBody(g, body);
   dGeomSetOffsetPosition(g, offset[0], offset[1], offset[2]);
   return g;

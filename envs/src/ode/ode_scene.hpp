@@ -1,6 +1,8 @@
 #pragma once
 // RAII ownership of one ODE simulation: a world, a collision space, a contact joint group and the ground
-// plane z = 0. Bodies and joints belong to the world and geoms to the space, so they are released with them.
+// plane z = 0, plus the model built in it (bodies, geoms, joints), which clear_model() removes so that a reset
+// rebuilds the model in the same world. Keeping the world keeps ODE's step memory arena: destroying it at
+// every reset cost a quarter of the Humanoid's time (the allocator returning and re-faulting the pages).
 // Also the small geometric helpers both ODE envs use. Internal to sprout_envs.
 #include <ode/ode.h>
 
@@ -9,6 +11,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace sprout::envs::ode {
 
@@ -42,6 +45,8 @@ class Scene {
 
   // A body at `position` with identity orientation.
   dBodyID add_body(const Vec3& position);
+  // Records a joint the model made (so that clear_model() destroys it); returns it.
+  dJointID add_joint(dJointID joint);
   // A capsule (radius, cylinder length, along geom z) fixed to `body` at `offset` with rotation `R`.
   dGeomID add_capsule(dBodyID body, double radius, double length, const Vec3& offset, const dMatrix3& R);
   // A sphere fixed to `body` at `offset`.
@@ -49,6 +54,9 @@ class Scene {
   // One integration step of `dt` seconds with dWorldStep (exact LCP), then empties the contact group.
   // Throws OdeError if ODE reports a failure.
   void step(double dt);
+  // Destroys every joint, geom and body made through this Scene (not the ground), leaving an empty world
+  // with its settings. A model rebuilt afterwards behaves bit for bit as one built in a fresh Scene.
+  void clear_model();
 
  private:
   // Declaration order = reverse destruction order: contacts, then the space (and its geoms), then the world.
@@ -56,6 +64,9 @@ class Scene {
   std::unique_ptr<dxSpace, SpaceDeleter> space_;
   std::unique_ptr<dxJointGroup, JointGroupDeleter> contacts_;
   dGeomID ground_ = nullptr;
+  std::vector<dBodyID> bodies_;
+  std::vector<dGeomID> geoms_;
+  std::vector<dJointID> joints_;
 };
 
 // Rotation matrix of `angle` radians about `axis` (normalised by ODE).

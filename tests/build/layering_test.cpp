@@ -1,0 +1,53 @@
+// The include layering of DESIGN.md: no module includes a header of a module above it (or beside it, unless it
+// links it). A module is known by its folder; a header by its "sprout/<module>/" prefix.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+// Folder -> module name, and what each module may include (itself, and what it links).
+const std::map<std::string, std::string> kModuleOfFolder = {
+    {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
+    {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"}};
+const std::map<std::string, std::set<std::string>> kAllowed = {
+    {"util", {"util"}},
+    {"nn", {"util", "nn"}},
+    {"protocol", {"util", "protocol"}},
+    {"envs", {"util", "envs"}},
+    {"agents", {"util", "nn", "protocol", "agents"}},
+    {"runner", {"util", "nn", "protocol", "envs", "agents", "runner"}},
+    {"worker", {"util", "nn", "protocol", "envs", "agents", "runner"}}};
+}  // namespace
+
+TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {
+  const fs::path root = SPROUT_SOURCE_DIR;
+  const std::regex include_re(R"(^\s*#\s*include\s*[<"]sprout/([a-z_]+)/)");
+  int files = 0;
+  for (const auto& [folder, module] : kModuleOfFolder) {
+    const fs::path dir = root / folder;
+    REQUIRE(fs::exists(dir));
+    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+      const auto ext = entry.path().extension();
+      if (ext != ".hpp" && ext != ".cpp") continue;
+      ++files;
+      std::ifstream in(entry.path());
+      std::string line;
+      int line_no = 0;
+      while (std::getline(in, line)) {
+        ++line_no;
+        std::smatch m;
+        if (!std::regex_search(line, m, include_re)) continue;
+        INFO(entry.path().string() << ":" << line_no << ": " << line);
+        CHECK(kAllowed.at(module).count(m[1].str()) == 1);
+      }
+    }
+  }
+  CHECK(files > 20);
+}
