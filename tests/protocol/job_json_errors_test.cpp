@@ -187,4 +187,13 @@ TEST_CASE("to_json rejects an invalid hand-built spec", "[protocol]") {
   JobSpec t;
   t.transfer.method = TransferMethod::ewc;  // and no plan
   CHECK_THROWS_AS(job_id(t), InputError);
+  JobSpec u;
+  u.env.params["dims"] = 4.5;
+  CHECK_THROWS_WITH(to_json(u), Catch::Contains("/env/params/dims"));
+  JobSpec w;
+  w.env.params["wall"] = 0.5;
+  CHECK_THROWS_WITH(to_json(w), Catch::Contains("/env/params/wall"));
+  JobSpec v;
+  v.env.params["gravity"] = 9.8;
+  CHECK_THROWS_WITH(to_json(v), Catch::Contains("/env/params/gravity"));
 }

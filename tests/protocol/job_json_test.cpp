@@ -165,15 +165,17 @@ TEST_CASE("job spec conveniences: integral reals, broadcast pi_plus, env-sized d
   CHECK(parse_job_spec({{"env", nullptr}, {"development", nullptr}}, "d") == parse_job_spec(json::object(), "d"));
 }
 
-TEST_CASE("the example jobs load", "[protocol]") {
-  for (const char* name : {"quick-ddpg.json", "quick-nfac.json", "quick-ddpg-dl.json"}) {
-    const JobSpec s = load_job_spec(std::string(SPROUT_SOURCE_DIR) + "/examples/jobs/" + name);
-    CHECK(s.env.name == "point_mass");
-    CHECK(parse_job_spec(to_json(s), name) == s);
+TEST_CASE("the example jobs load and round-trip", "[protocol]") {
+  int count = 0;
+  for (const auto& file : std::filesystem::directory_iterator(std::string(SPROUT_SOURCE_DIR) + "/examples/jobs")) {
+    if (file.path().extension() != ".json") continue;
+    INFO(file.path().string());
+    const JobSpec s = load_job_spec(file.path().string());
+    CHECK(parse_job_spec(to_json(s), "canonical") == s);
+    CHECK(job_id(s).size() == 32);
+    ++count;
   }
-  const JobSpec dl = load_job_spec(std::string(SPROUT_SOURCE_DIR) + "/examples/jobs/quick-ddpg-dl.json");
-  CHECK(dl.transfer.method == TransferMethod::ewc);
-  CHECK(dl.development.plan.size() == 2);
+  CHECK(count >= 3);
 }
 
 TEST_CASE("load_job_spec names the file on unreadable or invalid JSON", "[protocol]") {

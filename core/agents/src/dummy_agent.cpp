@@ -24,7 +24,7 @@ void DummyAgent::begin_episode(std::span<const double>, double, bool learning) {
   // Actions shrink as "learning" goes on, so the reward -sum a^2 rises toward 0: a curve that improves.
   const double scale = 1.0 / (1.0 + 0.1 * learning_episode_);
   for (std::size_t j = 0; j < action_.size(); ++j)
-    action_[j] = scale * std::sin(static_cast<double>(seed_ % 1000) + static_cast<double>(j));
+    action_[j] = scale * std::sin(static_cast<double>(seed_ % 1000) + static_cast<double>(j) + 1.0);
 }
 
 void DummyAgent::end_episode() {

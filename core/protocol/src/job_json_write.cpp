@@ -1,4 +1,5 @@
 // The canonical JSON form of job specs and the job id (the writing half of job_json.hpp).
+#include <cmath>
 #include <cstdint>
 
 #include "job_fields.hpp"
@@ -20,11 +21,14 @@ json write_env(const EnvSpec& env) {
     if (entry)
       for (const auto& p : entry->params)
         if (p.name == name) kind = p.kind;
-    switch (kind) {
-      case CatalogueParam::Kind::real: params[name] = value; break;
-      case CatalogueParam::Kind::integer: params[name] = static_cast<std::int64_t>(value); break;
-      case CatalogueParam::Kind::boolean: params[name] = value != 0.0; break;
-    }
+    // A value that does not fit its kind is written as a real, so that the parser rejects it.
+    const bool integral = std::isfinite(value) && std::floor(value) == value && std::fabs(value) < 9.0e15;
+    if (kind == CatalogueParam::Kind::integer && integral)
+      params[name] = static_cast<std::int64_t>(value);
+    else if (kind == CatalogueParam::Kind::boolean && (value == 0.0 || value == 1.0))
+      params[name] = value == 1.0;
+    else
+      params[name] = value;
   }
   return {{"name", env.name}, {"params", params}};
 }
@@ -107,7 +111,7 @@ JobSpec canonicalize(const JobSpec& spec) { return parse_job_spec(write_raw(spec
 
 json to_json(const JobSpec& spec) { return write_raw(canonicalize(spec)); }
 
-std::string canonical_text(const JobSpec& spec) { return to_json(spec).dump(); }
+std::string canonical_text(const JobSpec& spec) { return canonical_dump(to_json(spec)); }
 
 std::string job_id(const JobSpec& spec) { return util::sha256_hex(canonical_text(spec)).substr(0, 32); }
 

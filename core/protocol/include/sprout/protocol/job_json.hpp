@@ -31,8 +31,14 @@ JobSpec canonicalize(const JobSpec& spec);
 // Throws util::InputError when the spec is invalid.
 nlohmann::json to_json(const JobSpec& spec);
 
-// to_json(spec).dump(): compact, keys sorted bytewise, nlohmann's number format (PROTOCOL.md).
+// canonical_dump(to_json(spec)): compact, keys sorted bytewise, PROTOCOL.md's number format.
 std::string canonical_text(const JobSpec& spec);
+
+// The canonical text of any JSON value: nlohmann's compact dump(), except that each real is written with the
+// shortest digits that read back to the same double (std::to_chars; nlohmann's Grisu2 is sometimes one digit
+// longer), laid out as dump() lays it out (0.001, 1e-05, 1.0, 1e+15). Throws std::invalid_argument on a
+// non-finite real.
+std::string canonical_dump(const nlohmann::json& value);
 
 // The job id: the first 32 lower-case hex digits of SHA-256(canonical_text(spec)).
 std::string job_id(const JobSpec& spec);
