@@ -236,6 +236,17 @@ std::vector<BodyInfo> HalfCheetah::bodies() const {
   return out;
 }
 
+double HalfCheetah::head_lowest_z() const {
+  dReal aabb[6];
+  dGeomGetAABB(sim_->head, aabb);  // exact for a capsule along z: centre z - (|R_zz| L / 2 + r)
+  return aabb[4];
+}
+
+void HalfCheetah::kick_for_test(double vx, double wy) {
+  dBodySetLinearVel(sim_->body[0], vx, 0.0, 0.0);
+  dBodySetAngularVel(sim_->body[0], 0.0, wy, 0.0);
+}
+
 std::span<const double> HalfCheetah::reset(std::uint64_t) {
   sim_->build(config_);
   t_ = 0;

@@ -493,6 +493,11 @@ std::span<const double> Humanoid::lift_for_test(double dz) {
   return obs_;
 }
 
+void Humanoid::kick_for_test(double vx, double wy) {
+  dBodySetLinearVel(sim_->body[0], vx, 0.0, 0.0);
+  dBodySetAngularVel(sim_->body[0], 0.0, wy, 0.0);
+}
+
 // Stage 1: clip the action (4.3).
 void Humanoid::clip_action(std::span<const double> action) {
   for (int i = 0; i < kActionDim; ++i) action_[i] = std::clamp(action[i], -1.0, 1.0);

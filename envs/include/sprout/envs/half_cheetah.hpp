@@ -71,6 +71,11 @@ class HalfCheetah final : public Env {
 
   // Mass properties of the 7 bodies as ODE holds them (torso first).
   std::vector<BodyInfo> bodies() const;
+  // Height of the head capsule's lowest point now (the head test fires at the next collision pass when it is
+  // <= 0, REFERENCE.md 19.4).
+  double head_lowest_z() const;
+  // For tests only: sets the torso's linear velocity along x (m/s) and angular velocity about y (rad/s).
+  void kick_for_test(double vx, double wy);
   // For tests of the recovery path only: the next step() provokes a genuine ODE assertion inside the physics
   // stage (a joint getter of the wrong joint type), which the env must turn into `diverged` and a rebuild.
   void inject_ode_error_for_test() { inject_ode_error_ = true; }

@@ -96,6 +96,8 @@ class Humanoid final : public Env {
   // For tests only: moves every body up by dz metres (joints stay consistent) and re-observes; returns the
   // observation. Used to reach the upper absorbing height, which no action sequence reaches reliably.
   std::span<const double> lift_for_test(double dz);
+  // For tests only: sets the torso's linear velocity along x (m/s) and angular velocity about y (rad/s).
+  void kick_for_test(double vx, double wy);
   // For tests of the recovery path only: the next step() provokes a genuine ODE assertion inside the physics
   // stage, which the env must turn into `diverged` and a rebuild.
   void inject_ode_error_for_test() { inject_ode_error_ = true; }
