@@ -4,9 +4,9 @@
 // figures are printed beside them.
 //   build-envs/bench/bench_envs [seconds_per_env]   (default 3)
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 

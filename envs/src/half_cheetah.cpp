@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "ode/ode_scene.hpp"
 
@@ -11,17 +12,17 @@ namespace {
 
 using ode::Vec3;
 
-constexpr double kRadius = 0.046;     // every capsule (3.1)
-constexpr double kDensity = 660.9;    // total mass 14 (3.1)
-constexpr double kArmature = 0.1;     // 3.5, 19.3
-constexpr double kDt = 0.01;          // physics step (2)
-constexpr int kSubSteps = 5;          // control period 0.05 s (2)
+constexpr double kRadius = 0.046;   // every capsule (3.1)
+constexpr double kDensity = 660.9;  // total mass 14 (3.1)
+constexpr double kArmature = 0.1;   // 3.5, 19.3
+constexpr double kDt = 0.01;        // physics step (2)
+constexpr int kSubSteps = 5;        // control period 0.05 s (2)
 constexpr double kControlPeriod = 0.05;
 constexpr double kControlCost = 0.1;  // 3.7
 constexpr double kHeadPenalty = -1000.0;
-constexpr double kMu = 0.4;           // 3.4
+constexpr double kMu = 0.4;  // 3.4
 constexpr double kRho = 0.1;
-constexpr double kMaxLinearSpeed = 100.0;    // DEFAULTS.md "diverged when"
+constexpr double kMaxLinearSpeed = 100.0;  // DEFAULTS.md "diverged when"
 constexpr double kMaxAngularSpeed = 1000.0;
 
 constexpr int kBodies = 7;
@@ -50,8 +51,8 @@ constexpr double kHeadLength = 0.30;
 constexpr Vec3 kHeadOffset = {0.6, 0.0, 0.1};
 constexpr double kHeadAngleY = 0.87;
 
-constexpr std::array<const char*, kBodies> kBodyNames = {"torso", "bthigh", "bshin", "bfoot",
-                                                         "fthigh", "fshin", "ffoot"};
+constexpr std::array<const char*, kBodies> kBodyNames = {"torso",  "bthigh", "bshin", "bfoot",
+                                                         "fthigh", "fshin",  "ffoot"};
 
 // One hinge (3.2): child and parent body indices, stops, gear. Axis (0, 1, 0), anchor at the child's origin.
 struct JointSpec {
@@ -83,11 +84,9 @@ EnvInfo make_info(double total_mass) {
   info.reward_term_names = {"forward", "control", "alive", "terminal"};
   // REFERENCE.md 7.4 / 3.6: joint k has angle 3 + k and rate 12 + k.
   info.limb_groups = {
-      {"thighs", {3, 6, 12, 15}, {0, 3}},      {"knees", {4, 7, 13, 16}, {1, 4}},
-      {"ankles", {5, 8, 14, 17}, {2, 5}},      {"back_thigh", {3, 12}, {0}},
-      {"front_thigh", {6, 15}, {3}},           {"back_knee", {4, 13}, {1}},
-      {"front_knee", {7, 16}, {4}},            {"back_ankle", {5, 14}, {2}},
-      {"front_ankle", {8, 17}, {5}},
+      {"thighs", {3, 6, 12, 15}, {0, 3}}, {"knees", {4, 7, 13, 16}, {1, 4}}, {"ankles", {5, 8, 14, 17}, {2, 5}},
+      {"back_thigh", {3, 12}, {0}},       {"front_thigh", {6, 15}, {3}},     {"back_knee", {4, 13}, {1}},
+      {"front_knee", {7, 16}, {4}},       {"back_ankle", {5, 14}, {2}},      {"front_ankle", {8, 17}, {5}},
   };
   info.total_mass = total_mass;
   return info;
@@ -103,7 +102,8 @@ struct HalfCheetah::Sim {
   std::array<dBodyID, kBodies> body{};
   std::array<dJointID, kJoints> joint{};
   dGeomID head = nullptr;
-  bool head_touched = false;  // set by the collision pass, kept until reset (3.4)
+  bool head_touched = false;      // set by the collision pass, kept until reset (3.4)
+  bool inject_ode_error = false;  // tests: provoke an ODE assertion in the next collision pass
   dSurfaceParameters surface{};
 
   explicit Sim(const HalfCheetahConfig& c) { build(c); }
@@ -168,18 +168,21 @@ void HalfCheetah::Sim::build(const HalfCheetahConfig& c) {
 // (checked bit for bit over 20,000 random-action steps), without the hash table that space builds at every
 // call (a sixth of the env's time).
 void HalfCheetah::Sim::collide() {
-  dSpaceCollide2(scene.ground(), reinterpret_cast<dGeomID>(scene.space()), this,
-                 [](void* data, dGeomID a, dGeomID b) {
-                   auto& sim = *static_cast<Sim*>(data);
-                   if (a == sim.head || b == sim.head) sim.head_touched = true;
-                   dContact contact[2];
-                   const int n = dCollide(a, b, 2, &contact[0].geom, sizeof(dContact));
-                   for (int i = 0; i < n; ++i) {
-                     contact[i].surface = sim.surface;
-                     dJointID j = dJointCreateContact(sim.scene.world(), sim.scene.contacts(), &contact[i]);
-                     dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
-                   }
-                 });
+  dSpaceCollide2(scene.ground(), reinterpret_cast<dGeomID>(scene.space()), this, [](void* data, dGeomID a, dGeomID b) {
+    auto& sim = *static_cast<Sim*>(data);
+    if (sim.inject_ode_error) {
+      sim.inject_ode_error = false;
+      (void)dJointGetUniversalAngle1(sim.joint[0]);  // a hinge: ODE's assertion fires inside dSpaceCollide2
+    }
+    if (a == sim.head || b == sim.head) sim.head_touched = true;
+    dContact contact[2];
+    const int n = dCollide(a, b, 2, &contact[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      contact[i].surface = sim.surface;
+      dJointID j = dJointCreateContact(sim.scene.world(), sim.scene.contacts(), &contact[i]);
+      dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
+    }
+  });
 }
 
 void HalfCheetah::Sim::add_torques(const std::array<double, 6>& torque) const {
@@ -242,6 +245,8 @@ double HalfCheetah::head_lowest_z() const {
   return aabb[4];
 }
 
+void HalfCheetah::inject_ode_error_for_test() { sim_->inject_ode_error = true; }
+
 void HalfCheetah::kick_for_test(double vx, double wy) {
   dBodySetLinearVel(sim_->body[0], vx, 0.0, 0.0);
   dBodySetAngularVel(sim_->body[0], 0.0, wy, 0.0);
@@ -262,7 +267,7 @@ void HalfCheetah::clip_action(std::span<const double> action) {
     if (config_.pd_controller) {
       const double angle = dJointGetHingeAngle(sim_->joint[k]);
       const double rate = dJointGetHingeAngleRate(sim_->joint[k]);
-      p = (2.0 / M_PI) * std::atan(-2.0 * angle - 0.05 * rate);
+      p = (2.0 / std::numbers::pi) * std::atan(-2.0 * angle - 0.05 * rate);
     }
     torque_[k] = kJointSpecs[k].gear * std::clamp(p + action_[k], -1.0, 1.0);
   }
@@ -271,10 +276,6 @@ void HalfCheetah::clip_action(std::span<const double> action) {
 // Stage 2: the 5 sub-steps (3.3 steps 5, 6): collision pass, torques, dWorldStep, contacts emptied.
 void HalfCheetah::integrate() {
   Sim& sim = *sim_;
-  if (inject_ode_error_) {
-    inject_ode_error_ = false;
-    (void)dJointGetUniversalAngle1(sim.joint[0]);  // a hinge: ODE's assertion fires
-  }
   if (config_.first_substep_double_torque) sim.add_torques(torque_);
   for (int s = 0; s < kSubSteps; ++s) {
     sim.collide();
@@ -335,7 +336,7 @@ const StepResult& HalfCheetah::step(std::span<const double> action) {
     integrate();
     observe();
   } catch (const OdeError& e) {
-    sim_.reset();  // a fresh world: the old one may be left inconsistent by the error
+    sim_->scene.abandon();  // the old world may be left inconsistent by the error (see Scene::abandon)
     sim_ = std::make_unique<Sim>(config_);
     observe();
     ++t_;

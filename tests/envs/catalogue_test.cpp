@@ -1,8 +1,9 @@
 // The env catalogue (sprout_protocol, data only) must equal what each real env reports.
+#include "sprout/protocol/catalogue.hpp"
+
 #include <catch2/catch.hpp>
 
 #include "sprout/envs/env.hpp"
-#include "sprout/protocol/catalogue.hpp"
 
 using namespace sprout;
 

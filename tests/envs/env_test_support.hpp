@@ -1,7 +1,6 @@
 #pragma once
 // Helpers of the ODE env tests: seeded action sequences, recorded traces, golden files.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -27,7 +26,10 @@ struct StepRecord {
 
 inline StepRecord record(const StepResult& r) {
   return {std::vector<double>(r.observation.begin(), r.observation.end()),
-          std::vector<double>(r.reward_terms.begin(), r.reward_terms.end()), r.reward, r.terminated, r.truncated,
+          std::vector<double>(r.reward_terms.begin(), r.reward_terms.end()),
+          r.reward,
+          r.terminated,
+          r.truncated,
           r.diverged.has_value()};
 }
 

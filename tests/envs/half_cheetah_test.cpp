@@ -2,9 +2,8 @@
 // determinism, the golden trace and the failure paths.
 #include "sprout/envs/half_cheetah.hpp"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
 
@@ -86,8 +85,8 @@ TEST_CASE("half_cheetah: zero action for 200 steps matches REFERENCE.md 16", "[e
   CHECK(total == Approx(0.4884).margin(5e-5));
   CHECK(last.observation[0] == Approx(0.0244).margin(5e-5));
   CHECK(last.observation[1] == Approx(0.2885).margin(5e-5));
-  CHECK(last.observation[5] == Approx(0.785).margin(5e-4));   // bfoot at its upper stop
-  CHECK(last.observation[7] == Approx(-1.2).margin(5e-3));    // fshin at its lower stop
+  CHECK(last.observation[5] == Approx(0.785).margin(5e-4));  // bfoot at its upper stop
+  CHECK(last.observation[7] == Approx(-1.2).margin(5e-3));   // fshin at its lower stop
 }
 
 TEST_CASE("half_cheetah: soft_cfm 0.02 (the paper's era) matches REFERENCE.md 19.10", "[envs]") {
@@ -210,8 +209,8 @@ TEST_CASE("half_cheetah: actions are clipped to [-1, 1]", "[envs]") {
 
 TEST_CASE("half_cheetah: same actions give bit-identical results, across resets and fresh envs", "[envs]") {
   HalfCheetah env = make_cheetah({{"max_steps", 40}});
-  const auto first = run_trace(env, 130, 11);   // crosses several resets (time limits and head contacts)
-  const auto again = run_trace(env, 130, 11);   // the same env after more resets
+  const auto first = run_trace(env, 130, 11);  // crosses several resets (time limits and head contacts)
+  const auto again = run_trace(env, 130, 11);  // the same env after more resets
   HalfCheetah fresh = make_cheetah({{"max_steps", 40}});
   require_identical(first, again);
   require_identical(first, run_trace(fresh, 130, 11));

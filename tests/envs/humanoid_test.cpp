@@ -2,10 +2,10 @@
 // determinism, the golden trace and the failure paths.
 #include "sprout/envs/humanoid.hpp"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "env_test_support.hpp"
@@ -86,7 +86,7 @@ TEST_CASE("humanoid: the knee keeps flexing about 2 degrees per step (REFERENCE.
   env.reset(0);
   for (int t = 1; t <= 3; ++t) {
     const StepResult& r = env.step(kZero);
-    CHECK(r.observation[11] == Approx(-2.0 * t * M_PI / 180.0).margin(2e-3));
+    CHECK(r.observation[11] == Approx(-2.0 * t * std::numbers::pi / 180.0).margin(2e-3));
   }
 }
 

@@ -31,8 +31,8 @@ CatalogueEntry half_cheetah_entry() {
   e.action_names = suffixed(joints, "_torque");
   e.limb_groups = {
       {"thighs", {3, 6, 12, 15}, {0, 3}}, {"knees", {4, 7, 13, 16}, {1, 4}}, {"ankles", {5, 8, 14, 17}, {2, 5}},
-      {"back_thigh", {3, 12}, {0}},       {"front_thigh", {6, 15}, {3}},      {"back_knee", {4, 13}, {1}},
-      {"front_knee", {7, 16}, {4}},       {"back_ankle", {5, 14}, {2}},       {"front_ankle", {8, 17}, {5}},
+      {"back_thigh", {3, 12}, {0}},       {"front_thigh", {6, 15}, {3}},     {"back_knee", {4, 13}, {1}},
+      {"front_knee", {7, 16}, {4}},       {"back_ankle", {5, 14}, {2}},      {"front_ankle", {8, 17}, {5}},
   };
   e.params = {
       {"max_steps", K::integer, 500, 1, 1e6, "episode length in control steps (time limit, truncates)"},
@@ -51,8 +51,8 @@ CatalogueEntry half_cheetah_entry() {
 
 CatalogueEntry humanoid_entry() {
   const std::vector<std::string> coordinates = {
-      "abdomen_z",       "abdomen_y",   "abdomen_x",      "right_hip_y",    "right_hip_x",    "right_hip_z",
-      "right_knee",      "left_hip_y",  "left_hip_x",     "left_hip_z",     "left_knee",      "right_shoulder1",
+      "abdomen_z",       "abdomen_y",   "abdomen_x",      "right_hip_y",    "right_hip_x", "right_hip_z",
+      "right_knee",      "left_hip_y",  "left_hip_x",     "left_hip_z",     "left_knee",   "right_shoulder1",
       "right_shoulder2", "right_elbow", "left_shoulder1", "left_shoulder2", "left_elbow"};
   CatalogueEntry e;
   e.name = "humanoid";

@@ -1,20 +1,17 @@
 #include "ode/ode_runtime.hpp"
 
 #include <ode/ode.h>
+#include <spdlog/spdlog.h>
 
 #include <cstdarg>
 #include <cstdio>
 #include <mutex>
 #include <string>
 
-#include <spdlog/spdlog.h>
-
 #include "sprout/envs/ode_types.hpp"
 
 namespace sprout::envs::ode {
 namespace {
-
-thread_local std::uint64_t t_message_count = 0;
 
 std::string format_ode(const char* fmt, va_list ap) {
   char buffer[1024];
@@ -34,7 +31,6 @@ void on_debug(int code, const char* fmt, va_list ap) {
 
 // dMessage: informational (e.g. an LCP warning); the reference printed it and went on, so do we.
 void on_message(int code, const char* fmt, va_list ap) {
-  ++t_message_count;
   spdlog::debug("ODE message {}: {}", code, format_ode(fmt, ap));
 }
 
@@ -60,7 +56,5 @@ void ensure_ready() {
     thread_ready = true;
   }
 }
-
-std::uint64_t message_count() { return t_message_count; }
 
 }  // namespace sprout::envs::ode

@@ -28,6 +28,16 @@ dJointID Scene::add_joint(dJointID joint) {
   return joint;
 }
 
+void Scene::abandon() {
+  (void)contacts_.release();
+  (void)space_.release();
+  (void)world_.release();
+  ground_ = nullptr;
+  joints_.clear();
+  geoms_.clear();
+  bodies_.clear();
+}
+
 void Scene::clear_model() {
   dJointGroupEmpty(contacts());
   for (dJointID j : joints_) dJointDestroy(j);
@@ -88,8 +98,7 @@ std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std:
   return std::nullopt;
 }
 
-std::optional<std::string> non_finite_observation(std::span<const double> obs,
-                                                  std::span<const std::string> names) {
+std::optional<std::string> non_finite_observation(std::span<const double> obs, std::span<const std::string> names) {
   for (std::size_t i = 0; i < obs.size(); ++i)
     if (!std::isfinite(obs[i]))
       return "observation " + names[i] + " (dim " + std::to_string(i) + ") is " + std::to_string(obs[i]);

@@ -2,7 +2,7 @@
 // RAII ownership of one ODE simulation: a world, a collision space, a contact joint group and the ground
 // plane z = 0, plus the model built in it (bodies, geoms, joints), which clear_model() removes so that a reset
 // rebuilds the model in the same world. Keeping the world keeps ODE's step memory arena: destroying it at
-// every reset cost a quarter of the Humanoid's time (the allocator returning and re-faulting the pages).
+// every reset cost about a fifth of the Humanoid's time (the allocator returning and re-faulting the pages).
 // Also the small geometric helpers both ODE envs use. Internal to sprout_envs.
 #include <ode/ode.h>
 
@@ -57,6 +57,11 @@ class Scene {
   // Destroys every joint, geom and body made through this Scene (not the ground), leaving an empty world
   // with its settings. A model rebuilt afterwards behaves bit for bit as one built in a fresh Scene.
   void clear_model();
+  // Gives up the world, space and contact group without destroying them (a deliberate leak of a few hundred
+  // kB), for use after an OdeError: ODE may have been interrupted mid-operation (a space left locked inside
+  // dSpaceCollide, a half-done step), and destroying such a world can trip further ODE assertions inside a
+  // destructor. The Scene is unusable afterwards.
+  void abandon();
 
  private:
   // Declaration order = reverse destruction order: contacts, then the space (and its geoms), then the world.
@@ -83,7 +88,6 @@ std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std:
                                            double max_linear, double max_angular);
 
 // The first non-finite value of `obs` as a reason naming the dim; nullopt if all are finite.
-std::optional<std::string> non_finite_observation(std::span<const double> obs,
-                                                  std::span<const std::string> names);
+std::optional<std::string> non_finite_observation(std::span<const double> obs, std::span<const std::string> names);
 
 }  // namespace sprout::envs::ode

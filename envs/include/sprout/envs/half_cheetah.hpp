@@ -34,6 +34,9 @@
 //
 // Diverged: a non-finite observation, a body faster than 100 m/s or 1000 rad/s, or an ODE error during the
 // step (the env then rebuilds itself). Call reset() after a diverged step.
+//
+// Not thread-safe: use the ODE envs of one process from one thread at a time (Debian's ODE keeps collision data
+// global, DESIGN.md "Processes"). Several envs may be alive and stepped in turn; they share no state.
 #include <array>
 #include <memory>
 #include <string>
@@ -46,13 +49,13 @@ namespace sprout::envs {
 
 // The parsed parameters of one Half-Cheetah (see the header comment for each).
 struct HalfCheetahConfig {
-  int max_steps = 500;                     // time limit in control steps (truncates)
-  bool first_substep_double_torque = true; // 2 tau in the first sub-step
-  bool apply_armature = true;              // 0.1 into raw inertia slots 0, 3, 6
-  bool pd_controller = false;              // the reference's PD term
-  double soft_cfm = 0.001;                 // contact soft CFM, < 0 off
-  double bounce = -1.0;                    // >= 0 enables bounce
-  double bounce_vel = 0.0;                 // the bounce coefficient used when bounce is enabled
+  int max_steps = 500;                      // time limit in control steps (truncates)
+  bool first_substep_double_torque = true;  // 2 tau in the first sub-step
+  bool apply_armature = true;               // 0.1 into raw inertia slots 0, 3, 6
+  bool pd_controller = false;               // the reference's PD term
+  double soft_cfm = 0.001;                  // contact soft CFM, < 0 off
+  double bounce = -1.0;                     // >= 0 enables bounce
+  double bounce_vel = 0.0;                  // the bounce coefficient used when bounce is enabled
   // Reads resolved params (resolve_env_params); no validation beyond that.
   static HalfCheetahConfig from_params(const EnvParams& params);
 };
@@ -76,9 +79,9 @@ class HalfCheetah final : public Env {
   double head_lowest_z() const;
   // For tests only: sets the torso's linear velocity along x (m/s) and angular velocity about y (rad/s).
   void kick_for_test(double vx, double wy);
-  // For tests of the recovery path only: the next step() provokes a genuine ODE assertion inside the physics
-  // stage (a joint getter of the wrong joint type), which the env must turn into `diverged` and a rebuild.
-  void inject_ode_error_for_test() { inject_ode_error_ = true; }
+  // For tests of the recovery path only: the next step() provokes a genuine ODE assertion (a joint getter of
+  // the wrong joint type) inside ODE's collision pass, which the env must turn into `diverged` and a rebuild.
+  void inject_ode_error_for_test();
 
  private:
   struct Sim;  // the per-episode ODE state (world, bodies, joints, contact flag)
@@ -92,11 +95,10 @@ class HalfCheetah final : public Env {
   EnvInfo info_;
   std::unique_ptr<Sim> sim_;
   std::array<double, 18> obs_{};
-  std::array<double, 4> terms_{};  // forward, control, alive, terminal
+  std::array<double, 4> terms_{};   // forward, control, alive, terminal
   std::array<double, 6> action_{};  // clipped action of the current step
   std::array<double, 6> torque_{};  // N m, constant over the sub-steps
   long t_ = 0;
-  bool inject_ode_error_ = false;
   StepResult result_;
 };
 

@@ -40,6 +40,9 @@
 //
 // Diverged: a non-finite observation, a body faster than 100 m/s or 1000 rad/s, or an ODE error during the
 // step (the env then rebuilds itself). Call reset() after a diverged step.
+//
+// Not thread-safe: use the ODE envs of one process from one thread at a time (Debian's ODE keeps collision data
+// global, DESIGN.md "Processes"). Several envs may be alive and stepped in turn; they share no state.
 #include <array>
 #include <memory>
 #include <string>
@@ -98,9 +101,9 @@ class Humanoid final : public Env {
   std::span<const double> lift_for_test(double dz);
   // For tests only: sets the torso's linear velocity along x (m/s) and angular velocity about y (rad/s).
   void kick_for_test(double vx, double wy);
-  // For tests of the recovery path only: the next step() provokes a genuine ODE assertion inside the physics
-  // stage, which the env must turn into `diverged` and a rebuild.
-  void inject_ode_error_for_test() { inject_ode_error_ = true; }
+  // For tests of the recovery path only: the next step() provokes a genuine ODE assertion (a joint getter of
+  // the wrong joint type) inside ODE's collision pass, which the env must turn into `diverged` and a rebuild.
+  void inject_ode_error_for_test();
 
  private:
   struct Sim;  // the per-episode ODE state
@@ -115,12 +118,11 @@ class Humanoid final : public Env {
   EnvInfo info_;
   std::unique_ptr<Sim> sim_;
   std::array<double, kObsDim> obs_{};
-  std::array<double, 4> terms_{};             // forward, control, alive, terminal
-  std::array<double, kActionDim> action_{};   // clipped action of the current step
-  std::array<double, kActionDim> torque_{};   // N m
-  double com_x_ = 0.0;                        // mass-weighted mean x of the body origins, after the last step
+  std::array<double, 4> terms_{};            // forward, control, alive, terminal
+  std::array<double, kActionDim> action_{};  // clipped action of the current step
+  std::array<double, kActionDim> torque_{};  // N m
+  double com_x_ = 0.0;                       // mass-weighted mean x of the body origins, after the last step
   long t_ = 0;
-  bool inject_ode_error_ = false;
   StepResult result_;
 };
 

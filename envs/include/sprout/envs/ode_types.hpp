@@ -18,9 +18,9 @@ class OdeError : public util::Error {
 
 // The mass properties ODE holds for one body (what dBodyGetMass returns), for inspection and tests.
 struct BodyInfo {
-  std::string name;                    // the body's name, e.g. "bthigh"
-  double mass = 0.0;                   // kg
-  std::array<double, 3> inertia{};     // diagonal Ixx, Iyy, Izz of the body-frame tensor about the body origin
+  std::string name;                 // the body's name, e.g. "bthigh"
+  double mass = 0.0;                // kg
+  std::array<double, 3> inertia{};  // diagonal Ixx, Iyy, Izz of the body-frame tensor about the body origin
 };
 
 }  // namespace sprout::envs
