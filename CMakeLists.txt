@@ -44,6 +44,7 @@ add_subdirectory(core/protocol)
 add_subdirectory(envs)
 add_subdirectory(core/agents)
 add_subdirectory(worker)
+add_subdirectory(coordinator)
 
 if(SPROUT_BUILD_TESTS)
   enable_testing()

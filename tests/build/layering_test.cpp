@@ -15,7 +15,8 @@ namespace {
 // Folder -> module name, and what each module may include (itself, and what it links).
 const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
-    {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"}};
+    {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
+    {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
@@ -23,7 +24,11 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"envs", {"util", "envs"}},
     {"agents", {"util", "nn", "protocol", "agents"}},
     {"runner", {"util", "nn", "protocol", "envs", "agents", "runner"}},
-    {"worker", {"util", "nn", "protocol", "envs", "agents", "runner"}}};
+    {"worker", {"util", "nn", "protocol", "envs", "agents", "runner"}},
+    {"sweep", {"util", "protocol", "sweep"}},
+    {"store", {"util", "protocol", "store"}},
+    // The user's CLI links no Eigen, ODE, nn, agents or envs.
+    {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker"}}};
 }  // namespace
 
 TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {

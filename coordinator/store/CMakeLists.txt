@@ -1,0 +1,5 @@
+file(GLOB SPROUT_STORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(sprout_store ${SPROUT_STORE_SOURCES})
+target_include_directories(sprout_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_store PUBLIC sprout_protocol sprout_util SQLite::SQLite3)
+target_compile_definitions(sprout_store PRIVATE SPROUT_SCHEMA_DIR="${PROJECT_SOURCE_DIR}/schema")
