@@ -141,7 +141,7 @@ TEST_CASE("the job id of the default spec is pinned", "[protocol]") {
   // PROTOCOL.md quotes this text and id; a change here changes every job id (bump spec_version instead).
   const std::string expected_text =
       R"({"algorithm":{"name":"ddpg","params":{"adam_beta1":0.0,"adam_beta2":0.999,"alpha_actor":0.0001,)"
-      R"("alpha_critic":0.001,"force_more_update":0,"gamma":0.99,"minibatch":64,"noise":"ou","noise_sigma":0.001,)"
+      R"("alpha_critic":0.001,"force_more_update":0,"gamma":0.99,"inverting_grad":false,"minibatch":64,"noise":"ou","noise_sigma":0.001,)"
       R"("ou_dt":0.01,"ou_theta":0.15,"replay_capacity":1000000,"reset_replay_at_transfer":false,"tau":0.001,)"
       R"("warmup":250}},"budget":{"learning_episodes":2000,"test_episodes":1},"development":null,)"
       R"("env":{"name":"point_mass","params":{"control_cost":0.0,"dims":4,"max_steps":50,"step_size":0.1,)"
@@ -150,7 +150,7 @@ TEST_CASE("the job id of the default spec is pinned", "[protocol]") {
       R"("transfer":{"ewc":null,"method":"none","reset_adam":false,"reset_batch_norm":false}})";
   const JobSpec spec = parse_job_spec(json::object(), "{}");
   CHECK(canonical_text(spec) == expected_text);
-  CHECK(job_id(spec) == "41d4689f35151e13c1dd992839baeb42");
+  CHECK(job_id(spec) == "219b81d70d8c2f9f4d2ae97ebb3487a4");
   CHECK(job_id(spec).size() == 32);
 }
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/util/error.hpp"
 
@@ -106,4 +107,28 @@ TEST_CASE("malformed job results give InputError with the path", "[protocol]") {
     CHECK_THAT(e.what(), Catch::Contains(c.path));
   }
   CHECK_THROWS_AS(parse_job_result(json::array(), "r"), sprout::util::InputError);
+}
+
+TEST_CASE("a job result may carry its job spec; results without one still read", "[protocol]") {
+  JobResult r = sample_result();
+  JobSpec spec;
+  spec.seed = 7;
+  spec.budget.learning_episodes = 3;
+  r.spec = canonicalize(spec);
+  const json j = to_json(r);
+  REQUIRE(j.contains("spec"));
+  CHECK(j["spec"] == to_json(spec));
+  const JobResult back = parse_job_result(json::parse(j.dump()), "r");
+  CHECK(back == r);
+  REQUIRE(back.spec.has_value());
+  CHECK(job_id(*back.spec) == job_id(spec));
+
+  CHECK_FALSE(to_json(sample_result()).contains("spec"));  // absent when unknown, as results before the field
+  json null_spec = to_json(sample_result());
+  null_spec["spec"] = nullptr;
+  CHECK_FALSE(parse_job_result(null_spec, "r").spec.has_value());
+
+  json bad = j;
+  bad["spec"]["seed"] = "seven";
+  CHECK_THROWS_WITH(parse_job_result(bad, "result.json"), Catch::Contains("result.json at /spec") && Catch::Contains("/seed"));
 }

@@ -90,11 +90,17 @@ double Ddpg::update_round() {
   critic_adam_.step(critic_.params(), critic_.grads());
 
   // Actor: ascend Q(s, mu(s)); dQ/dmu seeded with -1 per sample (a sum over the batch).
-  concat(s_, actor_.forward(s_, Mode::train), sa_);
+  const nn::Matrix& mu = actor_.forward(s_, Mode::train);
+  concat(s_, mu, sa_);
   critic_.forward(sa_, Mode::train);
   dq_.setConstant(1, n, Scalar(-1));
   critic_.backward(dq_, false, true);
-  actor_.backward(critic_.input_grad().bottomRows(action_dim_), true, false);
+  da_ = critic_.input_grad().bottomRows(action_dim_);  // d(-sum Q)/da: negative where Q rises with a
+  if (params_.inverting_grad)
+    da_ = (da_.array() < Scalar(0))
+              .select(da_.array() * (Scalar(1) - mu.array()) / Scalar(2), da_.array() * (mu.array() + Scalar(1)) / Scalar(2))
+              .matrix();
+  actor_.backward(da_, true, false);
   actor_step(n);
 
   target_actor_.soft_update_from(actor_, static_cast<Scalar>(params_.tau));

@@ -27,7 +27,7 @@ const FieldTable<DdpgSpec>& ddpg_fields() {
        {"replay_capacity", &S::replay_capacity, 1, 1000000000},
        {"warmup", &S::warmup, 0, 1000000000},
        {"force_more_update", &S::force_more_update, 0, 1000}},
-      {{"reset_replay_at_transfer", &S::reset_replay_at_transfer}}};
+      {{"reset_replay_at_transfer", &S::reset_replay_at_transfer}, {"inverting_grad", &S::inverting_grad}}};
   return t;
 }
 

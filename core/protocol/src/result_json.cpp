@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "json_read.hpp"
+#include "sprout/protocol/job_json.hpp"
 
 namespace sprout::protocol {
 namespace {
@@ -157,7 +158,7 @@ json to_json(const JobResult& r) {
   json divergence = nullptr;
   if (r.status == JobStatus::diverged)
     divergence = {{"episode", r.diverged_episode.value_or(-1)}, {"reason", r.diverged_reason}};
-  return {{"job_id", r.job_id},
+  json out = {{"job_id", r.job_id},
           {"build_id", r.build_id},
           {"status", detail::name_of(r.status, status_names())},
           {"divergence", divergence},
@@ -167,6 +168,8 @@ json to_json(const JobResult& r) {
           {"final_actor", write_actor(r.final_actor)},
           {"best_actor", write_actor(r.best_actor)},
           {"wall_time_s", r.wall_time_s}};
+  if (r.spec) out["spec"] = to_json(*r.spec);
+  return out;
 }
 
 JobResult parse_job_result(const json& j, const std::string& source_name) {
@@ -200,6 +203,8 @@ JobResult parse_job_result(const json& j, const std::string& source_name) {
   out.best_actor = read_actor(r.require("best_actor"), r.at("best_actor"));
   out.wall_time_s = detail::read_real(r.require("wall_time_s"), r.at("wall_time_s"),
                                       {0.0, std::numeric_limits<double>::infinity()});
+  if (const json* spec = r.find("spec"); spec != nullptr && !spec->is_null())
+    out.spec = parse_job_spec(*spec, source_name + " at /spec");
   r.finish("the job result");
   return out;
 }

@@ -45,7 +45,7 @@ class Ddpg final : public ActorAgent {
   std::vector<double> ou_state_;
   long updates_ = 0;
   // Update buffers.
-  nn::Matrix s_, a_, s2_, sa_, s2a2_, dq_;
+  nn::Matrix s_, a_, s2_, sa_, s2a2_, dq_, da_;
   nn::Vector r_, not_absorbing_, y_;
   std::vector<nn::Scalar> action_scalar_, next_obs_scalar_;
 };

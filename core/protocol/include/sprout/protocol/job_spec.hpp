@@ -49,6 +49,9 @@ struct DdpgSpec {
   double ou_theta = 0.15;
   double ou_dt = 1e-2;
   bool reset_replay_at_transfer = false;
+  // Inverting gradients (REFERENCE.md 10): dQ/da scaled by (1 - a)/2 when it pushes a up, (a + 1)/2 when down,
+  // so the actor's unclipped output is pulled back into [-1, 1].
+  bool inverting_grad = false;
   double adam_beta1 = 0.0;
   double adam_beta2 = 0.999;
 

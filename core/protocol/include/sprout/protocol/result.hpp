@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "sprout/protocol/job_spec.hpp"
+
 namespace sprout::protocol {
 
 // One learning episode (with exploration).
@@ -61,6 +63,7 @@ struct JobResult {
   ActorSnapshot final_actor;
   ActorSnapshot best_actor;             // the acting actor of the test episode with the best discounted return
   double wall_time_s = 0.0;
+  std::optional<JobSpec> spec;          // the job that ran (canonical), so eval needs no job file; optional in JSON
 
   bool operator==(const JobResult&) const = default;
 };
