@@ -1,9 +1,27 @@
-// sprout: the coordinator and the user's command line.
+// sprout: the coordinator and the user's command line. Subcommands live in their own files (commands.hpp).
 #include <CLI/CLI.hpp>
 
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+#include "sprout/util/error.hpp"
+
 int main(int argc, char** argv) {
+  using namespace sprout;
   CLI::App app{"sprout: grid sweeps of developmental RL jobs"};
   app.require_subcommand(1);
+  cli::Action action;
+  cli::register_sweep_command(app, action);
   CLI11_PARSE(app, argc, argv);
-  return 0;
+  if (!action) return cli::kExitOk;
+  try {
+    return action();
+  } catch (const util::InputError& e) {
+    std::cerr << "sprout: " << e.what() << "\n";
+    return cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sprout: error: " << e.what() << "\n";
+    return cli::kExitFailure;
+  }
 }

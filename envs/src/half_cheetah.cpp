@@ -239,6 +239,8 @@ std::vector<BodyInfo> HalfCheetah::bodies() const {
   return out;
 }
 
+std::vector<Shape> HalfCheetah::shapes() const { return sim_->scene.shapes(); }
+
 double HalfCheetah::head_lowest_z() const {
   dReal aabb[6];
   dGeomGetAABB(sim_->head, aabb);  // exact for a capsule along z: centre z - (|R_zz| L / 2 + r)

@@ -135,6 +135,8 @@ std::vector<BodyInfo> Humanoid::bodies() const {
   return out;
 }
 
+std::vector<Shape> Humanoid::shapes() const { return sim_->scene.shapes(); }
+
 std::span<const double> Humanoid::reset(std::uint64_t) {
   sim_->build(config_);
   t_ = 0;

@@ -17,11 +17,11 @@ constexpr double kGroundMu = 1.0;   // 4.4
 constexpr double kRho = 0.1;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-enum class Shape { capsule, sphere };
+enum class GeomKind { capsule, sphere };
 
 // A geom fixed to its body: cylinder length (capsules), offset in the body frame, rotation (axis, angle).
 struct GeomSpec {
-  Shape shape;
+  GeomKind shape;
   double radius;
   double length;
   Vec3 offset;
@@ -31,7 +31,7 @@ struct GeomSpec {
 
 // A part of a body's mass: a capsule along body axis `direction` (1 = x, 3 = z) or a sphere, at the origin.
 struct MassPart {
-  Shape shape;
+  GeomKind shape;
   int direction;
   double radius;
   double length;
@@ -57,12 +57,12 @@ const std::array<BodySpec, kBodies>& body_specs() {
     const double arm_length = std::sqrt(3.0) * 0.16;             // fromto along (+-0.16, +-0.16, +-0.16)
     const Vec3 x{1.0, 0.0, 0.0}, none{0.0, 0.0, 1.0};
     const auto capsule = [](double r, double l, Vec3 off, Vec3 axis, double angle) {
-      return GeomSpec{Shape::capsule, r, l, off, axis, angle};
+      return GeomSpec{GeomKind::capsule, r, l, off, axis, angle};
     };
-    const auto sphere = [&](double r, Vec3 off) { return GeomSpec{Shape::sphere, r, 0.0, off, none, 0.0}; };
-    const auto xcap = [](double r, double l) { return MassPart{Shape::capsule, 1, r, l}; };
-    const auto zcap = [](double r, double l) { return MassPart{Shape::capsule, 3, r, l}; };
-    const auto ball = [](double r) { return MassPart{Shape::sphere, 0, r, 0.0}; };
+    const auto sphere = [&](double r, Vec3 off) { return GeomSpec{GeomKind::sphere, r, 0.0, off, none, 0.0}; };
+    const auto xcap = [](double r, double l) { return MassPart{GeomKind::capsule, 1, r, l}; };
+    const auto zcap = [](double r, double l) { return MassPart{GeomKind::capsule, 3, r, l}; };
+    const auto ball = [](double r) { return MassPart{GeomKind::sphere, 0, r, 0.0}; };
     const double shin_mass = 2.6324944224829134 + 1.7671458676442586;  // shin + foot, rescaled together
     // clang-format off
     return std::array<BodySpec, kBodies>{{
@@ -139,7 +139,7 @@ void Humanoid::Sim::build(const HumanoidConfig& c) {
       dBodySetQuaternion(body[i], q);
     }
     for (const GeomSpec& g : s.geoms) {
-      if (g.shape == Shape::sphere) {
+      if (g.shape == GeomKind::sphere) {
         scene.add_sphere(body[i], g.radius, g.offset);
       } else {
         ode::rotation_about(R, g.axis, g.angle);
@@ -150,7 +150,7 @@ void Humanoid::Sim::build(const HumanoidConfig& c) {
     dMassSetZero(&m);
     for (const MassPart& p : s.mass_parts) {
       dMass part;
-      if (p.shape == Shape::sphere)
+      if (p.shape == GeomKind::sphere)
         dMassSetSphere(&part, kDensity, p.radius);
       else
         dMassSetCapsule(&part, kDensity, p.direction, p.radius, p.length);

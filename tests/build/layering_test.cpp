@@ -16,7 +16,7 @@ namespace {
 const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
     {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
-    {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/main", "sprout"}};
+    {"core/channel", "channel"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
@@ -25,6 +25,7 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"agents", {"util", "nn", "protocol", "agents"}},
     {"runner", {"util", "nn", "protocol", "envs", "agents", "runner"}},
     {"worker", {"util", "nn", "protocol", "envs", "agents", "runner"}},
+    {"channel", {"util", "protocol", "channel"}},
     {"sweep", {"util", "protocol", "sweep"}},
     {"store", {"util", "protocol", "store"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.

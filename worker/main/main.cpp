@@ -1,96 +1,14 @@
-// sprout-worker: runs jobs. `run` runs one job locally with no network.
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
-
+// sprout-worker: runs jobs (`run`), shows and plays envs (`env list|info|rollout|render`) and replays saved
+// actors (`eval`). Exit codes: 0 success, 1 a failed job or command, 2 invalid input (the message names what,
+// where and what was expected).
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <unistd.h>
 
-#include "sprout/protocol/job_json.hpp"
-#include "sprout/protocol/result_json.hpp"
-#include "sprout/runner/runner.hpp"
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
 #include "sprout/util/build_info.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/log.hpp"
-
-namespace {
-
-using namespace sprout;
-
-// Writes text to path atomically (a temporary file renamed over it): a reader never sees half a result.
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw util::Error("cannot write result", {path, "", "", "a writable path"});
-    out << text;
-    out.flush();
-    if (!out) throw util::Error("cannot write result", {path, "", "", "a writable path with free space"});
-  }
-  std::filesystem::rename(tmp, path);
-}
-
-// One progress line on stderr: rewritten in place on a terminal, every 10 % otherwise.
-void show_progress(const runner::Progress& p, bool tty) {
-  const bool milestone = p.total < 10 || p.episode % (p.total / 10) == 0 || p.episode == p.total;
-  if (!tty && !milestone) return;
-  const double eta = p.episode > 0 ? p.elapsed_s / p.episode * (p.total - p.episode) : 0.0;
-  std::fprintf(stderr, "%sepisode %d/%d  stage %d  train %.4g  test %.4g  best(disc) %.4g  %.1fs  eta %.0fs%s",
-               tty ? "\r" : "", p.episode, p.total, p.stage, p.train_return, p.test_return, p.best_test_discounted,
-               p.elapsed_s, eta, tty ? "   " : "\n");
-  if (tty && p.episode == p.total) std::fputc('\n', stderr);
-}
-
-// The curve in ten rows: mean train and test return per tenth of the run and the best test return so far.
-void print_curve_summary(const protocol::JobResult& r) {
-  const std::size_t n = r.learning.size();
-  if (n == 0) return;
-  std::printf("transfers:");
-  for (const auto& t : r.transfers) std::printf(" stage %d at episode %d;", t.stage, t.episode);
-  std::printf("%s\n", r.transfers.empty() ? " none" : "");
-  std::printf("%13s %13s %12s %18s\n", "episodes", "train return", "test return", "best test (disc.)");
-  const std::size_t step = std::max<std::size_t>(1, n / 10);
-  double best = -1e300;
-  std::size_t test_index = 0;
-  for (std::size_t start = 0; start < n; start += step) {
-    const std::size_t end = std::min(n, start + step);
-    double train = 0, test = 0;
-    int tests = 0;
-    for (std::size_t i = start; i < end; ++i) train += r.learning[i].return_;
-    for (; test_index < r.tests.size() && static_cast<std::size_t>(r.tests[test_index].episode) < end; ++test_index) {
-      test += r.tests[test_index].return_;
-      best = std::max(best, r.tests[test_index].discounted_return);
-      ++tests;
-    }
-    std::printf("%6zu-%-6zu %13.3f %12.3f %18.3f\n", start, end - 1, train / double(end - start),
-                tests ? test / tests : 0.0, best);
-  }
-}
-
-int run_command(const std::string& job_path, const std::string& out_path, bool quiet) {
-  const protocol::JobSpec spec = protocol::load_job_spec(job_path);
-  spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
-  const bool tty = ::isatty(STDERR_FILENO) != 0;
-  runner::RunOptions options;
-  if (!quiet) options.on_progress = [tty](const runner::Progress& p) { show_progress(p, tty); };
-  const protocol::JobResult result = runner::run_job(spec, options);
-  write_atomically(out_path, protocol::to_json(result).dump() + "\n");
-  const bool diverged = result.status == protocol::JobStatus::diverged;
-  double best = -1e300;
-  for (const auto& t : result.tests) best = std::max(best, t.return_);
-  std::fprintf(stdout, "%s: %zu learning episodes, %zu transfers, best test return %.4f, %.1f s -> %s\n",
-               diverged ? ("diverged at episode " + std::to_string(*result.diverged_episode) + " (" +
-                           result.diverged_reason + ")").c_str()
-                        : "completed",
-               result.learning.size(), result.transfers.size(), result.tests.empty() ? 0.0 : best,
-               result.wall_time_s, out_path.c_str());
-  if (!quiet) print_curve_summary(result);
-  return 0;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"sprout-worker: runs Sprout jobs (simulation and training)"};
@@ -99,22 +17,25 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
   app.set_version_flag("--version", sprout::util::build_id());
 
-  auto* run = app.add_subcommand("run", "run one job locally from a JSON job spec, with no network");
-  std::string job_path, out_path;
-  bool quiet = false;
-  run->add_option("JOB", job_path, "the job spec (JSON)")->required();
-  run->add_option("--out,-o", out_path, "where to write the result (JSON)")->required();
-  run->add_flag("--quiet,-q", quiet, "no progress lines");
+  sprout::worker::Action action;
+  sprout::worker::add_run_command(app, action);
+  sprout::worker::add_env_commands(app, action);
+  sprout::worker::add_eval_command(app, action);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;  // --help and --version exit 0; a bad command line is invalid input
+  }
   try {
     sprout::util::setup_logging(log_level);
-    if (*run) return run_command(job_path, out_path, quiet);
+    if (action) return action();
   } catch (const sprout::util::InputError& e) {
     std::fprintf(stderr, "sprout-worker: invalid input: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "sprout-worker: job failed: %s\n", e.what());
+    std::fprintf(stderr, "sprout-worker: failed: %s\n", e.what());
     return 1;
   }
   return 0;

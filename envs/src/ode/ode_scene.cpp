@@ -65,6 +65,38 @@ dGeomID Scene::add_sphere(dBodyID body, double radius, const Vec3& offset) {
   return g;
 }
 
+std::vector<Shape> Scene::shapes() const {
+  std::vector<Shape> out;
+  out.reserve(geoms_.size());
+  for (dGeomID g : geoms_) {
+    Shape s;
+    const dBodyID body = dGeomGetBody(g);
+    for (std::size_t i = 0; i < bodies_.size(); ++i)
+      if (bodies_[i] == body) s.body = static_cast<int>(i);
+    const dReal* p = dGeomGetPosition(g);
+    const int cls = dGeomGetClass(g);
+    if (cls == dCapsuleClass) {
+      dReal radius = 0, length = 0;
+      dGeomCapsuleGetParams(g, &radius, &length);
+      const dReal* R = dGeomGetRotation(g);  // 3x4 row-major: the geom's z axis is column 2
+      const Vec3 axis{R[2], R[6], R[10]};
+      for (int k = 0; k < 3; ++k) {
+        s.a[k] = p[k] - 0.5 * length * axis[k];
+        s.b[k] = p[k] + 0.5 * length * axis[k];
+      }
+      s.radius = radius;
+    } else if (cls == dSphereClass) {
+      s.kind = Shape::Kind::sphere;
+      for (int k = 0; k < 3; ++k) s.a[k] = s.b[k] = p[k];
+      s.radius = dGeomSphereGetRadius(g);
+    } else {
+      continue;  // no other geom class is made here
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
 void Scene::step(double dt) {
   if (dWorldStep(world(), dt) == 0) throw OdeError("ODE dWorldStep failed (out of step memory)");
   dJointGroupEmpty(contacts());

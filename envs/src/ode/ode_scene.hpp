@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "sprout/envs/env.hpp"
+
 namespace sprout::envs::ode {
 
 using Vec3 = std::array<double, 3>;
@@ -51,6 +53,9 @@ class Scene {
   dGeomID add_capsule(dBodyID body, double radius, double length, const Vec3& offset, const dMatrix3& R);
   // A sphere fixed to `body` at `offset`.
   dGeomID add_sphere(dBodyID body, double radius, const Vec3& offset);
+  // Every capsule and sphere made through this Scene, in world coordinates now (not the ground), with the
+  // index of its body in the order of add_body.
+  std::vector<Shape> shapes() const;
   // One integration step of `dt` seconds with dWorldStep (exact LCP), then empties the contact group.
   // Throws OdeError if ODE reports a failure.
   void step(double dt);

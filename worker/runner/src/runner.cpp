@@ -103,6 +103,7 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
   protocol::JobResult result;
   result.job_id = protocol::job_id(spec);
   result.build_id = util::build_id();
+  result.spec = protocol::canonicalize(spec);
   double best_test = -std::numeric_limits<double>::infinity();
   Progress progress;
   progress.total = spec.budget.learning_episodes;

@@ -7,6 +7,7 @@
 //                                     // discounted return as r_0, never a transition)
 //   loop: const StepResult& r = env.step(action);   // until r.terminated or r.truncated or r.diverged
 // A StepResult stays valid until the next reset() or step().
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -50,6 +51,16 @@ struct EnvInfo {
   double total_mass = 0.0;  // kg, 0 for envs without bodies
 };
 
+// One collision shape of a body, in world coordinates now: what a picture of the env draws (read-only).
+struct Shape {
+  enum class Kind { capsule, sphere };
+  Kind kind = Kind::capsule;
+  int body = 0;                // index of the body it belongs to (0 = torso), in the env's body order
+  std::array<double, 3> a{};   // capsule: one end of its axis segment (m); sphere: the centre
+  std::array<double, 3> b{};   // capsule: the other end; sphere: the centre again
+  double radius = 0.0;         // m
+};
+
 // The outcome of one control step.
 struct StepResult {
   std::span<const double> observation;   // obs_dim values, after the step
@@ -72,6 +83,9 @@ class Env {
   // Applies one action (action_dim values, clipped to [-1, 1] by the env). Throws InputError naming the
   // env, the step and the dim for a NaN or infinite action.
   virtual const StepResult& step(std::span<const double> action) = 0;
+  // The collision shapes of the current state in world coordinates, for drawing; empty for envs without
+  // bodies (the default). Changes nothing.
+  virtual std::vector<Shape> shapes() const { return {}; }
 };
 
 // The parameters an env takes, by env name. Throws InputError for an unknown env.

@@ -71,6 +71,8 @@ class HalfCheetah final : public Env {
   std::span<const double> reset(std::uint64_t seed) override;  // seed unused: resets are deterministic
   double reset_reward() const override { return 0.0; }
   const StepResult& step(std::span<const double> action) override;
+  // The capsules (and spheres) of every body now, in world coordinates (bodies in the order of bodies()).
+  std::vector<Shape> shapes() const override;
 
   // Mass properties of the 7 bodies as ODE holds them (torso first).
   std::vector<BodyInfo> bodies() const;

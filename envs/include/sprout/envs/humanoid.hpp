@@ -93,6 +93,8 @@ class Humanoid final : public Env {
   std::span<const double> reset(std::uint64_t seed) override;  // seed unused: resets are deterministic
   double reset_reward() const override { return config_.reward_alive_bonus; }
   const StepResult& step(std::span<const double> action) override;
+  // The capsules (and spheres) of every body now, in world coordinates (bodies in the order of bodies()).
+  std::vector<Shape> shapes() const override;
 
   // Mass properties of the 11 bodies as ODE holds them (torso first).
   std::vector<BodyInfo> bodies() const;

@@ -1,0 +1,24 @@
+#pragma once
+// The subcommands of `sprout`. Each command file (sweep_command.cpp, ...) defines one register_*_command that
+// adds its subcommand to the app; main.cpp calls them all. A command does its work in the action it stores:
+// main runs the chosen action after parsing and maps errors to exit codes (exit_codes below), so that every
+// command reports a bad input the same way.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace sprout::cli {
+
+// Exit codes of every command.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;     // anything else went wrong (util::Error, std::exception)
+inline constexpr int kExitBadInput = 2;    // util::InputError: a bad file, config value or argument
+
+// What the chosen subcommand does once the command line is parsed: returns the exit code; may throw
+// util::InputError (exit 2, the message on stderr) or other exceptions (exit 1).
+using Action = std::function<int()>;
+
+// `sprout sweep expand FILE [--json]` (sweep_command.cpp). Sets `action` when the subcommand is chosen.
+void register_sweep_command(CLI::App& app, Action& action);
+
+}  // namespace sprout::cli

@@ -1,1 +1,0 @@
-// placeholder until a source exists

@@ -1,0 +1,4 @@
+# sprout_channel: ZeroMQ ROUTER/DEALER sockets for PROTOCOL.md's messages.
+add_library(sprout_channel src/channel.cpp)
+target_include_directories(sprout_channel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_channel PUBLIC sprout_protocol sprout_util PkgConfig::ZMQ)

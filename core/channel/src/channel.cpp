@@ -1,0 +1,92 @@
+#include "sprout/channel/channel.hpp"
+
+#include <random>
+
+namespace sprout::channel {
+
+bool is_local_endpoint(const std::string& endpoint) {
+  if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;
+  if (endpoint.rfind("tcp://", 0) != 0) return false;
+  const std::string host = endpoint.substr(6, endpoint.rfind(':') - 6);
+  return host == "localhost" || host == "[::1]" || host.rfind("127.", 0) == 0;
+}
+
+Router::Router(zmq::context_t& context, const std::string& endpoint) : socket_(context, zmq::socket_type::router) {
+  socket_.set(zmq::sockopt::linger, 0);
+  socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
+  socket_.set(zmq::sockopt::sndhwm, 100000);
+  socket_.set(zmq::sockopt::rcvhwm, 100000);
+  socket_.bind(endpoint);
+  endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
+}
+
+std::optional<Incoming> Router::receive(std::chrono::milliseconds timeout) {
+  zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
+  if (zmq::poll(&item, 1, timeout) == 0) return std::nullopt;
+  Incoming in;
+  zmq::message_t part;
+  if (!socket_.recv(part, zmq::recv_flags::dontwait)) return std::nullopt;
+  in.peer = part.to_string();
+  int frames = 0;
+  while (socket_.get(zmq::sockopt::rcvmore)) {
+    if (!socket_.recv(part, zmq::recv_flags::none)) break;
+    if (++frames == 1) in.frame = part.to_string();
+  }
+  if (frames != 1) {
+    in.multipart = true;
+    in.frame.clear();
+  }
+  return in;
+}
+
+bool Router::send(const std::string& peer, const nlohmann::json& message) {
+  const std::string text = protocol::encode(message);
+  try {
+    if (!socket_.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return false;
+    return socket_.send(zmq::buffer(text), zmq::send_flags::dontwait).has_value();
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EHOSTUNREACH) return false;
+    throw;
+  }
+}
+
+Dealer::Dealer(zmq::context_t& context, const std::string& endpoint) : socket_(context, zmq::socket_type::dealer) {
+  socket_.set(zmq::sockopt::linger, 0);
+  socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
+  socket_.connect(endpoint);
+}
+
+std::optional<protocol::Message> Dealer::receive(std::chrono::milliseconds timeout) {
+  zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
+  if (zmq::poll(&item, 1, timeout) == 0) return std::nullopt;
+  zmq::message_t frame;
+  if (!socket_.recv(frame, zmq::recv_flags::dontwait)) return std::nullopt;
+  while (socket_.get(zmq::sockopt::rcvmore)) {  // drain a malformed multipart message
+    zmq::message_t rest;
+    (void)socket_.recv(rest, zmq::recv_flags::none);
+  }
+  return protocol::decode(frame.to_string_view());
+}
+
+void Dealer::send(const nlohmann::json& message) {
+  const std::string text = protocol::encode(message);
+  (void)socket_.send(zmq::buffer(text), zmq::send_flags::none);
+}
+
+std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json req,
+                                         std::chrono::milliseconds timeout) {
+  std::random_device rd;
+  const std::string id = std::to_string(rd()) + "-" + std::to_string(rd());
+  req["request_id"] = id;
+  Dealer dealer(context, endpoint);
+  dealer.send(req);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return std::nullopt;
+    auto reply = dealer.receive(left);
+    if (reply && reply->body.value("request_id", "") == id) return reply;
+  }
+}
+
+}  // namespace sprout::channel
