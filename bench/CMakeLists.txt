@@ -3,5 +3,6 @@ file(GLOB SPROUT_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ben
 foreach(src ${SPROUT_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
+  target_compile_definitions(${name} PRIVATE SPROUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE sprout_store sprout_runner sprout_agents sprout_nn sprout_envs sprout_protocol sprout_util)
 endforeach()

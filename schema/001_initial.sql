@@ -55,7 +55,7 @@ CREATE TABLE workers (
   id         TEXT    PRIMARY KEY,
   info       TEXT    NOT NULL DEFAULT '{}',           -- worker_info JSON (host, Slurm job id, build id, ...)
   slots      INTEGER NOT NULL DEFAULT 1,
-  state      TEXT    NOT NULL DEFAULT 'active',        -- active | draining | gone
+  state      TEXT    NOT NULL DEFAULT 'active',        -- free text: active | draining | gone | lost
   first_seen REAL    NOT NULL,
   last_seen  REAL    NOT NULL
 );

@@ -51,24 +51,36 @@ SELECT job, episode, AVG(test_return) AS test_return, AVG(test_discounted_return
 FROM curves
 GROUP BY job, episode;
 
--- Per job with a result: final test return (last tested episode) and best test return, per configuration and
--- seed. SQLite's MAX() with a bare column takes that column from the row holding the maximum.
+-- The last tested learning episode of each job with a result (NULL when it ran no test episode).
+CREATE VIEW job_final_episodes AS
+SELECT j.key AS job,
+       (SELECT MAX(c.episode) FROM curves c WHERE c.job = j.key AND c.test_return IS NOT NULL) AS final_episode
+FROM jobs j JOIN results r ON r.job = j.key;
+
+-- Per job with a result: final test return (of the last tested episode) and best test return (the episode with
+-- the highest mean test return, the first one on ties), per configuration and seed. Each figure is a correlated
+-- subquery over the job's own curve rows (a primary-key range), so a filter on configuration or seed reads only
+-- those jobs' rows.
 CREATE VIEW seed_returns AS
 SELECT j.configuration, j.seed, j.id AS job_id, j.env, j.algorithm, j.method, r.status, r.build_id,
-       f.final_episode, f.final_test_return, f.final_test_discounted_return,
-       b.best_test_return, b.best_episode, b.best_test_discounted_return,
+       f.final_episode,
+       (SELECT AVG(c.test_return) FROM curves c WHERE c.job = j.key AND c.episode = f.final_episode)
+         AS final_test_return,
+       (SELECT AVG(c.test_discounted_return) FROM curves c WHERE c.job = j.key AND c.episode = f.final_episode)
+         AS final_test_discounted_return,
+       (SELECT MAX(t.v) FROM (SELECT AVG(c.test_return) AS v FROM curves c WHERE c.job = j.key
+                              GROUP BY c.episode) t) AS best_test_return,
+       (SELECT t.episode FROM (SELECT c.episode, AVG(c.test_return) AS v FROM curves c WHERE c.job = j.key
+                                 AND c.test_return IS NOT NULL GROUP BY c.episode) t
+        ORDER BY t.v DESC, t.episode LIMIT 1) AS best_episode,
+       (SELECT MAX(t.v) FROM (SELECT AVG(c.test_discounted_return) AS v FROM curves c WHERE c.job = j.key
+                              GROUP BY c.episode) t) AS best_test_discounted_return,
        (SELECT COUNT(*) FROM curves c WHERE c.job = j.key AND c.test_index = 0) AS episodes,
        (SELECT COUNT(*) FROM transfers t WHERE t.job = j.key) AS transfers,
        r.wall_time_s
 FROM jobs j
 JOIN results r ON r.job = j.key
-LEFT JOIN (SELECT job, MAX(episode) AS final_episode, test_return AS final_test_return,
-                  test_discounted_return AS final_test_discounted_return
-           FROM episode_tests WHERE tests > 0 GROUP BY job) f ON f.job = j.key
-LEFT JOIN (SELECT job, MAX(test_return) AS best_test_return, episode AS best_episode,
-                  (SELECT MAX(e2.test_discounted_return) FROM episode_tests e2 WHERE e2.job = e.job)
-                    AS best_test_discounted_return
-           FROM episode_tests e WHERE tests > 0 GROUP BY job) b ON b.job = j.key;
+JOIN job_final_episodes f ON f.job = j.key;
 
 -- Per configuration: how many seeds finished, and the mean, min and max of their final and best test returns.
 CREATE VIEW configuration_returns AS

@@ -1,4 +1,5 @@
 add_subdirectory(runner)
+add_subdirectory(client)
 # sprout-worker: run, env (list, info, rollout, render), eval. One file per command, plus shared helpers.
 add_executable(sprout-worker
   main/main.cpp
@@ -8,5 +9,6 @@ add_executable(sprout-worker
   main/rollout.cpp
   main/eval_command.cpp
   main/render_command.cpp
-  main/svg_render.cpp)
-target_link_libraries(sprout-worker PRIVATE sprout_runner sprout_util CLI11::CLI11 nlohmann_json::nlohmann_json)
+  main/svg_render.cpp
+  main/connect_command.cpp)
+target_link_libraries(sprout-worker PRIVATE sprout_worker_client sprout_runner sprout_util CLI11::CLI11 nlohmann_json::nlohmann_json)

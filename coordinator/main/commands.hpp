@@ -3,6 +3,7 @@
 // adds its subcommand to the app; main.cpp calls them all. A command does its work in the action it stores:
 // main runs the chosen action after parsing and maps errors to exit codes (exit_codes below), so that every
 // command reports a bad input the same way.
+#include <atomic>
 #include <functional>
 
 #include <CLI/CLI.hpp>
@@ -20,5 +21,13 @@ using Action = std::function<int()>;
 
 // `sprout sweep expand FILE [--json]` (sweep_command.cpp). Sets `action` when the subcommand is chosen.
 void register_sweep_command(CLI::App& app, Action& action);
+// serve, submit, status, cancel, retry, drain.
+void register_coordinator_commands(CLI::App& app, Action& action);
+// run: the embedded coordinator and local workers in one command.
+void register_run_command(CLI::App& app, Action& action);
+
+// SIGTERM/SIGINT set the stop flag (serve, run, status --watch).
+void install_stop_handlers();
+const std::atomic<bool>& stop_flag();
 
 }  // namespace sprout::cli

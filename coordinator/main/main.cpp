@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cli::Action action;
   cli::register_sweep_command(app, action);
+  cli::register_coordinator_commands(app, action);
+  cli::register_run_command(app, action);
   CLI11_PARSE(app, argc, argv);
   if (!action) return cli::kExitOk;
   try {

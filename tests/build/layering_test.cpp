@@ -16,7 +16,7 @@ namespace {
 const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
     {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
-    {"core/channel", "channel"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/main", "sprout"}};
+    {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/broker", "broker"}, {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
@@ -24,10 +24,12 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"envs", {"util", "envs"}},
     {"agents", {"util", "nn", "protocol", "agents"}},
     {"runner", {"util", "nn", "protocol", "envs", "agents", "runner"}},
-    {"worker", {"util", "nn", "protocol", "envs", "agents", "runner"}},
+    {"worker", {"util", "nn", "protocol", "envs", "agents", "runner", "channel", "client"}},
     {"channel", {"util", "protocol", "channel"}},
+    {"client", {"util", "nn", "protocol", "envs", "agents", "runner", "channel", "client"}},
     {"sweep", {"util", "protocol", "sweep"}},
     {"store", {"util", "protocol", "store"}},
+    {"broker", {"util", "protocol", "channel", "sweep", "store", "broker"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.
     {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker"}}};
 }  // namespace

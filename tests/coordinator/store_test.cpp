@@ -303,6 +303,30 @@ TEST_CASE("a diverged result and a curve without tests are stored as such", "[st
   CHECK(count(s, "SELECT COUNT(*) FROM failures WHERE error_class = 'diverged' AND diverged_episode = 6") == 1);
 }
 
+TEST_CASE("curve rows do not depend on the order of the result's rows; a bad result stores nothing", "[store]") {
+  Store s = Store::open(":memory:");
+  (void)s.add_sweep("x", "", 0, "", make_jobs("c", 2), 0.0);
+  auto r = make_result("c-s0", 6, 2);
+  std::reverse(r.learning.begin(), r.learning.end());
+  std::reverse(r.tests.begin(), r.tests.end());
+  r.tests.push_back({-1, 0, 50, 7.0, 7.0});  // a test before the first learning episode: no train columns
+  CHECK(s.record_result(r, 1.0) == store::RecordOutcome::recorded);
+  CHECK(count(s, "SELECT COUNT(*) FROM curves") == 13);
+  CHECK(count(s, "SELECT COUNT(*) FROM curves WHERE episode = -1 AND train_return IS NULL") == 1);
+  CHECK(count(s, "SELECT COUNT(*) FROM curves WHERE test_index = 0 AND episode >= 0 AND train_return = episode / "
+                 "2.0 AND test_return = episode") == 6);
+  // Two test rows with the same (episode, index) violate the key: the whole result is rolled back.
+  auto bad = make_result("c-s1", 4, 1);
+  bad.tests.push_back(bad.tests.front());
+  CHECK_THROWS_AS(s.record_result(bad, 2.0), store::StoreError);
+  CHECK(s.job("c-s1")->state == JobState::pending);
+  CHECK(count(s, "SELECT COUNT(*) FROM results") == 1);
+  CHECK(count(s, "SELECT COUNT(*) FROM curves") == 13);
+  CHECK(count(s, "SELECT COUNT(*) FROM actors") == 2);
+  bad.tests.pop_back();
+  CHECK(s.record_result(bad, 3.0) == store::RecordOutcome::recorded);
+}
+
 TEST_CASE("failures retry up to the maximum, then fail with the last error", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("x", "", 0, "", make_jobs("c", 1), 0.0);
@@ -338,7 +362,6 @@ TEST_CASE("cancel spares jobs of other active sweeps; retry re-queues failed, ca
 
   auto cancelled = s.cancel_sweep("a", 3.0);
   REQUIRE(cancelled);
-  std::sort(cancelled->begin(), cancelled->end());
   CHECK(*cancelled == std::vector<std::string>{"c-s1", "c-s3"});  // c-s0 is still wanted by b
   CHECK(s.job("c-s0")->state == JobState::leased);
   CHECK(s.job("c-s1")->state == JobState::cancelled);

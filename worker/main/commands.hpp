@@ -19,5 +19,6 @@ void add_env_commands(CLI::App& app, Action& action);
 void add_render_command(CLI::App& env_app, Action& action);
 // `eval RESULT`: test episodes of a saved actor (eval_command.cpp).
 void add_eval_command(CLI::App& app, Action& action);
+void add_connect_command(CLI::App& app, Action& action);
 
 }  // namespace sprout::worker

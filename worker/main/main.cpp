@@ -1,4 +1,4 @@
-// sprout-worker: runs jobs (`run`), shows and plays envs (`env list|info|rollout|render`) and replays saved
+// sprout-worker: serves a coordinator (`connect`), runs jobs (`run`), shows and plays envs (`env list|info|rollout|render`) and replays saved
 // actors (`eval`). Exit codes: 0 success, 1 a failed job or command, 2 invalid input (the message names what,
 // where and what was expected).
 #include <cstdio>
@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   sprout::worker::add_run_command(app, action);
   sprout::worker::add_env_commands(app, action);
   sprout::worker::add_eval_command(app, action);
+  sprout::worker::add_connect_command(app, action);
 
   try {
     app.parse(argc, argv);

@@ -29,7 +29,7 @@ struct RenderOptions {
   std::optional<std::string> job;      // with --result: the job spec, for results that carry none
   std::optional<int> steps;            // at most N steps
   std::optional<int> every;            // a frame every K steps (default: about 10 frames)
-  std::uint64_t seed = 0;              // env reset seed (with --actions)
+  std::optional<std::uint64_t> seed;   // env reset seed (default: 0; with --result, the recorded test's)
   std::string out;                     // the SVG path
 };
 
@@ -75,6 +75,11 @@ int render_command(const RenderOptions& o) {
   std::unique_ptr<ActionSource> source;
   std::string what;
   double gamma = 0.99;
+  std::uint64_t env_seed = o.seed.value_or(0);
+  if (o.result && (!o.env.empty() || !o.params.empty()))
+    throw util::InputError("render --result takes its env from the result's job", {"", "--env / --param",
+                                                                                 o.env.empty() ? "--param" : o.env,
+                                                                                 "no --env or --param with --result"});
   if (o.result) {
     const LoadedResult loaded = load_result(*o.result, o.job);
     const runner::Policy policy = parse_policy(o.policy);
@@ -84,6 +89,9 @@ int render_command(const RenderOptions& o) {
     what = std::string(protocol::algorithm_name(loaded.spec.algorithm.name)) + " " + o.policy +
            " actor (after learning episode " + std::to_string(actor.episode) + ")";
     source = agent_source(*replay->agent, what);
+    if (!o.seed)
+      if (auto test = runner::recorded_test(loaded.result, policy))
+        env_seed = runner::test_env_seed(loaded.spec, test->episode, test->index);
   } else {
     if (o.env.empty()) throw util::InputError("render --actions needs --env", {"", "--env", "", "an env name"});
     env = envs::make_env(o.env, parse_env_params(o.env, o.params));
@@ -93,7 +101,7 @@ int render_command(const RenderOptions& o) {
   envs::Env& e = replay ? *replay->env : *env;
 
   std::vector<Frame> all;  // every state; the drawn ones are picked afterwards
-  const RolloutSummary s = roll_out(e, *source, o.seed, o.steps, gamma,
+  const RolloutSummary s = roll_out(e, *source, env_seed, o.steps, gamma,
                                     [&](int step, std::span<const double>, const envs::StepResult*) {
                                       all.push_back({step, e.shapes()});
                                     });
@@ -127,7 +135,7 @@ void add_render_command(CLI::App& env_app, Action& action) {
   r->add_option("--job", o->job, "with --result: the job spec, for results that carry none");
   r->add_option("--steps", o->steps, "at most N steps")->check(CLI::Range(1, 100000000));
   r->add_option("--every", o->every, "a frame every K steps (default: about 10 frames)")->check(CLI::Range(1, 100000000));
-  r->add_option("--seed", o->seed, "the env reset seed");
+  r->add_option("--seed", o->seed, "the env reset seed (default 0; with --result, the recorded test episode's)");
   r->add_option("--out,-o", o->out, "the SVG to write (a .png is written beside it)")->required();
   r->callback([o, &action] { action = [o] { return render_command(*o); }; });
 }

@@ -168,18 +168,25 @@ std::optional<std::vector<std::string>> Store::cancel_sweep(const std::string& n
     q->run();
     if (db_->changes() == 0) return std::nullopt;
   }
+  // The jobs of the sweep wanted by no other active sweep (this one is cancelled now).
+  constexpr std::string_view kOrphans =
+      "WHERE state IN ('pending', 'leased') "
+      "AND key IN (SELECT m.job FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep WHERE s.name = ?1) "
+      "AND NOT EXISTS (SELECT 1 FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep "
+      "                WHERE m.job = jobs.key AND s.state = 'active')";
   std::vector<std::string> cancelled;
   {
+    Query q = db_->query(std::string("SELECT id FROM jobs ") + std::string(kOrphans) + " ORDER BY key");
+    q->bind(1, name);
+    while (q->step()) cancelled.push_back(q->column_text(0));
+  }
+  {
     Query q = db_->query(
-        "UPDATE jobs SET state = 'cancelled', lease_owner = NULL, lease_expiry = NULL, updated = ?2 "
-        "WHERE state IN ('pending', 'leased') "
-        "AND key IN (SELECT m.job FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep WHERE s.name = ?1) "
-        "AND NOT EXISTS (SELECT 1 FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep "
-        "                WHERE m.job = jobs.key AND s.state = 'active') "
-        "RETURNING id");
+        std::string("UPDATE jobs SET state = 'cancelled', lease_owner = NULL, lease_expiry = NULL, updated = ?2 ") +
+        std::string(kOrphans));
     q->bind(1, name);
     q->bind(2, now);
-    while (q->step()) cancelled.push_back(q->column_text(0));
+    q->run();
   }
   refresh_priorities(detail::kSweepJobsWhere, name);
   tx.commit();

@@ -150,8 +150,9 @@ class Store {
 
   // --- sweep control ------------------------------------------------------------------------------------------
   // Marks the sweep cancelled; its pending and leased jobs that belong to no other active sweep become
-  // cancelled (the coordinator sends CANCEL for the leased ones). Returns the jobs cancelled, or nullopt for an
-  // unknown sweep.
+  // cancelled, their leases cleared (the coordinator sends CANCEL to the workers that held them: look the owners
+  // up before, or keep them in memory). Returns the ids of the jobs cancelled, in creation order, or nullopt for
+  // an unknown sweep.
   std::optional<std::vector<std::string>> cancel_sweep(const std::string& name, UnixSeconds now);
   // Re-activates the sweep and makes its failed and cancelled jobs (and diverged ones when include_diverged,
   // whose results are deleted) pending with attempts 0. Returns how many, or nullopt for an unknown sweep.
@@ -168,7 +169,7 @@ class Store {
   void upsert_worker(const std::string& worker_id, const std::string& info_json, int slots, UnixSeconds now);
   // last_seen = now; false for an unknown worker.
   [[nodiscard]] bool heartbeat_worker(const std::string& worker_id, UnixSeconds now);
-  // Sets the worker's state (active | draining | gone); false for an unknown worker.
+  // Sets the worker's state (free text: active | draining | gone | lost ...); false for an unknown worker.
   bool set_worker_state(const std::string& worker_id, const std::string& state);
 
   // --- files --------------------------------------------------------------------------------------------------

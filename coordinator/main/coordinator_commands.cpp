@@ -1,0 +1,221 @@
+// `sprout serve`, `submit`, `status`, `cancel`, `retry`, `drain`: the coordinator and its clients.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "commands.hpp"
+#include "status_view.hpp"
+#include "sprout/broker/broker.hpp"
+#include "sprout/channel/channel.hpp"
+#include "sprout/util/error.hpp"
+#include "sprout/util/log.hpp"
+
+namespace sprout::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_stop(int) { g_stop = true; }
+
+nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw util::InputError("cannot read the sweep file", {path, "", "", "a readable JSON file"});
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto j = nlohmann::json::parse(text.str(), nullptr, false, /*ignore_comments=*/true);
+  if (j.is_discarded()) throw util::InputError("the sweep file is not valid JSON", {path, "", "", "a JSON object"});
+  return j;
+}
+
+// Sends one client request to a running coordinator; throws when it does not answer or answers ERROR.
+protocol::Message ask(const std::string& endpoint, const nlohmann::json& request) {
+  zmq::context_t context(1);
+  auto reply = channel::request(context, endpoint, request, std::chrono::seconds(30));
+  if (!reply) throw util::Error("no answer from the coordinator within 30 s", {endpoint, "", "", "a running `sprout serve`"});
+  if (reply->type == protocol::msg::kError) throw util::InputError(reply->body.value("message", "rejected"));
+  return *reply;
+}
+
+struct Target {
+  std::string db;           // --db FILE: straight to the database
+  std::string coordinator;  // --coordinator ENDPOINT
+  void add(CLI::App* cmd) {
+    cmd->add_option("--db", db, "work on this database directly (no coordinator)");
+    cmd->add_option("--coordinator,-c", coordinator, "the coordinator's endpoint (default tcp://127.0.0.1:5555)");
+  }
+  std::string endpoint() const { return coordinator.empty() ? "tcp://127.0.0.1:5555" : coordinator; }
+};
+
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+}
+const std::atomic<bool>& stop_flag() { return g_stop; }
+
+void register_coordinator_commands(CLI::App& app, Action& action) {
+  // serve
+  {
+    auto* cmd = app.add_subcommand("serve", "run the coordinator: a ROUTER socket in front of the database");
+    auto db = std::make_shared<std::string>(), bind = std::make_shared<std::string>("tcp://127.0.0.1:5555");
+    auto o = std::make_shared<broker::BrokerOptions>();
+    cmd->add_option("--db", *db, "the SQLite database (created when missing; on local disk, not NFS)")->required();
+    cmd->add_option("--bind", *bind, "endpoint to bind (loopback unless --insecure)");
+    cmd->add_flag("--insecure", o->insecure, "allow a non-loopback bind without encryption");
+    cmd->add_option("--lease-s", o->lease_s, "lease length in seconds")->check(CLI::Range(1.0, 86400.0));
+    cmd->add_option("--heartbeat-ms", o->heartbeat_ms, "worker heartbeat interval")->check(CLI::Range(50, 60000));
+    cmd->add_option("--liveness", o->liveness, "heartbeats missed before a worker is lost")->check(CLI::Range(2, 100));
+    cmd->add_option("--max-attempts", o->max_attempts, "lease expiries or failures before a job fails")->check(CLI::Range(1, 100));
+    cmd->callback([&action, db, bind, o] {
+      action = [db, bind, o] {
+        util::setup_logging("info");
+        install_stop_handlers();
+        auto store = store::Store::open(*db);
+        o->endpoint = *bind;
+        broker::Broker b(store, *o);
+        std::printf("sprout: serving %s on %s\n", db->c_str(), b.endpoint().c_str());
+        std::fflush(stdout);
+        b.run(g_stop);
+        return kExitOk;
+      };
+    });
+  }
+  // submit
+  {
+    auto* cmd = app.add_subcommand("submit", "validate, expand and queue a sweep file");
+    auto file = std::make_shared<std::string>();
+    auto target = std::make_shared<Target>();
+    cmd->add_option("FILE", *file, "the sweep file")->required();
+    target->add(cmd);
+    cmd->callback([&action, file, target] {
+      action = [file, target] {
+        const nlohmann::json sweep = read_json_file(*file);
+        if (!target->db.empty()) {
+          const auto parsed = sweep::parse_sweep(sweep, *file);
+          const auto expansion = sweep::expand(parsed);
+          auto store = store::Store::open(target->db);
+          const auto r = store.add_sweep(parsed.name, parsed.description, parsed.priority, sweep.dump(),
+                                         broker::to_new_jobs(expansion), broker::unix_now());
+          std::printf("sweep %s: %zu jobs, %lld new, %lld new memberships\n", parsed.name.c_str(), expansion.jobs.size(),
+                      static_cast<long long>(r.new_jobs), static_cast<long long>(r.new_memberships));
+          return kExitOk;
+        }
+        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kSubmit, {{"sweep", sweep}, {"source", *file}}));
+        std::printf("sweep %s: %lld jobs, %lld new, %lld new memberships\n", reply.string_field("sweep").c_str(),
+                    static_cast<long long>(reply.int_field("jobs")), static_cast<long long>(reply.int_field("new_jobs")),
+                    static_cast<long long>(reply.int_field("new_memberships")));
+        return kExitOk;
+      };
+    });
+  }
+  // status
+  {
+    auto* cmd = app.add_subcommand("status", "progress per sweep, workers, throughput and ETA");
+    auto sweep_name = std::make_shared<std::string>();
+    auto target = std::make_shared<Target>();
+    auto json = std::make_shared<bool>(false), watch = std::make_shared<bool>(false);
+    cmd->add_option("SWEEP", *sweep_name, "only this sweep");
+    target->add(cmd);
+    cmd->add_flag("--json", *json, "one JSON object");
+    cmd->add_flag("--watch", *watch, "redraw every 2 s until interrupted");
+    cmd->callback([&action, sweep_name, target, json, watch] {
+      action = [sweep_name, target, json, watch] {
+        install_stop_handlers();
+        do {
+          nlohmann::json status;
+          if (!target->db.empty()) {
+            auto store = store::Store::open_read_only(target->db);
+            status = {{"sweeps", broker::sweeps_status(store, *sweep_name)}, {"workers", nlohmann::json::array()}};
+          } else {
+            nlohmann::json req = protocol::make_message(protocol::msg::kStatus);
+            if (!sweep_name->empty()) req["sweep"] = *sweep_name;
+            status = ask(target->endpoint(), req).body;
+          }
+          if (*json) {
+            std::printf("%s\n", nlohmann::json{{"sweeps", status["sweeps"]}, {"workers", status["workers"]},
+                                               {"throughput_per_h", status.value("throughput_per_h", 0.0)},
+                                               {"eta_s", status.value("eta_s", -1.0)}}.dump().c_str());
+          } else {
+            if (*watch) std::printf("\033[2J\033[H");
+            print_status(status);
+          }
+          std::fflush(stdout);
+          for (int i = 0; *watch && i < 20 && !g_stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        } while (*watch && !g_stop);
+        return kExitOk;
+      };
+    });
+  }
+  // cancel, retry, drain
+  {
+    auto* cmd = app.add_subcommand("cancel", "cancel a sweep's pending and running jobs (shared jobs stay)");
+    auto name = std::make_shared<std::string>();
+    auto target = std::make_shared<Target>();
+    cmd->add_option("SWEEP", *name, "the sweep")->required();
+    target->add(cmd);
+    cmd->callback([&action, name, target] {
+      action = [name, target] {
+        if (!target->db.empty()) {
+          auto store = store::Store::open(target->db);
+          const auto r = store.cancel_sweep(*name, broker::unix_now());
+          if (!r) throw util::InputError("unknown sweep", {target->db, "SWEEP", *name, "a submitted sweep"});
+          std::printf("cancelled %zu job(s)\n", r->size());
+          return kExitOk;
+        }
+        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kCancelSweep, {{"sweep", *name}}));
+        std::printf("cancelled %lld job(s)\n", static_cast<long long>(reply.int_field("changed")));
+        return kExitOk;
+      };
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("retry", "put a sweep's failed (and with --diverged, diverged) jobs back in the queue");
+    auto name = std::make_shared<std::string>();
+    auto target = std::make_shared<Target>();
+    auto diverged = std::make_shared<bool>(false);
+    cmd->add_option("SWEEP", *name, "the sweep")->required();
+    cmd->add_flag("--diverged", *diverged, "also re-run diverged jobs (their results are deleted)");
+    target->add(cmd);
+    cmd->callback([&action, name, target, diverged] {
+      action = [name, target, diverged] {
+        if (!target->db.empty()) {
+          auto store = store::Store::open(target->db);
+          const auto r = store.retry_sweep(*name, *diverged, broker::unix_now());
+          if (!r) throw util::InputError("unknown sweep", {target->db, "SWEEP", *name, "a submitted sweep"});
+          std::printf("re-queued %lld job(s)\n", static_cast<long long>(*r));
+          return kExitOk;
+        }
+        const auto reply = ask(target->endpoint(),
+                               protocol::make_message(protocol::msg::kRetrySweep, {{"sweep", *name}, {"diverged", *diverged}}));
+        std::printf("re-queued %lld job(s)\n", static_cast<long long>(reply.int_field("changed")));
+        return kExitOk;
+      };
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("drain", "ask a worker to finish its jobs, take no new ones and exit");
+    auto id = std::make_shared<std::string>();
+    auto target = std::make_shared<Target>();
+    cmd->add_option("WORKER", *id, "the worker id (see `sprout status`)")->required();
+    cmd->add_option("--coordinator,-c", target->coordinator, "the coordinator's endpoint");
+    cmd->callback([&action, id, target] {
+      action = [id, target] {
+        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kDrainWorker, {{"worker_id", *id}}));
+        std::printf("%s\n", reply.int_field("changed") ? "draining" : "no such worker");
+        return reply.int_field("changed") ? kExitOk : kExitFailure;
+      };
+    });
+  }
+}
+
+}  // namespace sprout::cli

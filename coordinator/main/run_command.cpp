@@ -1,0 +1,144 @@
+// `sprout run FILE [--db FILE] [--workers N]`: the embedded default. Queues the sweep in a local database, serves
+// it from an in-process coordinator on a loopback port to N local `sprout-worker connect` processes, shows a
+// progress bar, then a summary table. Resumable: run it again after Ctrl-C and only unfinished jobs run.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "commands.hpp"
+#include "sprout/broker/broker.hpp"
+#include "sprout/util/error.hpp"
+#include "sprout/util/log.hpp"
+
+extern char** environ;
+
+namespace sprout::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// sprout-worker next to this executable (install), in the build tree's worker/, or $SPROUT_WORKER.
+std::string find_worker_executable() {
+  if (const char* env = std::getenv("SPROUT_WORKER")) return env;
+  const fs::path self = fs::read_symlink("/proc/self/exe").parent_path();
+  for (const fs::path& candidate : {self / "sprout-worker", self.parent_path() / "worker" / "sprout-worker"})
+    if (fs::exists(candidate)) return candidate.string();
+  return "sprout-worker";  // from PATH
+}
+
+pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int index) {
+  const std::string id = "local-" + std::to_string(::getpid()) + "-" + std::to_string(index);
+  std::vector<std::string> args = {exe, "--log-level", "error", "connect", endpoint, "--slots", "1", "--id", id};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawnp(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw util::Error("cannot start a worker", {exe, "", "", "the sprout-worker executable (set SPROUT_WORKER)"});
+  return pid;
+}
+
+void draw_progress(const nlohmann::json& s, double elapsed) {
+  const long long total = s["total"], done = s["done"], diverged = s["diverged"], failed = s["failed"],
+                  running = s["running"], cancelled = s["cancelled"];
+  const long long finished = done + diverged + failed + cancelled;
+  const int width = 30;
+  const int filled = total > 0 ? static_cast<int>(width * finished / total) : width;
+  const double eta = finished > 0 ? elapsed / finished * (total - finished) : 0.0;
+  std::fprintf(stderr, "\r[%s%s] %lld/%lld  running %lld  diverged %lld  failed %lld  %.0fs  eta %.0fs   ",
+               std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), finished, total, running,
+               diverged, failed, elapsed, eta);
+}
+
+void print_summary(store::Store& store, const std::string& sweep) {
+  auto q = store.database().query(
+      "SELECT m.block, m.label, COUNT(*), SUM(r.status = 'diverged'), AVG(sr.best_test_return),"
+      "       AVG(sr.final_test_return), AVG(sr.transfers), AVG(sr.wall_time_s)"
+      " FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j ON j.key = m.job"
+      " JOIN results r ON r.job = j.key JOIN seed_returns sr ON sr.job_id = j.id"
+      " WHERE s.name = ? GROUP BY j.configuration ORDER BY m.block, m.label");
+  q->bind(1, sweep);
+  std::printf("\n%-14s %5s %8s %12s %12s %9s %7s  %s\n", "block", "seeds", "diverged", "best test", "final test",
+              "transfers", "s/job", "configuration");
+  while (q->step())
+    std::printf("%-14s %5lld %8lld %12.2f %12.2f %9.1f %7.1f  %s\n", q->column_text(0).c_str(),
+                static_cast<long long>(q->column_int(2)), static_cast<long long>(q->column_int(3)), q->column_double(4),
+                q->column_double(5), q->column_double(6), q->column_double(7), q->column_text(1).c_str());
+  std::printf("(best and final test: undiscounted test return, mean over seeds; `sprout status --db` and the "
+              "database's views give more)\n");
+}
+
+}  // namespace
+
+void register_run_command(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand("run", "run a whole sweep here: embedded coordinator and local workers");
+  auto file = std::make_shared<std::string>(), db = std::make_shared<std::string>();
+  auto workers = std::make_shared<int>(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  cmd->add_option("FILE", *file, "the sweep file")->required();
+  cmd->add_option("--db", *db, "the database (default: <sweep name>.sprout.db here)");
+  cmd->add_option("--workers", *workers, "local worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
+  cmd->callback([&action, file, db, workers] {
+    action = [file, db, workers] {
+      util::setup_logging("warn");
+      const auto parsed = sweep::load_sweep_file(*file);
+      const auto expansion = sweep::expand(parsed);
+      const std::string path = db->empty() ? parsed.name + ".sprout.db" : *db;
+      auto store = store::Store::open(path);
+      const auto added = store.add_sweep(parsed.name, parsed.description, parsed.priority, parsed.base.dump(),
+                                         broker::to_new_jobs(expansion), broker::unix_now());
+      std::printf("sweep %s: %zu jobs (%lld new) in %s\n", parsed.name.c_str(), expansion.jobs.size(),
+                  static_cast<long long>(added.new_jobs), path.c_str());
+      (void)store.retry_sweep(parsed.name, false, broker::unix_now());  // a resumed run re-tries failures too
+      install_stop_handlers();
+      broker::BrokerOptions options;
+      options.endpoint = "tcp://127.0.0.1:*";
+      options.heartbeat_ms = 500;
+      options.lease_s = 15;
+      broker::Broker broker(store, options);
+      const std::string exe = find_worker_executable();
+      std::vector<pid_t> pids;
+      for (int i = 0; i < *workers; ++i) pids.push_back(spawn_worker(exe, broker.endpoint(), i));
+      const auto start = std::chrono::steady_clock::now();
+      auto last_draw = start - std::chrono::seconds(1);
+      nlohmann::json s;
+      for (;;) {
+        broker.step(std::chrono::milliseconds(100));
+        if (std::chrono::steady_clock::now() - last_draw < std::chrono::milliseconds(500) && !stop_flag()) continue;
+        last_draw = std::chrono::steady_clock::now();
+        s = broker::sweeps_status(store, parsed.name).at(0);
+        draw_progress(s, std::chrono::duration<double>(last_draw - start).count());
+        if (stop_flag() || s["pending"].get<long long>() + s["running"].get<long long>() == 0) break;
+      }
+      // Stop the workers: SIGTERM makes them hand back unfinished jobs; keep serving until they have left.
+      for (pid_t pid : pids) ::kill(pid, SIGTERM);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(6);
+      std::size_t alive = pids.size();
+      while (alive > 0 && std::chrono::steady_clock::now() < deadline) {
+        broker.step(std::chrono::milliseconds(50));
+        alive = 0;
+        for (pid_t& pid : pids)
+          if (pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0) ++alive;
+          else pid = -1;
+      }
+      for (pid_t pid : pids)
+        if (pid > 0) ::kill(pid, SIGKILL), ::waitpid(pid, nullptr, 0);
+      std::fputc('\n', stderr);
+      if (stop_flag()) {
+        std::printf("interrupted: run the same command again to finish the remaining jobs\n");
+        return 130;
+      }
+      print_summary(store, parsed.name);
+      return s["failed"].get<long long>() > 0 ? kExitFailure : kExitOk;
+    };
+  });
+}
+
+}  // namespace sprout::cli

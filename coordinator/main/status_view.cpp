@@ -1,0 +1,33 @@
+#include "status_view.hpp"
+
+#include <cstdio>
+#include <string>
+
+namespace sprout::cli {
+
+void print_status(const nlohmann::json& status) {
+  std::printf("%-28s %7s %8s %8s %7s %7s %9s %10s\n", "sweep", "total", "pending", "running", "done", "failed",
+              "diverged", "cancelled");
+  for (const auto& s : status["sweeps"])
+    std::printf("%-28s %7lld %8lld %8lld %7lld %7lld %9lld %10lld\n", s["name"].get<std::string>().c_str(),
+                s["total"].get<long long>(), s["pending"].get<long long>(), s["running"].get<long long>(),
+                s["done"].get<long long>(), s["failed"].get<long long>(), s["diverged"].get<long long>(),
+                s["cancelled"].get<long long>());
+  if (status.contains("workers") && !status["workers"].empty()) {
+    std::printf("\n%-36s %6s %5s %-20s %s\n", "worker", "slots", "jobs", "slurm job", "last seen");
+    for (const auto& w : status["workers"]) {
+      const auto& info = w["info"];
+      std::string slurm = info.value("SLURM_JOB_ID", "-");
+      if (info.contains("SLURM_ARRAY_TASK_ID")) slurm = info.value("SLURM_ARRAY_JOB_ID", slurm) + "_" + info.value("SLURM_ARRAY_TASK_ID", "");
+      std::printf("%-36s %6d %5d %-20s %.1fs ago\n", w["worker_id"].get<std::string>().c_str(), w["slots"].get<int>(),
+                  w["jobs"].get<int>(), slurm.c_str(), w["last_seen_s"].get<double>());
+    }
+  }
+  if (status.contains("throughput_per_h")) {
+    const double eta = status.value("eta_s", -1.0);
+    std::printf("\nthroughput %.1f jobs/h, ETA %s\n", status.value("throughput_per_h", 0.0),
+                eta < 0 ? "unknown" : (std::to_string(static_cast<long>(eta)) + " s").c_str());
+  }
+}
+
+}  // namespace sprout::cli

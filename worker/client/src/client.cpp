@@ -1,0 +1,270 @@
+#include "sprout/client/client.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+#include <zmq.hpp>
+
+#include "sprout/channel/channel.hpp"
+#include "sprout/util/build_info.hpp"
+#include "sprout/client/job_process.hpp"
+
+namespace sprout::worker {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+namespace msg = protocol::msg;
+
+std::atomic<int> g_stop_signals{0};
+std::atomic<bool> g_drain{false};
+
+void on_stop(int) {
+  if (g_stop_signals.fetch_add(1) >= 1) _exit(130);  // second signal: stop at once
+}
+void on_drain(int) { g_drain = true; }
+
+// Capped, jittered exponential backoff: 250 ms doubling to 10 s, times a factor in [0.5, 1.5].
+class Backoff {
+ public:
+  milliseconds next() {
+    const double base = std::min(10000.0, 250.0 * static_cast<double>(1u << std::min(attempt_++, 6u)));
+    std::uniform_real_distribution<double> jitter(0.5, 1.5);  // timing only: no determinism needed
+    return milliseconds(static_cast<long>(base * jitter(rng_)));
+  }
+  void reset() { attempt_ = 0; }
+
+ private:
+  unsigned attempt_ = 0;
+  std::mt19937 rng_{std::random_device{}()};
+};
+
+class Client {
+ public:
+  explicit Client(const ClientOptions& o) : options_(o) {
+    worker_id_ = o.worker_id.empty() ? default_id() : o.worker_id;
+  }
+
+  int run() {
+    connect();
+    auto last_activity = Clock::now();
+    for (;;) {
+      if (g_stop_signals > 0) return shut_down();
+      if (g_drain && !draining_) {
+        draining_ = true;
+        spdlog::info("draining: finishing {} job(s), taking no new ones", jobs_.size());
+      }
+      poll_once();
+      reap();
+      const auto now = Clock::now();
+      if (now - last_heartbeat_ >= heartbeat_) send_heartbeat();
+      if (now - last_heard_ > heartbeat_ * liveness_) reconnect();
+      if (!jobs_.empty() || !unacked_.empty()) last_activity = now;
+      if (draining_ && jobs_.empty() && unacked_.empty()) return say_bye();
+      if (options_.exit_when_idle && jobs_.empty() && unacked_.empty() && now - last_activity > options_.idle_exit)
+        return say_bye();
+    }
+  }
+
+ private:
+  static std::string default_id() {
+    char host[256] = {0};
+    ::gethostname(host, sizeof host - 1);
+    return std::string(host) + ":" + std::to_string(::getpid()) + ":" + std::to_string(std::random_device{}() % 100000);
+  }
+
+  void connect() {
+    dealer_ = std::make_unique<channel::Dealer>(context_, options_.endpoint);
+    nlohmann::json held = nlohmann::json::array(), unacked = nlohmann::json::array();
+    for (const auto& [id, job] : jobs_) held.push_back({{"job_id", id}, {"lease_id", job->lease_id()}});
+    for (const auto& [id, m] : unacked_) unacked.push_back(id);
+    send(protocol::make_message(msg::kReady, {{"worker_id", worker_id_}, {"build_id", util::build_id()},
+                                              {"slots", options_.slots}, {"held", held}, {"unacked", unacked},
+                                              {"info", options_.info}}));
+    last_heard_ = last_heartbeat_ = Clock::now();
+  }
+
+  void reconnect() {
+    const auto wait = backoff_.next();
+    spdlog::warn("no word from the coordinator at {} for {} ms: reconnecting in {} ms", options_.endpoint,
+                 (heartbeat_ * liveness_).count(), wait.count());
+    dealer_.reset();
+    const auto until = Clock::now() + wait;
+    while (Clock::now() < until && g_stop_signals == 0) {
+      std::this_thread::sleep_for(milliseconds(50));
+      reap();  // jobs keep running and finishing while we are away
+    }
+    connect();
+  }
+
+  void send(const nlohmann::json& m) {
+    if (dealer_) dealer_->send(m);
+  }
+
+  void poll_once() {
+    std::vector<zmq::pollitem_t> items{{dealer_->socket().handle(), 0, ZMQ_POLLIN, 0}};
+    for (const auto& [id, job] : jobs_) items.push_back({nullptr, job->fd(), ZMQ_POLLIN, 0});
+    try {
+      zmq::poll(items.data(), items.size(), milliseconds(100));
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;
+      return;
+    }
+    for (;;) {
+      std::optional<protocol::Message> m;
+      try {
+        m = dealer_->receive(milliseconds(0));
+      } catch (const std::exception& e) {
+        spdlog::warn("ignoring a malformed message from the coordinator: {}", e.what());
+        continue;
+      }
+      if (!m) break;
+      last_heard_ = Clock::now();
+      try {
+        handle(*m);
+      } catch (const std::exception& e) {
+        spdlog::warn("ignoring a bad {} message: {}", m->type, e.what());
+      }
+    }
+    for (auto& [id, job] : jobs_) job->read_available();
+  }
+
+  void handle(const protocol::Message& m) {
+    if (m.type == msg::kWelcome) {
+      heartbeat_ = milliseconds(m.int_field("heartbeat_ms"));
+      liveness_ = static_cast<int>(m.int_field("liveness"));
+      for (const auto& id : m.string_array_field("drop")) cancel(id);
+      backoff_.reset();
+      for (const auto& [id, message] : unacked_) send(message);  // results the coordinator has not acknowledged
+    } else if (m.type == msg::kLease) {
+      const std::string job_id = m.string_field("job_id"), lease_id = m.string_field("lease_id");
+      if (draining_ || static_cast<int>(jobs_.size()) >= options_.slots || jobs_.count(job_id)) {
+        send(protocol::make_message(msg::kHandback, {{"worker_id", worker_id_}, {"job_ids", {job_id}}}));
+        return;
+      }
+      spdlog::info("job {} leased", job_id);
+      jobs_[job_id] = std::make_unique<JobProcess>(job_id, lease_id, m.object_field("spec"));
+    } else if (m.type == msg::kAck) {
+      unacked_.erase(m.string_field("job_id"));
+    } else if (m.type == msg::kCancel) {
+      for (const auto& id : m.string_array_field("job_ids")) cancel(id);
+    } else if (m.type == msg::kDrain) {
+      g_drain = true;
+    } else if (m.type == msg::kError) {
+      spdlog::warn("coordinator error: {}", m.body.value("message", ""));
+    } else if (m.type != msg::kHeartbeat) {
+      spdlog::warn("ignoring an unknown message type {}", m.type);
+    }
+  }
+
+  void cancel(const std::string& job_id) {
+    const auto it = jobs_.find(job_id);
+    if (it == jobs_.end()) return;
+    it->second->kill();
+    jobs_.erase(it);
+    spdlog::info("job {} cancelled", job_id);
+  }
+
+  void reap() {
+    for (auto it = jobs_.begin(); it != jobs_.end();) {
+      if (!it->second->finished()) {
+        ++it;
+        continue;
+      }
+      const nlohmann::json outcome = it->second->outcome();
+      const std::string& id = it->first;
+      nlohmann::json m;
+      if (outcome.contains("result")) {
+        m = protocol::make_message(msg::kResult, {{"worker_id", worker_id_}, {"job_id", id},
+                                                  {"lease_id", it->second->lease_id()}, {"result", outcome["result"]}});
+        spdlog::info("job {} finished", id);
+      } else {
+        m = protocol::make_message(msg::kFailed, {{"worker_id", worker_id_}, {"job_id", id},
+                                                  {"lease_id", it->second->lease_id()},
+                                                  {"error_class", outcome["error"]["class"]},
+                                                  {"message", outcome["error"]["message"]}});
+        spdlog::warn("job {} failed: {}", id, outcome["error"]["message"].get<std::string>());
+      }
+      unacked_[id] = m;
+      send(m);
+      it = jobs_.erase(it);
+    }
+  }
+
+  void send_heartbeat() {
+    nlohmann::json jobs = nlohmann::json::array();
+    for (const auto& [id, job] : jobs_) {
+      nlohmann::json j = job->progress();
+      j["job_id"] = id;
+      j["lease_id"] = job->lease_id();
+      jobs.push_back(j);
+    }
+    send(protocol::make_message(msg::kHeartbeat, {{"worker_id", worker_id_}, {"jobs", jobs}}));
+    last_heartbeat_ = Clock::now();
+  }
+
+  int shut_down() {
+    std::vector<std::string> ids;
+    for (auto& [id, job] : jobs_) {
+      job->kill();
+      ids.push_back(id);
+    }
+    jobs_.clear();
+    if (!ids.empty()) send(protocol::make_message(msg::kHandback, {{"worker_id", worker_id_}, {"job_ids", ids}}));
+    spdlog::info("stopping: handed back {} job(s)", ids.size());
+    return say_bye(143);
+  }
+
+  int say_bye(int code = 0) {
+    send(protocol::make_message(msg::kBye, {{"worker_id", worker_id_}}));
+    // Give ZeroMQ a moment to flush the last messages (linger is 0 on the socket).
+    dealer_->socket().set(zmq::sockopt::linger, 1000);
+    dealer_.reset();
+    return code;
+  }
+
+  ClientOptions options_;
+  std::string worker_id_;
+  zmq::context_t context_{1};
+  std::unique_ptr<channel::Dealer> dealer_;
+  std::map<std::string, std::unique_ptr<JobProcess>> jobs_;
+  std::map<std::string, nlohmann::json> unacked_;
+  milliseconds heartbeat_{1000};
+  int liveness_ = 5;
+  Clock::time_point last_heard_, last_heartbeat_;
+  Backoff backoff_;
+  bool draining_ = false;
+};
+
+}  // namespace
+
+void install_signal_handlers() {
+  struct sigaction stop {};
+  stop.sa_handler = on_stop;
+  sigaction(SIGTERM, &stop, nullptr);
+  sigaction(SIGINT, &stop, nullptr);
+  struct sigaction drain {};
+  drain.sa_handler = on_drain;
+  sigaction(SIGUSR1, &drain, nullptr);
+  ::signal(SIGPIPE, SIG_IGN);
+}
+
+int run_client(const ClientOptions& options) { return Client(options).run(); }
+
+nlohmann::json default_worker_info() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  nlohmann::json info = {{"host", host}, {"pid", ::getpid()}};
+  for (const char* var : {"SLURM_JOB_ID", "SLURM_ARRAY_JOB_ID", "SLURM_ARRAY_TASK_ID", "SLURMD_NODENAME"})
+    if (const char* v = std::getenv(var)) info[var] = v;
+  return info;
+}
+
+}  // namespace sprout::worker

@@ -1,0 +1,140 @@
+#include "sprout/client/job_process.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/result_json.hpp"
+#include "sprout/runner/runner.hpp"
+#include "sprout/util/error.hpp"
+
+namespace sprout::worker {
+namespace {
+
+void write_all(int fd, const std::string& text) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) _exit(3);  // the worker is gone
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+double finite_or_null(double v) { return std::isfinite(v) ? v : 0.0; }
+
+[[noreturn]] void run_child(int fd, const nlohmann::json& spec_json) {
+  nlohmann::json out;
+  try {
+    const protocol::JobSpec spec = protocol::parse_job_spec(spec_json, "lease");
+    runner::RunOptions options;
+    options.on_progress = [fd](const runner::Progress& p) {
+      write_all(fd, nlohmann::json{{"progress",
+                                    {{"episode", p.episode}, {"total", p.total}, {"stage", p.stage},
+                                     {"train_return", finite_or_null(p.train_return)},
+                                     {"test_return", finite_or_null(p.test_return)}}}}
+                        .dump() + "\n");
+    };
+    out = {{"result", protocol::to_json(runner::run_job(spec, options))}};
+  } catch (const util::InputError& e) {
+    out = {{"error", {{"class", "input"}, {"message", e.what()}}}};
+  } catch (const std::exception& e) {
+    out = {{"error", {{"class", "runtime"}, {"message", e.what()}}}};
+  }
+  write_all(fd, out.dump() + "\n");
+  ::close(fd);
+  _exit(0);
+}
+
+}  // namespace
+
+JobProcess::JobProcess(std::string job_id, std::string lease_id, const nlohmann::json& spec)
+    : job_id_(std::move(job_id)), lease_id_(std::move(lease_id)) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  const pid_t parent = ::getpid();
+  pid_ = ::fork();
+  if (pid_ < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid_ == 0) {
+    ::close(fds[0]);
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) _exit(4);
+    ::signal(SIGTERM, SIG_DFL);
+    ::signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the whole group: the worker decides what happens to jobs
+    ::signal(SIGUSR1, SIG_IGN);
+    run_child(fds[1], spec);
+  }
+  ::close(fds[1]);
+  fd_ = fds[0];
+  ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
+}
+
+JobProcess::~JobProcess() {
+  if (!exited_) kill();
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void JobProcess::read_available() {
+  if (eof_) return;
+  char chunk[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd_, chunk, sizeof chunk);
+    if (n > 0) {
+      buffer_.append(chunk, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n == 0) eof_ = true;
+    if (n < 0 && errno == EINTR) continue;
+    break;
+  }
+  std::size_t start = 0, newline;
+  while ((newline = buffer_.find('\n', start)) != std::string::npos) {
+    handle_line(buffer_.substr(start, newline - start));
+    start = newline + 1;
+  }
+  buffer_.erase(0, start);
+}
+
+void JobProcess::handle_line(const std::string& line) {
+  nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+  if (!j.is_object()) return;
+  if (j.contains("progress")) progress_ = j["progress"];
+  else if (j.contains("result") || j.contains("error")) final_ = std::move(j);
+}
+
+bool JobProcess::finished() {
+  read_available();
+  if (!exited_) {
+    const pid_t r = ::waitpid(pid_, &wait_status_, WNOHANG);
+    if (r == pid_) exited_ = true;
+  }
+  if (exited_ && !eof_) read_available();
+  return exited_ && eof_;
+}
+
+nlohmann::json JobProcess::outcome() const {
+  if (final_) return *final_;
+  if (WIFSIGNALED(wait_status_))
+    return {{"error", {{"class", "signal"}, {"message", "runner process killed by signal " + std::to_string(WTERMSIG(wait_status_))}}}};
+  return {{"error", {{"class", "crash"}, {"message", "runner process exited with status " +
+                                                         std::to_string(WIFEXITED(wait_status_) ? WEXITSTATUS(wait_status_) : -1) +
+                                                         " without a result"}}}};
+}
+
+void JobProcess::kill() {
+  if (exited_ || pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  ::waitpid(pid_, &wait_status_, 0);
+  exited_ = true;
+  eof_ = true;
+}
+
+}  // namespace sprout::worker
