@@ -46,16 +46,24 @@ pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int inde
   return pid;
 }
 
+// On a terminal the bar is redrawn in place; otherwise a line is printed at every tenth of the sweep.
 void draw_progress(const nlohmann::json& s, double elapsed) {
+  static const bool tty = ::isatty(STDERR_FILENO) != 0;
+  static long long last_tenth = -1;
   const long long total = s["total"], done = s["done"], diverged = s["diverged"], failed = s["failed"],
                   running = s["running"], cancelled = s["cancelled"];
   const long long finished = done + diverged + failed + cancelled;
   const int width = 30;
   const int filled = total > 0 ? static_cast<int>(width * finished / total) : width;
   const double eta = finished > 0 ? elapsed / finished * (total - finished) : 0.0;
-  std::fprintf(stderr, "\r[%s%s] %lld/%lld  running %lld  diverged %lld  failed %lld  %.0fs  eta %.0fs   ",
+  const long long tenth = total > 0 ? 10 * finished / total : 10;
+  if (!tty && tenth == last_tenth) return;
+  last_tenth = tenth;
+  if (tty) std::fputc('\r', stderr);
+  std::fprintf(stderr, "[%s%s] %lld/%lld  running %lld  diverged %lld  failed %lld  %.0fs  eta %.0fs   ",
                std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), finished, total, running,
                diverged, failed, elapsed, eta);
+  if (!tty) std::fputc('\n', stderr);
 }
 
 void print_summary(store::Store& store, const std::string& sweep) {
