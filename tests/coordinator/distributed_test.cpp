@@ -78,7 +78,13 @@ TEST_CASE("kill -9 of the coordinator and a restart 10 s later: workers keep the
   CHECK(c.count(kResults) == 4);
   CHECK(c.count(kCurveRows) == 4 * 5);
   CHECK(c.count("SELECT SUM(attempts) FROM jobs") == 0);
-  CHECK(c.coordinator().log().find("kept 1 job(s)") != std::string::npos);
+  // No job ran twice: the workers kept theirs through the outage (4 leases in all across both workers).
+  std::size_t leases = 0;
+  for (const char* id : {"a", "b"}) {
+    const std::string log = slurp(c.file(std::string("worker-") + id + ".log"));
+    for (std::size_t at = log.find(" leased"); at != std::string::npos; at = log.find(" leased", at + 1)) ++leases;
+  }
+  CHECK(leases == 4);
 }
 
 TEST_CASE("malformed messages leave the coordinator up and the sweep completes", "[cluster]") {
