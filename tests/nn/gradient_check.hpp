@@ -3,6 +3,7 @@
 #include <functional>
 
 #include "sprout/nn/types.hpp"
+#include "sprout/util/rng.hpp"
 
 namespace sprout::nn::testing {
 
@@ -34,6 +35,13 @@ inline double max_relative_error(const Vector& a, const Vector& b) {
     worst = std::max(worst, std::abs(double(a[i]) - double(b[i])) / scale);
   }
   return worst;
+}
+
+// A rows x cols matrix of N(0, 1) draws.
+inline Matrix random_matrix(util::Rng& rng, int rows, int cols) {
+  Matrix m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<Scalar>(rng.normal());
+  return m;
 }
 
 }  // namespace sprout::nn::testing

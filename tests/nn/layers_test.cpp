@@ -12,11 +12,6 @@ using namespace sprout::nn;
 using namespace sprout::nn::testing;
 
 namespace {
-Matrix random_matrix(sprout::util::Rng& rng, int rows, int cols) {
-  Matrix m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<Scalar>(rng.normal());
-  return m;
-}
 double weighted_sum(const Matrix& y, const Matrix& c) { return static_cast<double>(y.cwiseProduct(c).sum()); }
 }  // namespace
 

@@ -10,11 +10,6 @@ using namespace sprout::nn;
 using namespace sprout::nn::testing;
 
 namespace {
-Matrix random_matrix(sprout::util::Rng& rng, int rows, int cols) {
-  Matrix m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<Scalar>(rng.normal());
-  return m;
-}
 
 void check_gradients(Mlp& net, sprout::util::Rng& rng, int batch) {
   Matrix x = random_matrix(rng, net.shape().input, batch), c = random_matrix(rng, net.shape().output, batch);
