@@ -2,7 +2,9 @@
 // Each job runs in its own child process (so max RSS is its own); prints one JSON object:
 //   train_steps_per_s (learning steps: act, step, store, update), core_s_per_episode (learning + test episode,
 //   CPU time), max_rss_mb, with the episode count and the learning steps per episode.
-// Usage: bench_job [EPISODES]   (default 20 learning episodes, one test episode each)
+// replay_mb_at_capacity: DDPG's replay memory once full (1e6 transitions by default), to add for long runs.
+// Usage: bench_job [EPISODES]   (default 40 learning episodes, one test episode each; DDPG updates start after
+// 250 stored transitions, which short Humanoid episodes reach only after about 10 episodes)
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/envs/env.hpp"
+#include "sprout/nn/types.hpp"
 #include "sprout/runner/runner.hpp"
 #include "sprout/util/build_info.hpp"
 
@@ -47,7 +51,13 @@ nlohmann::json measure_in_child(const std::string& env, const std::string& algor
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     // Learning steps carry the updates; test steps cost about one env step and one act each.
-    const nlohmann::json out = {{"train_steps_per_s", static_cast<double>(learning_steps + test_steps) / cpu},
+    // DDPG's replay grows to its capacity over a long run: the memory a full-length job needs beyond max_rss_mb.
+    const auto env = envs::make_env(spec.env.name, spec.env.params);
+    const auto& info = *env;
+    const double transition_bytes = sizeof(nn::Scalar) * (2.0 * info.info().obs_dim + info.info().action_dim + 2.0);
+    const double replay_mb = algorithm == "ddpg" ? spec.algorithm.ddpg.replay_capacity * transition_bytes / (1 << 20) : 0.0;
+    const nlohmann::json out = {{"replay_mb_at_capacity", replay_mb},
+                                {"train_steps_per_s", static_cast<double>(learning_steps + test_steps) / cpu},
                                 {"core_s_per_episode", cpu / episodes},
                                 {"max_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0},
                                 {"learning_steps_per_episode", static_cast<double>(learning_steps) / episodes},
@@ -71,7 +81,7 @@ nlohmann::json measure_in_child(const std::string& env, const std::string& algor
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int episodes = argc > 1 ? std::atoi(argv[1]) : 20;
+  const int episodes = argc > 1 ? std::atoi(argv[1]) : 40;
   nlohmann::json out = {{"bench", "job"}, {"build_id", util::build_id()}};
   for (const std::string env : {"half_cheetah", "humanoid"})
     for (const std::string algorithm : {"ddpg", "nfac"}) out[env + "_" + algorithm] = measure_in_child(env, algorithm, episodes);
