@@ -5,6 +5,7 @@
 // command reports a bad input the same way.
 #include <atomic>
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -25,6 +26,11 @@ void register_sweep_command(CLI::App& app, Action& action);
 void register_coordinator_commands(CLI::App& app, Action& action);
 // run: the embedded coordinator and local workers in one command.
 void register_run_command(CLI::App& app, Action& action);
+
+// env and eval, forwarded to sprout-worker.
+void register_forward_commands(CLI::App& app, Action& action);
+// sprout-worker next to this executable (install), in the build tree's worker/, or $SPROUT_WORKER.
+std::string find_worker_executable();
 
 // SIGTERM/SIGINT set the stop flag (serve, run, status --watch).
 void install_stop_handlers();

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   cli::register_sweep_command(app, action);
   cli::register_coordinator_commands(app, action);
   cli::register_run_command(app, action);
+  cli::register_forward_commands(app, action);
   CLI11_PARSE(app, argc, argv);
   if (!action) return cli::kExitOk;
   try {

@@ -25,15 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// sprout-worker next to this executable (install), in the build tree's worker/, or $SPROUT_WORKER.
-std::string find_worker_executable() {
-  if (const char* env = std::getenv("SPROUT_WORKER")) return env;
-  const fs::path self = fs::read_symlink("/proc/self/exe").parent_path();
-  for (const fs::path& candidate : {self / "sprout-worker", self.parent_path() / "worker" / "sprout-worker"})
-    if (fs::exists(candidate)) return candidate.string();
-  return "sprout-worker";  // from PATH
-}
-
 pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int index) {
   const std::string id = "local-" + std::to_string(::getpid()) + "-" + std::to_string(index);
   std::vector<std::string> args = {exe, "--log-level", "error", "connect", endpoint, "--slots", "1", "--id", id};
