@@ -3,7 +3,7 @@
 // through the same tables, so the two cannot disagree on a key or a type.
 #include <vector>
 
-#include "json_read.hpp"
+#include "sprout/protocol/json_read.hpp"
 #include "sprout/protocol/job_spec.hpp"
 
 namespace sprout::protocol::detail {

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "job_fields.hpp"
-#include "json_read.hpp"
+#include "sprout/protocol/json_read.hpp"
 #include "sprout/protocol/catalogue.hpp"
 #include "sprout/protocol/plan.hpp"
 #include "sprout/util/error.hpp"

@@ -1,4 +1,4 @@
-#include "json_read.hpp"
+#include "sprout/protocol/json_read.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +16,8 @@ std::string format_number(double x) {
   return json(x).dump();
 }
 
+}  // namespace
+
 const char* type_name(const json& v) {
   switch (v.type()) {
     case json::value_t::null: return "null";
@@ -29,8 +31,6 @@ const char* type_name(const json& v) {
     default: return "an unsupported value";
   }
 }
-
-}  // namespace
 
 Where Where::operator/(const std::string& key) const {
   std::string escaped;
@@ -127,8 +127,9 @@ std::string read_string(const json& value, const Where& at) {
   return value.get<std::string>();
 }
 
-const json& read_array(const json& value, const Where& at) {
+const json& read_array(const json& value, const Where& at, bool non_empty) {
   if (!value.is_array()) fail(at, value, std::string("wrong type: ") + type_name(value), "an array");
+  if (non_empty && value.empty()) fail(at, value, "empty list", "a non-empty array");
   return value;
 }
 

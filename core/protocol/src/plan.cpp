@@ -2,7 +2,7 @@
 
 #include <map>
 
-#include "json_read.hpp"
+#include "sprout/protocol/json_read.hpp"
 #include "sprout/protocol/catalogue.hpp"
 #include "sprout/util/error.hpp"
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "json_read.hpp"
+#include "sprout/protocol/json_read.hpp"
 #include "sprout/protocol/job_json.hpp"
 
 namespace sprout::protocol {

@@ -1,5 +1,5 @@
 #pragma once
-// Strict JSON reading for sprout_protocol (internal): typed, bounded reads that throw util::InputError naming
+// Strict JSON reading, shared by sprout_protocol (job specs, results) and sprout_sweep (sweep files): typed, bounded reads that throw util::InputError naming
 // the source, the JSON pointer path, the offending value and what was expected; objects that reject every key
 // nobody asked for.
 #include <cstdint>
@@ -26,6 +26,8 @@ struct Where {
 
 // A short text form of a JSON value for error messages (compact, cut after 80 characters).
 std::string show(const json& value);
+// "an object", "a string", "an integer", ... for messages.
+const char* type_name(const json& value);
 
 // Throws util::InputError{message, {source, path, show(value), expected}}.
 [[noreturn]] void fail(const Where& at, const json& value, const std::string& message, const std::string& expected);
@@ -47,8 +49,8 @@ int read_int(const json& value, const Where& at, int lo, int hi);
 std::uint64_t read_unsigned(const json& value, const Where& at, std::uint64_t hi);
 bool read_bool(const json& value, const Where& at);
 std::string read_string(const json& value, const Where& at);
-// The value must be an array; returns it.
-const json& read_array(const json& value, const Where& at);
+// The value must be an array (and, with non_empty, not empty); returns it.
+const json& read_array(const json& value, const Where& at, bool non_empty = false);
 
 // One of a fixed set of names mapped to enum values.
 template <class E>
