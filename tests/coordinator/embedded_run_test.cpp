@@ -1,0 +1,28 @@
+// `sprout run`: the embedded coordinator and local workers in one command; interrupted and resumed.
+#include <catch2/catch.hpp>
+
+#include "cluster_fixture.hpp"
+
+using namespace sprout::cluster_test;
+
+TEST_CASE("sprout run completes a sweep, and after Ctrl-C a second run finishes only what is left", "[cluster]") {
+  Cluster c;
+  const std::string sweep_file = c.file("resume.json");
+  std::ofstream(sweep_file) << dummy_sweep("resume", 8, 150).dump();  // 8 jobs of about 0.75 s
+  {
+    Process first({SPROUT_CLI_EXE, "run", sweep_file, "--db", c.db(), "--workers", "2"}, c.file("run1.log"));
+    REQUIRE(eventually([&] { return fs::exists(c.db()) && c.count("SELECT COUNT(*) FROM results") >= 2; }, 30s));
+    first.kill(SIGINT);
+    CHECK(first.wait_exit(10s) == 130);
+  }
+  const auto done_before = c.count("SELECT COUNT(*) FROM results");
+  CHECK(done_before < 8);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 0);  // every running job was handed back
+  Process second({SPROUT_CLI_EXE, "run", sweep_file, "--db", c.db(), "--workers", "2"}, c.file("run2.log"));
+  REQUIRE(second.wait_exit(60s) == 0);
+  CHECK(c.count("SELECT COUNT(*) FROM results") == 8);
+  CHECK(c.count("SELECT COUNT(*) FROM curves") == 8 * 5);
+  CHECK(c.count("SELECT SUM(attempts) FROM jobs") == 0);
+  CHECK(second.log().find("(0 new)") != std::string::npos);
+  CHECK(second.log().find("seeds") != std::string::npos);  // the summary table
+}
