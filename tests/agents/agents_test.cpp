@@ -133,7 +133,7 @@ TEST_CASE("pi+ values are what the env receives on disabled action dims", "[agen
   }
 }
 
-TEST_CASE("at a transfer: EWC writes theta_source into the actor only; initialization changes no weight", "[agents]") {
+TEST_CASE("at a transfer: EWC writes theta_source into the actor only - initialization changes no weight", "[agents]") {
   for (const std::string method : {"ewc", "initialization"}) {
     const auto spec = point_mass_job("ddpg", hide_dims_23(method, 6));
     auto env = env_of(spec);

@@ -221,7 +221,7 @@ TEST_CASE("expired leases are re-queued with an attempt charged, then fail at th
   CHECK_FALSE(s.lease_next("w3", 60.0, 10.0));
 }
 
-TEST_CASE("hand back re-queues without an attempt; grace and reclaim keep a restarted coordinator's leases",
+TEST_CASE("hand back re-queues without an attempt - grace and reclaim keep a restarted coordinator's leases",
           "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("x", "", 0, "", make_jobs("c", 3), 0.0);
@@ -303,7 +303,7 @@ TEST_CASE("a diverged result and a curve without tests are stored as such", "[st
   CHECK(count(s, "SELECT COUNT(*) FROM failures WHERE error_class = 'diverged' AND diverged_episode = 6") == 1);
 }
 
-TEST_CASE("curve rows do not depend on the order of the result's rows; a bad result stores nothing", "[store]") {
+TEST_CASE("curve rows do not depend on the order of the result's rows - a bad result stores nothing", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("x", "", 0, "", make_jobs("c", 2), 0.0);
   auto r = make_result("c-s0", 6, 2);
@@ -345,7 +345,7 @@ TEST_CASE("failures retry up to the maximum, then fail with the last error", "[s
   CHECK(s.progress("x")->failed == 1);
 }
 
-TEST_CASE("cancel spares jobs of other active sweeps; retry re-queues failed, cancelled and diverged jobs",
+TEST_CASE("cancel spares jobs of other active sweeps - retry re-queues failed, cancelled and diverged jobs",
           "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("a", "", 0, "", make_jobs("c", 4), 0.0);  // c-s0..c-s3
@@ -383,7 +383,7 @@ TEST_CASE("cancel spares jobs of other active sweeps; retry re-queues failed, ca
   CHECK(s.progress("a") == store::Progress{2, 1, 1, 0, 0, 0});
 }
 
-TEST_CASE("retry of failed jobs resets attempts and errors; re-adding a cancelled sweep resumes it", "[store]") {
+TEST_CASE("retry of failed jobs resets attempts and errors - re-adding a cancelled sweep resumes it", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("a", "", 0, "", make_jobs("c", 2), 0.0);
   REQUIRE(s.lease_next("w", 0.0, 1.0));

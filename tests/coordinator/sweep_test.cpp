@@ -218,7 +218,7 @@ TEST_CASE("plan generation: split state and action parts, action never before st
   CHECK(distinct.size() == 51);
 }
 
-TEST_CASE("plan generation in a sweep: ties move together; per-leg groups tied = pair groups", "[sweep]") {
+TEST_CASE("plan generation in a sweep: ties move together - per-leg groups tied = pair groups", "[sweep]") {
   const auto e = expand_text(R"({
     "name": "plans", "base": {"env": {"name": "half_cheetah"}, "transfer": {"method": "initialization"}},
     "grid": [

@@ -199,7 +199,7 @@ TEST_CASE("half_cheetah: the doubled first sub-step torque is a switchable quirk
   CHECK(p.observation[3] > 0.0);  // a positive action drives toward the upper stop (3.2)
 }
 
-TEST_CASE("half_cheetah: actions are clipped to [-1, 1]", "[envs]") {
+TEST_CASE("half_cheetah: actions are clipped to -1..1", "[envs]") {
   HalfCheetah a = make_cheetah(), b = make_cheetah();
   a.reset(0);
   b.reset(0);

@@ -36,7 +36,7 @@ TEST_CASE("half_cheetah shapes: 8 capsules of radius 0.046 above the ground, mov
   CHECK(env->shapes()[0].a == shapes[0].a);
 }
 
-TEST_CASE("humanoid shapes include spheres; envs without bodies have none", "[envs]") {
+TEST_CASE("humanoid shapes include spheres - envs without bodies have none", "[envs]") {
   auto env = make_env("humanoid", {});
   env->reset(0);
   const auto shapes = env->shapes();

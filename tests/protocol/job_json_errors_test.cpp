@@ -157,7 +157,7 @@ TEST_CASE("NaN and infinities are rejected wherever a real is read", "[protocol]
   }
 }
 
-TEST_CASE("a transfer method other than none needs a plan; stage 0 alone is a plan", "[protocol]") {
+TEST_CASE("a transfer method other than none needs a plan - stage 0 alone is a plan", "[protocol]") {
   for (const char* method : {"initialization", "ewc"}) {
     CHECK_THROWS_WITH(parse_job_spec({{"transfer", {{"method", method}}}}, "x.json"),
                       Catch::Contains("/development/plan"));

@@ -109,7 +109,7 @@ TEST_CASE("malformed job results give InputError with the path", "[protocol]") {
   CHECK_THROWS_AS(parse_job_result(json::array(), "r"), sprout::util::InputError);
 }
 
-TEST_CASE("a job result may carry its job spec; results without one still read", "[protocol]") {
+TEST_CASE("a job result may carry its job spec - results without one still read", "[protocol]") {
   JobResult r = sample_result();
   JobSpec spec;
   spec.seed = 7;

@@ -58,7 +58,7 @@ TEST_CASE("Rng is deterministic and its first value for a seed is pinned", "[uti
   CHECK(Rng(7, 1).next_u64() != Rng(7, 2).next_u64());  // streams differ
 }
 
-TEST_CASE("uniform lies in [0, 1) with mean 1/2 and variance 1/12", "[util]") {
+TEST_CASE("uniform lies in 0 to 1 with mean 1/2 and variance 1/12", "[util]") {
   Rng rng(1);
   double lo = 1.0, hi = 0.0;
   const Moments m = moments([&] {

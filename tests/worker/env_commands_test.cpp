@@ -134,7 +134,7 @@ TEST_CASE("env rollout: the discounted return counts the reset reward as r_0 and
   CHECK(s["truncated"] == false);
 }
 
-TEST_CASE("env rollout plays an action file; a wrong line gives exit code 2 naming the line", "[worker]") {
+TEST_CASE("env rollout plays an action file - a wrong line gives exit code 2 naming the line", "[worker]") {
   TempDir dir;
   write_file(dir.file("good.txt"), "0 0 0 0 0 0\n# a comment\n\n0.5, -0.5, 1, 0, 0, 0.25\n");
   const Run good = run_worker(dir, {"env", "rollout", "--env", "half_cheetah", "--actions", "good.txt"});
