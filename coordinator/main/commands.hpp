@@ -26,6 +26,10 @@ void register_sweep_command(CLI::App& app, Action& action);
 void register_coordinator_commands(CLI::App& app, Action& action);
 // run: the embedded coordinator and local workers in one command.
 void register_run_command(CLI::App& app, Action& action);
+// query: progress, configs, seeds, failures, curve and read-only sql on a database (query_command.cpp).
+void register_query_command(CLI::App& app, Action& action);
+// db: snapshot, merge and info of database files (db_command.cpp).
+void register_db_command(CLI::App& app, Action& action);
 
 // env and eval, forwarded to sprout-worker.
 void register_forward_commands(CLI::App& app, Action& action);

@@ -15,8 +15,15 @@ int main(int argc, char** argv) {
   cli::register_sweep_command(app, action);
   cli::register_coordinator_commands(app, action);
   cli::register_run_command(app, action);
+  cli::register_query_command(app, action);
+  cli::register_db_command(app, action);
   cli::register_forward_commands(app, action);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? cli::kExitOk : cli::kExitBadInput;  // --help exits 0; a bad command line is bad input
+  }
   if (!action) return cli::kExitOk;
   try {
     return action();
