@@ -412,3 +412,31 @@ TEST_CASE("workers are registered, heartbeat and change state", "[store]") {
   CHECK(s.set_worker_state("w1", "draining"));
   CHECK(count(s, "SELECT COUNT(*) FROM workers WHERE state = 'draining'") == 1);
 }
+
+TEST_CASE("store operations inside an outer transaction are savepoints: one commit, rollbacks stay local", "[store]") {
+  TempDir dir;
+  Store s = Store::open(dir.file("nested.db"));
+  (void)s.add_sweep("nested", "", 0, "", make_jobs("cfg", 3), 0.0);
+  {
+    store::Transaction outer(s.database());
+    REQUIRE(s.lease_next("w1", 1.0, 30.0));  // a nested transaction, committed as a savepoint
+    // A nested transaction that is not committed rolls back only its own changes.
+    {
+      store::Transaction inner(s.database());
+      s.database().query("UPDATE jobs SET state = 'cancelled' WHERE state = 'pending'")->run();
+    }
+    REQUIRE(s.database().in_transaction());
+    CHECK(count(s, "SELECT COUNT(*) FROM jobs WHERE state = 'pending'") == 2);
+    outer.commit();
+  }
+  CHECK_FALSE(s.database().in_transaction());
+  Store again = Store::open(dir.file("nested.db"));
+  CHECK(count(again, "SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 1);
+  CHECK(count(again, "SELECT COUNT(*) FROM jobs WHERE state = 'pending'") == 2);
+  // An outer transaction that is not committed undoes its savepoints too.
+  {
+    store::Transaction outer(s.database());
+    REQUIRE(s.lease_next("w2", 2.0, 30.0));
+  }
+  CHECK(count(s, "SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 1);
+}

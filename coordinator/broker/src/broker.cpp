@@ -1,6 +1,7 @@
 #include "sprout/broker/broker.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
@@ -28,10 +29,25 @@ std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion) {
 }
 
 namespace {
+// Every worker connection is a file descriptor of this process, so a soft open-file limit of 1,024 (a common
+// default) would stop the coordinator near 1,000 workers: raise it to the hard limit. ZeroMQ's own cap on the
+// context's sockets goes to its maximum as well (it must be set before the first socket).
+void raise_connection_limits(zmq::context_t& context) {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) == 0 && r.rlim_cur != RLIM_INFINITY && r.rlim_cur < r.rlim_max) {
+    const rlim_t before = r.rlim_cur;
+    r.rlim_cur = r.rlim_max;
+    if (::setrlimit(RLIMIT_NOFILE, &r) != 0)
+      spdlog::warn("could not raise the open-file limit from {}: the number of workers may be capped", before);
+  }
+  context.set(zmq::ctxopt::max_sockets, context.get(zmq::ctxopt::socket_limit));
+}
+
 channel::Router bind_router(zmq::context_t& context, const BrokerOptions& o) {
   if (!o.insecure && !channel::is_local_endpoint(o.endpoint))
     throw util::InputError("refusing a non-loopback bind without encryption",
                            {"", "--bind", o.endpoint, "a loopback or ipc endpoint, or --insecure"});
+  raise_connection_limits(context);
   return channel::Router(context, o.endpoint);
 }
 }  // namespace
@@ -49,25 +65,76 @@ void Broker::run(const std::atomic<bool>& stop) {
   while (!stop) step(std::chrono::milliseconds(100));
 }
 
-void Broker::step(std::chrono::milliseconds timeout) {
+namespace {
+// A burst of waiting messages is handled as one store transaction (one commit instead of one or two per
+// message), at most this many messages or this long, so that the first reply of a burst is not held back long.
+constexpr int kMaxBatchMessages = 64;
+constexpr auto kMaxBatchTime = std::chrono::milliseconds(5);
+// A burst of nothing but heartbeats waits this long for more messages before it commits: a thousand workers
+// then cost a few dozen commits a second, not a thousand. Any other message ends the wait at once.
+constexpr auto kHeartbeatBatchTime = std::chrono::milliseconds(20);
+
+std::optional<channel::Incoming> receive(channel::Router& router, std::chrono::milliseconds timeout) {
   try {
-    // Drain everything that is waiting, then do the periodic work.
-    for (auto in = router_.receive(timeout); in; in = router_.receive(std::chrono::milliseconds(0))) handle(*in);
+    return router.receive(timeout);
   } catch (const zmq::error_t& e) {
     if (e.num() != EINTR) throw;
+    return std::nullopt;
   }
-  if (Clock::now() - last_periodic_ >= std::chrono::milliseconds(options_.heartbeat_ms / 2)) periodic();
+}
+}  // namespace
+
+void Broker::step(std::chrono::milliseconds timeout) {
+  auto in = receive(router_, timeout);
+  const bool periodic_due = Clock::now() - last_periodic_ >= std::chrono::milliseconds(options_.heartbeat_ms / 2);
+  if (!in && !periodic_due) return;
+  try {
+    // Every state change of this step is one transaction; the replies (ACK, LEASE, WELCOME, ...) go out only
+    // after it commits, so nothing is acknowledged before it is durable.
+    store::Transaction batch(store_.database());
+    const auto start = Clock::now();
+    urgent_ = false;
+    for (int handled = 1; in; ++handled) {
+      handle(*in);
+      if (handled >= kMaxBatchMessages) break;
+      const auto left = start + (urgent_ ? kMaxBatchTime : kHeartbeatBatchTime) - Clock::now();
+      if (left <= Clock::duration::zero()) break;
+      in = receive(router_, urgent_ ? std::chrono::milliseconds(0)
+                                    : std::chrono::ceil<std::chrono::milliseconds>(left));
+    }
+    if (periodic_due) periodic();
+    if (dispatch_due_) dispatch();
+    batch.commit();
+  } catch (...) {
+    outbox_.clear();  // not durable: say nothing
+    throw;
+  }
+  flush();
+}
+
+void Broker::send(const std::string& peer, nlohmann::json message) {
+  outbox_.emplace_back(peer, std::move(message));
+}
+
+void Broker::flush() {
+  for (const auto& [peer, message] : outbox_) router_.send(peer, message);
+  outbox_.clear();
 }
 
 void Broker::handle(const channel::Incoming& in) {
-  if (in.multipart) return reply_error(in.peer, "a message is one frame");
+  if (in.multipart) {
+    urgent_ = true;
+    return reply_error(in.peer, "a message is one frame");
+  }
   protocol::Message m;
   try {
     m = protocol::decode(in.frame);
   } catch (const std::exception& e) {
     spdlog::warn("malformed message: {}", e.what());
+    urgent_ = true;
     return reply_error(in.peer, e.what());
   }
+  if (m.type != msg::kHeartbeat) urgent_ = true;
   try {
     if (m.type == msg::kReady) on_ready(in.peer, m);
     else if (m.type == msg::kHeartbeat) on_heartbeat(in.peer, m);
@@ -76,11 +143,13 @@ void Broker::handle(const channel::Incoming& in) {
     else if (m.type == msg::kHandback) on_handback(m);
     else if (m.type == msg::kBye) on_bye(m);
     else on_client(in.peer, m);
-  } catch (const util::InputError& e) {
+  } catch (const std::exception& e) {
+    // A bad message (InputError, or a JSON type error from a field deep inside it); store failures propagate.
+    if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
     spdlog::warn("rejected {} message: {}", m.type, e.what());
-    reply_error(in.peer, e.what(), m.body.value("job_id", ""));
+    const auto id = m.body.find("job_id");
+    reply_error(in.peer, e.what(), id != m.body.end() && id->is_string() ? id->get<std::string>() : "");
   }
-  dispatch();
 }
 
 Broker::Worker* Broker::worker_of(const protocol::Message& m) {
@@ -91,7 +160,7 @@ Broker::Worker* Broker::worker_of(const protocol::Message& m) {
 void Broker::reply_error(const std::string& peer, const std::string& message, const std::string& job_id) {
   nlohmann::json e = {{"message", message}};
   if (!job_id.empty()) e["job_id"] = job_id;
-  router_.send(peer, protocol::make_message(msg::kError, e));
+  send(peer, protocol::make_message(msg::kError, e));
 }
 
 void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
@@ -107,8 +176,11 @@ void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
   w.jobs.clear();
   const double now = unix_now();
   nlohmann::json keep = nlohmann::json::array(), drop = nlohmann::json::array();
+  for (const auto& held : m.array_field("held"))  // validate before changing anything
+    if (!held.is_object() || !held.contains("job_id") || !held["job_id"].is_string())
+      throw util::InputError("bad READY", {"message", "/held", held.dump().substr(0, 80), "objects with a string job_id"});
   for (const auto& held : m.array_field("held")) {
-    const std::string job = held.value("job_id", "");
+    const std::string job = held["job_id"].get<std::string>();
     if (store_.reclaim_lease(job, worker_id, now + options_.lease_s)) {
       keep.push_back(job);
       w.jobs.insert(job);
@@ -118,8 +190,9 @@ void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
     }
   }
   store_.upsert_worker(worker_id, w.info.dump(), slots, now);
+  dispatch_due_ = true;
   spdlog::info("worker {} ready: {} slot(s), kept {} job(s), dropped {}", worker_id, slots, keep.size(), drop.size());
-  router_.send(peer, protocol::make_message(msg::kWelcome, {{"heartbeat_ms", options_.heartbeat_ms},
+  send(peer, protocol::make_message(msg::kWelcome, {{"heartbeat_ms", options_.heartbeat_ms},
                                                             {"liveness", options_.liveness},
                                                             {"lease_s", options_.lease_s},
                                                             {"keep", keep},
@@ -140,14 +213,16 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     } else {
       lost.push_back(id);  // done elsewhere, cancelled or re-leased: stop it
       w->jobs.erase(id);
+      dispatch_due_ = true;
     }
   }
   (void)store_.heartbeat_worker(m.string_field("worker_id"), unix_now());
-  if (!lost.empty()) router_.send(peer, protocol::make_message(msg::kCancel, {{"job_ids", lost}}));
-  router_.send(peer, protocol::make_message(msg::kHeartbeat));
+  if (!lost.empty()) send(peer, protocol::make_message(msg::kCancel, {{"job_ids", lost}}));
+  send(peer, protocol::make_message(msg::kHeartbeat));
 }
 
 void Broker::forget_job(const std::string& job_id) {
+  dispatch_due_ = true;  // a slot may be free, or the job pending again
   const auto it = job_owner_.find(job_id);
   if (it == job_owner_.end()) return;
   const auto w = workers_.find(it->second);
@@ -175,7 +250,7 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
     spdlog::warn("rejected result of job {}: {}", job_id, e.what());
   }
   forget_job(job_id);
-  router_.send(peer, protocol::make_message(msg::kAck, {{"job_id", job_id}, {"outcome", outcome}}));
+  send(peer, protocol::make_message(msg::kAck, {{"job_id", job_id}, {"outcome", outcome}}));
 }
 
 void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
@@ -184,7 +259,7 @@ void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
                                              options_.max_attempts, unix_now());
   spdlog::warn("job {} failed on {}: {}", job_id, m.string_field("worker_id"), m.string_field("message"));
   forget_job(job_id);
-  router_.send(peer, protocol::make_message(
+  send(peer, protocol::make_message(
                          msg::kAck, {{"job_id", job_id},
                                      {"outcome", outcome == store::FailureOutcome::unknown_job ? "rejected" : "recorded"}}));
 }
@@ -231,17 +306,18 @@ void Broker::periodic() {
       ++it;
     }
   }
-  dispatch();
+  dispatch_due_ = true;  // expired leases are pending again; a periodic pass also catches anything else
 }
 
 void Broker::dispatch() {
+  dispatch_due_ = false;
   for (auto& [worker_id, w] : workers_) {
     while (w.accepting && static_cast<int>(w.jobs.size()) < w.slots) {
       const auto lease = store_.lease_next(worker_id, unix_now(), options_.lease_s);
       if (!lease) return;  // nothing pending for anyone
       w.jobs.insert(lease->job_id);
       job_owner_[lease->job_id] = worker_id;
-      router_.send(w.peer, protocol::make_message(msg::kLease, {{"job_id", lease->job_id},
+      send(w.peer, protocol::make_message(msg::kLease, {{"job_id", lease->job_id},
                                                                 {"lease_id", std::to_string(++next_lease_)},
                                                                 {"expires_in_s", options_.lease_s},
                                                                 {"spec", nlohmann::json::parse(lease->spec)}}));
@@ -251,6 +327,7 @@ void Broker::dispatch() {
 
 void Broker::on_client(const std::string& peer, const protocol::Message& m) {
   const std::string request_id = m.string_field("request_id");
+  dispatch_due_ = true;  // a submit or a retry may have made jobs pending
   nlohmann::json reply;
   if (m.type == msg::kSubmit) {
     const auto file = sweep::parse_sweep(m.object_field("sweep"), m.body.value("source", "<submitted sweep>"));
@@ -268,7 +345,7 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     for (const auto& id : *cancelled) {
       const auto owner = job_owner_.find(id);
       if (owner != job_owner_.end() && workers_.count(owner->second))
-        router_.send(workers_[owner->second].peer, protocol::make_message(msg::kCancel, {{"job_ids", {id}}}));
+        send(workers_[owner->second].peer, protocol::make_message(msg::kCancel, {{"job_ids", {id}}}));
       forget_job(id);
     }
     reply = protocol::make_message(msg::kDone, {{"changed", cancelled->size()}});
@@ -280,14 +357,14 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     const auto it = workers_.find(m.string_field("worker_id"));
     if (it != workers_.end()) {
       it->second.accepting = false;
-      router_.send(it->second.peer, protocol::make_message(msg::kDrain));
+      send(it->second.peer, protocol::make_message(msg::kDrain));
     }
     reply = protocol::make_message(msg::kDone, {{"changed", it == workers_.end() ? 0 : 1}});
   } else {
     throw util::InputError("unknown message type", {"message", "/type", m.type, "a type of PROTOCOL.md section 3"});
   }
   reply["request_id"] = request_id;
-  router_.send(peer, reply);
+  send(peer, reply);
 }
 
 nlohmann::json sweeps_status(store::Store& store, const std::string& only) {

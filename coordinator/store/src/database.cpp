@@ -147,18 +147,21 @@ void Database::fail(std::string_view what) const { throw StoreError(message_of(d
 
 // --- Transaction ----------------------------------------------------------------------------------------------
 
-Transaction::Transaction(Database& db, Mode mode) : db_(db) {
-  db_.query(mode == Mode::immediate ? "BEGIN IMMEDIATE" : "BEGIN DEFERRED")->run();
+Transaction::Transaction(Database& db, Mode mode) : db_(db), nested_(db.in_transaction()) {
+  if (nested_) db_.query("SAVEPOINT sprout_nested")->run();
+  else db_.query(mode == Mode::immediate ? "BEGIN IMMEDIATE" : "BEGIN DEFERRED")->run();
 }
 
 Transaction::~Transaction() {
   if (done_) return;
   // Rolls back when still open (a failed COMMIT or a statement error may already have ended it).
-  if (db_.in_transaction()) sqlite3_exec(db_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+  if (!db_.in_transaction()) return;
+  if (nested_) sqlite3_exec(db_.handle(), "ROLLBACK TO sprout_nested; RELEASE sprout_nested", nullptr, nullptr, nullptr);
+  else sqlite3_exec(db_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
 }
 
 void Transaction::commit() {
-  db_.query("COMMIT")->run();
+  db_.query(nested_ ? "RELEASE sprout_nested" : "COMMIT")->run();
   done_ = true;
 }
 

@@ -20,12 +20,22 @@ Router::Router(zmq::context_t& context, const std::string& endpoint) : socket_(c
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
 
+namespace {
+// One part without blocking, or after waiting up to `timeout`. Tries first without polling: under load a message
+// is usually waiting, and zmq_poll costs a system call each time.
+bool receive_first(zmq::socket_t& socket, zmq::message_t& part, std::chrono::milliseconds timeout) {
+  if (socket.recv(part, zmq::recv_flags::dontwait)) return true;
+  if (timeout.count() <= 0) return false;
+  zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
+  if (zmq::poll(&item, 1, timeout) == 0) return false;
+  return socket.recv(part, zmq::recv_flags::dontwait).has_value();
+}
+}  // namespace
+
 std::optional<Incoming> Router::receive(std::chrono::milliseconds timeout) {
-  zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, timeout) == 0) return std::nullopt;
   Incoming in;
   zmq::message_t part;
-  if (!socket_.recv(part, zmq::recv_flags::dontwait)) return std::nullopt;
+  if (!receive_first(socket_, part, timeout)) return std::nullopt;
   in.peer = part.to_string();
   int frames = 0;
   while (socket_.get(zmq::sockopt::rcvmore)) {
@@ -57,10 +67,8 @@ Dealer::Dealer(zmq::context_t& context, const std::string& endpoint) : socket_(c
 }
 
 std::optional<protocol::Message> Dealer::receive(std::chrono::milliseconds timeout) {
-  zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, timeout) == 0) return std::nullopt;
   zmq::message_t frame;
-  if (!socket_.recv(frame, zmq::recv_flags::dontwait)) return std::nullopt;
+  if (!receive_first(socket_, frame, timeout)) return std::nullopt;
   while (socket_.get(zmq::sockopt::rcvmore)) {  // drain a malformed multipart message
     zmq::message_t rest;
     (void)socket_.recv(rest, zmq::recv_flags::none);

@@ -2,10 +2,15 @@
 // The coordinator's broker: a ROUTER socket in front of the SQLite store, speaking PROTOCOL.md section 3.
 // Leases pending jobs to READY workers by sweep priority, renews leases on heartbeats, re-queues expired
 // leases, records the first complete result of each job and acknowledges duplicates, answers clients.
-// Single-threaded: one poll loop; every state change is one store transaction.
+// Single-threaded: one poll loop. Each step handles the burst of waiting messages (and the periodic work) in one
+// store transaction and sends the replies after it commits: every state change is durable before it is
+// acknowledged, at one commit per burst instead of one per store operation.
 #include <atomic>
 #include <chrono>
 #include <map>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <memory>
 #include <set>
 #include <string>
@@ -71,6 +76,9 @@ class Broker {
   nlohmann::json status_reply(const protocol::Message& m);
   void periodic();
   void dispatch();
+  // Replies wait in the outbox until the step's transaction commits.
+  void send(const std::string& peer, nlohmann::json message);
+  void flush();
   void forget_job(const std::string& job_id);
   void reply_error(const std::string& peer, const std::string& message, const std::string& job_id = "");
   Worker* worker_of(const protocol::Message& m);
@@ -85,6 +93,9 @@ class Broker {
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;
   std::chrono::steady_clock::time_point started_;
+  std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
+  bool dispatch_due_ = true;
+  bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting  // something may let a lease go out: a free slot, a pending job, a new worker
 };
 
 }  // namespace sprout::broker

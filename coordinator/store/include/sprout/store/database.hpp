@@ -124,6 +124,9 @@ class Database {
 
 // A transaction that rolls back unless committed. Immediate mode takes the write lock at BEGIN, so that a writer
 // never fails with SQLITE_BUSY halfway through (it waits up to the busy timeout at BEGIN instead).
+// Opened while the connection is already in a transaction, it is a savepoint of that transaction instead: its
+// commit only releases the savepoint (durable when the outer transaction commits), its rollback undoes only its
+// own changes. The coordinator groups the store operations of a burst of messages this way into one commit.
 class Transaction {
  public:
   enum class Mode { deferred, immediate };
@@ -135,6 +138,7 @@ class Transaction {
 
  private:
   Database& db_;
+  bool nested_ = false;  // a savepoint inside an outer transaction
   bool done_ = false;
 };
 

@@ -1,0 +1,540 @@
+// bench_coordinator: the coordinator (Broker over a real SQLite WAL file in the temp directory) under simulated
+// workers speaking PROTOCOL.md section 3 over TCP on the loopback. The Broker runs in its own forked process;
+// simulated workers are DEALER sockets in this process or in forked children.
+//   jobs_per_s          no-op dummy jobs, each LEASE answered at once with a RESULT (1 learning episode), by
+//                       `sim_workers` workers of 1 slot: jobs / (last ACK - first LEASE)
+//   dispatch_p50_ms     per job, a worker's RESULT for its previous job (or its READY) to its next LEASE
+//   dispatch_p99_ms
+//   workers_held        of `hold_workers` DEALER connections (spread over forked children, ~250 sockets each),
+//                       each sending READY, then HEARTBEAT once a second listing the job it was leased: the
+//                       workers the coordinator still lists as live (STATUS) after the measurement window
+//   heartbeat_cpu_pct   the coordinator process's CPU (utime + stime of every thread, /proc/PID/stat) over that
+//                       window, in percent of one core
+//   requeue_s           lease 5 s, heartbeat 1 s: a worker holding the only job stops heartbeating; from its last
+//                       heartbeat to the job's LEASE to another waiting worker
+//   restart_s           100,000 jobs (1,000 of them leased) in the file: Store::open + Broker construction (with
+//                       grace_all_leases) until a READY gets its WELCOME
+// Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zmq.hpp>
+
+#include "sprout/broker/broker.hpp"
+#include "sprout/channel/channel.hpp"
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/messages.hpp"
+#include "sprout/protocol/result_json.hpp"
+#include "sprout/store/store.hpp"
+#include "sprout/sweep/sweep.hpp"
+#include "sprout/util/build_info.hpp"
+#include "sprout/util/log.hpp"
+
+using namespace sprout;
+using Clock = std::chrono::steady_clock;  // CLOCK_MONOTONIC: comparable across the forked processes
+namespace msg = protocol::msg;
+
+namespace {
+
+constexpr int kSocketsPerChild = 250;
+constexpr int kRestartJobs = 100000;
+constexpr int kRestartLeased = 1000;
+constexpr double kHoldWindowS = 10.0;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_term(int) { g_stop = true; }
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+[[noreturn]] void die(const std::string& what) {
+  std::fprintf(stderr, "bench_coordinator: %s\n", what.c_str());
+  std::exit(1);
+}
+
+void raise_fd_limit() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) == 0 && r.rlim_cur < r.rlim_max) {
+    r.rlim_cur = r.rlim_max;
+    (void)::setrlimit(RLIMIT_NOFILE, &r);
+  }
+}
+
+// `n` distinct no-op jobs: the dummy agent on the dummy env, 1 learning episode, seeds first..first+n-1.
+std::vector<store::NewJob> dummy_jobs(int n, std::uint64_t first) {
+  const protocol::JobSpec base = protocol::parse_job_spec(
+      {{"env", {{"name", "dummy"}}},
+       {"algorithm", {{"name", "dummy"}}},
+       {"budget", {{"learning_episodes", 1}, {"test_episodes", 1}}}},
+      "bench_coordinator");
+  const std::string configuration = sweep::configuration_id(base);
+  std::vector<store::NewJob> jobs;
+  jobs.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    protocol::JobSpec s = base;
+    s.seed = first + static_cast<std::uint64_t>(i);
+    jobs.push_back({protocol::job_id(s), configuration, protocol::canonical_text(s), s.env.name,
+                    protocol::algorithm_name(s.algorithm.name), protocol::transfer_method_name(s.transfer.method),
+                    s.seed, "grid", "all"});
+  }
+  return jobs;
+}
+
+void make_db(const std::string& path, int jobs, int leased = 0) {
+  store::Store s = store::Store::open(path);
+  (void)s.add_sweep("bench", "", 0, "{}", dummy_jobs(jobs, 0), broker::unix_now());
+  for (int i = 0; i < leased; ++i)
+    if (!s.lease_next("gone-worker-" + std::to_string(i % 50), broker::unix_now(), 60.0)) die("lease_next");
+}
+
+// A minimal valid RESULT body of a dummy job: 1 learning episode, 1 test.
+nlohmann::json result_template() {
+  protocol::JobResult r;
+  r.job_id = "x";
+  r.build_id = util::build_id();
+  r.learning.push_back({0, 10, 1.0, 0.9, 0});
+  r.tests.push_back({0, 0, 10, 1.0, 0.9});
+  r.final_actor.parameters = {0.0};
+  r.best_actor.parameters = {0.0};
+  r.final_actor.episode = r.best_actor.episode = 0;
+  r.wall_time_s = 0.001;
+  return protocol::to_json(r);
+}
+
+nlohmann::json ready(const std::string& worker_id, int slots = 1) {
+  return protocol::make_message(msg::kReady, {{"worker_id", worker_id}, {"build_id", util::build_id()},
+                                              {"slots", slots}, {"held", nlohmann::json::array()},
+                                              {"unacked", nlohmann::json::array()},
+                                              {"info", {{"host", "bench"}, {"pid", ::getpid()}}}});
+}
+
+nlohmann::json heartbeat(const std::string& worker_id, const std::string& job_id, const std::string& lease_id) {
+  nlohmann::json jobs = nlohmann::json::array();
+  if (!job_id.empty())
+    jobs.push_back({{"job_id", job_id}, {"lease_id", lease_id}, {"episode", 0}, {"total", 1}, {"stage", 0},
+                    {"train_return", 0.0}, {"test_return", 0.0}});
+  return protocol::make_message(msg::kHeartbeat, {{"worker_id", worker_id}, {"jobs", jobs}});
+}
+
+// --- the coordinator in its own process ----------------------------------------------------------------------
+
+struct BrokerProcess {
+  pid_t pid = -1;
+  std::string endpoint;
+
+  BrokerProcess(const std::string& db, broker::BrokerOptions options) {
+    int fds[2];
+    if (::pipe(fds) != 0) die("pipe");
+    pid = ::fork();
+    if (pid < 0) die("fork");
+    if (pid == 0) {
+      ::close(fds[0]);
+      std::signal(SIGTERM, on_term);
+      int rc = 0;
+      try {
+        store::Store store = store::Store::open(db);
+        broker::Broker b(store, options);
+        const std::string line = b.endpoint() + "\n";
+        if (::write(fds[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) rc = 2;
+        ::close(fds[1]);
+        b.run(g_stop);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_coordinator: broker: %s\n", e.what());
+        rc = 1;
+      }
+      std::_Exit(rc);
+    }
+    ::close(fds[1]);
+    char buf[512];
+    const ssize_t n = ::read(fds[0], buf, sizeof buf);
+    ::close(fds[0]);
+    if (n <= 1) die("the broker did not start");
+    endpoint.assign(buf, static_cast<std::size_t>(n - 1));
+    std::fprintf(stderr, "bench_coordinator: broker pid %d on %s\n", static_cast<int>(pid), endpoint.c_str());
+  }
+  ~BrokerProcess() {
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+  }
+  BrokerProcess(const BrokerProcess&) = delete;
+  BrokerProcess& operator=(const BrokerProcess&) = delete;
+
+  // utime + stime of every thread of the process, in seconds.
+  double cpu_s() const {
+    std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+    std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    std::istringstream rest(text.substr(text.rfind(')') + 2));  // fields from 3 (state) on
+    std::string field;
+    unsigned long long utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && rest >> field; ++i) {
+      if (i == 14) utime = std::stoull(field);
+      if (i == 15) stime = std::stoull(field);
+    }
+    return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+  }
+};
+
+// --- jobs_per_s, dispatch latency ----------------------------------------------------------------------------
+
+struct Throughput {
+  double jobs_per_s = 0, p50_ms = 0, p99_ms = 0, max_ms = 0;
+  std::int64_t recorded = 0, done_in_db = 0;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+Throughput throughput(const std::string& db, int jobs, int workers) {
+  make_db(db, jobs);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  Throughput out;
+  std::vector<double> latencies;
+  latencies.reserve(jobs + workers);
+  {
+    BrokerProcess coordinator(db, options);
+    zmq::context_t context(1);
+    struct Sim {
+      std::unique_ptr<channel::Dealer> dealer;
+      std::string id;
+      Clock::time_point last_send;
+    };
+    std::vector<Sim> sims;
+    for (int w = 0; w < workers; ++w)
+      sims.push_back({std::make_unique<channel::Dealer>(context, coordinator.endpoint), "tp-" + std::to_string(w), {}});
+    const nlohmann::json templ = result_template();
+    std::vector<zmq::pollitem_t> items;
+    for (auto& s : sims) items.push_back({s.dealer->socket().handle(), 0, ZMQ_POLLIN, 0});
+    for (auto& s : sims) {
+      s.last_send = Clock::now();
+      s.dealer->send(ready(s.id));
+    }
+    Clock::time_point first_lease{}, last_ack{};
+    std::int64_t acks = 0, leases = 0;
+    const auto deadline = Clock::now() + std::chrono::seconds(300);
+    while (acks < jobs) {
+      if (Clock::now() > deadline) die("throughput: timed out");
+      zmq::poll(items.data(), items.size(), std::chrono::milliseconds(100));
+      for (std::size_t w = 0; w < sims.size(); ++w) {
+        if (!(items[w].revents & ZMQ_POLLIN)) continue;
+        Sim& s = sims[w];
+        while (auto m = s.dealer->receive(std::chrono::milliseconds(0))) {
+          if (m->type == msg::kLease) {
+            const auto now = Clock::now();
+            if (leases++ == 0) first_lease = now;
+            latencies.push_back(std::chrono::duration<double, std::milli>(now - s.last_send).count());
+            const std::string& job = m->string_field("job_id");
+            nlohmann::json r = templ;
+            r["job_id"] = job;
+            const nlohmann::json result = protocol::make_message(
+                msg::kResult, {{"worker_id", s.id}, {"job_id", job}, {"lease_id", m->string_field("lease_id")},
+                               {"result", std::move(r)}});
+            s.last_send = Clock::now();
+            s.dealer->send(result);
+          } else if (m->type == msg::kAck) {
+            ++acks;
+            last_ack = Clock::now();
+            if (m->string_field("outcome") == "recorded") ++out.recorded;
+          } else if (m->type == msg::kError) {
+            die("throughput: ERROR " + m->body.dump());
+          }
+        }
+      }
+    }
+    out.jobs_per_s = static_cast<double>(acks) / seconds(last_ack - first_lease);
+  }
+  out.p50_ms = percentile(latencies, 0.50);
+  out.p99_ms = percentile(latencies, 0.99);
+  out.max_ms = percentile(latencies, 1.0);
+  store::Store s = store::Store::open(db);
+  store::Query q = s.database().query("SELECT COUNT(*) FROM jobs WHERE state = 'done'");
+  out.done_in_db = q->step() ? q->column_int(0) : -1;
+  return out;
+}
+
+// --- holding many workers ------------------------------------------------------------------------------------
+
+// A child owning `count` DEALER sockets in one context: READY, then a HEARTBEAT per socket once a second (phases
+// spread over the second), listing the job it was leased. Writes its counts as JSON to `out_fd` on SIGTERM.
+[[noreturn]] void hold_child(const std::string& endpoint, int child, int children, int count, int out_fd) {
+  std::signal(SIGTERM, on_term);
+  nlohmann::json stats = {{"welcomes", 0}, {"leases", 0}, {"heartbeat_replies", 0}, {"errors", 0}, {"other", 0}};
+  {
+    zmq::context_t context(1);
+    context.set(zmq::ctxopt::max_sockets, count + 64);
+    struct Sim {
+      std::unique_ptr<channel::Dealer> dealer;
+      std::string id, job, lease;
+      Clock::time_point next_beat;
+      bool welcomed = false;
+    };
+    std::vector<Sim> sims(count);
+    std::vector<zmq::pollitem_t> items;
+    const auto t0 = Clock::now();
+    std::int64_t welcomes = 0, leases = 0, replies = 0, errors = 0, other = 0;
+    for (int i = 0; i < count; ++i) {
+      Sim& s = sims[i];
+      s.dealer = std::make_unique<channel::Dealer>(context, endpoint);
+      s.id = "hold-" + std::to_string(child) + "-" + std::to_string(i);
+      const double phase = (static_cast<double>(i) + static_cast<double>(child) / children) / count;  // [0, 1)
+      s.next_beat = t0 + std::chrono::milliseconds(1000) +
+                    std::chrono::microseconds(static_cast<std::int64_t>(phase * 1e6));
+      s.dealer->send(ready(s.id));
+      items.push_back({s.dealer->socket().handle(), 0, ZMQ_POLLIN, 0});
+    }
+    while (!g_stop) {
+      try {
+        zmq::poll(items.data(), items.size(), std::chrono::milliseconds(5));
+      } catch (const zmq::error_t& e) {
+        if (e.num() != EINTR) throw;
+      }
+      for (int i = 0; i < count; ++i) {
+        Sim& s = sims[i];
+        if (items[i].revents & ZMQ_POLLIN) {
+          while (auto m = s.dealer->receive(std::chrono::milliseconds(0))) {
+            if (m->type == msg::kWelcome) {
+              ++welcomes;
+              s.welcomed = true;
+            } else if (m->type == msg::kLease) {
+              ++leases;
+              s.job = m->string_field("job_id");
+              s.lease = m->string_field("lease_id");
+            } else if (m->type == msg::kHeartbeat) {
+              ++replies;
+            } else if (m->type == msg::kError) {
+              ++errors;
+            } else {
+              ++other;
+            }
+          }
+        }
+        const auto now = Clock::now();
+        if (s.welcomed && now >= s.next_beat) {
+          s.dealer->send(heartbeat(s.id, s.job, s.lease));
+          s.next_beat += std::chrono::milliseconds(1000);
+        }
+      }
+    }
+    stats = {{"welcomes", welcomes}, {"leases", leases}, {"heartbeat_replies", replies}, {"errors", errors},
+             {"other", other}};
+    sims.clear();
+  }
+  const std::string line = stats.dump() + "\n";
+  (void)!::write(out_fd, line.data(), line.size());
+  ::close(out_fd);
+  std::_Exit(0);
+}
+
+struct Hold {
+  int workers_held = 0, welcomed = 0;
+  double cpu_pct = 0, window_s = 0, ready_s = 0;
+  std::int64_t heartbeat_replies = 0, errors = 0;
+};
+
+int live_workers(const std::string& endpoint, double max_silence_s) {
+  zmq::context_t context(1);
+  const auto reply = channel::request(context, endpoint, protocol::make_message(msg::kStatus),
+                                      std::chrono::milliseconds(10000));
+  if (!reply) return -1;
+  int live = 0;
+  for (const auto& w : reply->body.at("workers"))
+    if (w.value("last_seen_s", 1e9) <= max_silence_s) ++live;
+  return live;
+}
+
+Hold hold(const std::string& db, int workers) {
+  // More pending jobs than workers: every worker holds one lease that its heartbeats renew.
+  make_db(db, workers * 2);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  Hold out;
+  BrokerProcess coordinator(db, options);
+  const int children = (workers + kSocketsPerChild - 1) / kSocketsPerChild;
+  std::vector<pid_t> pids;
+  std::vector<int> pipes;
+  const auto t0 = Clock::now();
+  for (int c = 0; c < children; ++c) {
+    const int count = std::min(kSocketsPerChild, workers - c * kSocketsPerChild);
+    int fds[2];
+    if (::pipe(fds) != 0) die("pipe");
+    const pid_t pid = ::fork();
+    if (pid < 0) die("fork");
+    if (pid == 0) {
+      ::close(fds[0]);
+      hold_child(coordinator.endpoint, c, children, count, fds[1]);
+    }
+    ::close(fds[1]);
+    pids.push_back(pid);
+    pipes.push_back(fds[0]);
+  }
+  // Wait until the coordinator lists every worker.
+  for (;;) {
+    const int live = live_workers(coordinator.endpoint, 5.0);
+    if (live >= workers) break;
+    if (Clock::now() - t0 > std::chrono::seconds(60)) die("hold: only " + std::to_string(live) + " workers registered");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  out.ready_s = seconds(Clock::now() - t0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // every worker heartbeating with its job
+  const double cpu0 = coordinator.cpu_s();
+  const auto w0 = Clock::now();
+  std::this_thread::sleep_for(std::chrono::duration<double>(kHoldWindowS));
+  const double cpu1 = coordinator.cpu_s();
+  out.window_s = seconds(Clock::now() - w0);
+  out.cpu_pct = 100.0 * (cpu1 - cpu0) / out.window_s;
+  // Live: heard from within two heartbeat intervals.
+  out.workers_held = live_workers(coordinator.endpoint, 2.0);
+  for (const pid_t pid : pids) ::kill(pid, SIGTERM);
+  for (std::size_t c = 0; c < pids.size(); ++c) {
+    std::string text;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(pipes[c], buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+    ::close(pipes[c]);
+    int status = 0;
+    ::waitpid(pids[c], &status, 0);
+    if (text.empty()) die("hold: a child reported nothing");
+    const auto stats = nlohmann::json::parse(text);
+    out.welcomed += stats.at("welcomes").get<int>();
+    out.heartbeat_replies += stats.at("heartbeat_replies").get<std::int64_t>();
+    out.errors += stats.at("errors").get<std::int64_t>();
+  }
+  return out;
+}
+
+// --- requeue after a worker's death --------------------------------------------------------------------------
+
+std::optional<protocol::Message> wait_for(channel::Dealer& d, std::string_view type, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    auto m = d.receive(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
+    if (m && m->type == type) return m;
+  }
+  return std::nullopt;
+}
+
+double requeue(const std::string& db) {
+  make_db(db, 1);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  options.lease_s = 5.0;
+  options.heartbeat_ms = 1000;
+  BrokerProcess coordinator(db, options);
+  zmq::context_t context(1);
+  channel::Dealer a(context, coordinator.endpoint), b(context, coordinator.endpoint);
+  a.send(ready("dying"));
+  const auto lease = wait_for(a, msg::kLease, std::chrono::milliseconds(5000));
+  if (!lease) die("requeue: no first lease");
+  const std::string job = lease->string_field("job_id");
+  b.send(ready("waiting"));
+  if (!wait_for(b, msg::kWelcome, std::chrono::milliseconds(5000))) die("requeue: no WELCOME");
+  // Two heartbeats of the dying worker, one second apart; then it is silent (and holds the lease).
+  Clock::time_point death{}, next_b = Clock::now();
+  for (int beat = 0; beat < 2; ++beat) {
+    if (beat > 0) std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    death = Clock::now();
+    a.send(heartbeat("dying", job, lease->string_field("lease_id")));
+  }
+  const auto deadline = death + std::chrono::seconds(30);
+  while (Clock::now() < deadline) {
+    if (Clock::now() >= next_b) {
+      b.send(heartbeat("waiting", "", ""));
+      next_b += std::chrono::milliseconds(1000);
+    }
+    const auto m = b.receive(std::chrono::milliseconds(10));
+    if (m && m->type == msg::kLease) {
+      if (m->string_field("job_id") != job) die("requeue: another job leased");
+      return seconds(Clock::now() - death);
+    }
+  }
+  die("requeue: the job was never leased again");
+}
+
+// --- restart -------------------------------------------------------------------------------------------------
+
+double restart(const std::string& db) {
+  make_db(db, kRestartJobs, kRestartLeased);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  const auto t0 = Clock::now();
+  store::Store store = store::Store::open(db);
+  broker::Broker b(store, options);
+  zmq::context_t context(1);
+  channel::Dealer d(context, b.endpoint());
+  d.send(ready("restart"));
+  const auto deadline = t0 + std::chrono::seconds(60);
+  while (Clock::now() < deadline) {
+    b.step(std::chrono::milliseconds(1));
+    const auto m = d.receive(std::chrono::milliseconds(0));
+    if (m && m->type == msg::kWelcome) return seconds(Clock::now() - t0);
+  }
+  die("restart: no WELCOME");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int jobs = argc > 1 ? std::atoi(argv[1]) : 20000;
+  const int hold_workers = argc > 2 ? std::atoi(argv[2]) : 1000;
+  const int sim_workers = argc > 3 ? std::atoi(argv[3]) : 4;
+  if (jobs < 1 || hold_workers < 1 || sim_workers < 1) die("usage: bench_coordinator [jobs] [hold_workers] [sim_workers]");
+  raise_fd_limit();
+  util::setup_logging("warn");  // stderr: stdout holds the one JSON object
+  const auto dir = std::filesystem::temp_directory_path() / ("sprout_bench_coordinator_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+
+  // SPROUT_BENCH_ONLY=throughput|hold|requeue|restart runs one part (for profiling; the others print 0).
+  const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
+  const std::string only = only_env ? only_env : "";
+  const auto part = [&](const char* name) { return only.empty() || only == name; };
+  const Throughput tp = part("throughput") ? throughput((dir / "throughput.db").string(), jobs, sim_workers) : Throughput{};
+  const Hold h = part("hold") ? hold((dir / "hold.db").string(), hold_workers) : Hold{};
+  const double requeue_s = part("requeue") ? requeue((dir / "requeue.db").string()) : 0.0;
+  const double restart_s = part("restart") ? restart((dir / "restart.db").string()) : 0.0;
+  std::filesystem::remove_all(dir);
+
+  nlohmann::json out = {{"bench", "coordinator"},
+                        {"build_id", util::build_id()},
+                        {"jobs", jobs},
+                        {"sim_workers", sim_workers},
+                        {"jobs_per_s", tp.jobs_per_s},
+                        {"dispatch_p50_ms", tp.p50_ms},
+                        {"dispatch_p99_ms", tp.p99_ms},
+                        {"dispatch_max_ms", tp.max_ms},
+                        {"jobs_recorded", tp.recorded},
+                        {"jobs_done_in_db", tp.done_in_db},
+                        {"hold_workers", hold_workers},
+                        {"workers_held", h.workers_held},
+                        {"workers_welcomed", h.welcomed},
+                        {"hold_register_s", h.ready_s},
+                        {"heartbeat_window_s", h.window_s},
+                        {"heartbeat_cpu_pct", h.cpu_pct},
+                        {"heartbeat_replies", h.heartbeat_replies},
+                        {"hold_errors", h.errors},
+                        {"requeue_lease_s", 5.0},
+                        {"requeue_s", requeue_s},
+                        {"restart_jobs", kRestartJobs},
+                        {"restart_leased", kRestartLeased},
+                        {"restart_s", restart_s}};
+  std::printf("%s\n", out.dump().c_str());
+  return 0;
+}
