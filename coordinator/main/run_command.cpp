@@ -95,6 +95,7 @@ void register_run_command(CLI::App& app, Action& action) {
                                          broker::to_new_jobs(expansion), broker::unix_now());
       std::printf("sweep %s: %zu jobs (%lld new) in %s\n", parsed.name.c_str(), expansion.jobs.size(),
                   static_cast<long long>(added.new_jobs), path.c_str());
+      std::fflush(stdout);
       (void)store.retry_sweep(parsed.name, false, broker::unix_now());  // a resumed run re-tries failures too
       install_stop_handlers();
       broker::BrokerOptions options;
