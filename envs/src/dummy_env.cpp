@@ -40,7 +40,7 @@ std::span<const double> DummyEnv::reset(std::uint64_t) {
 }
 
 const StepResult& DummyEnv::step(std::span<const double> action) {
-  check_action_finite(info_.name, t_, action);
+  check_action(info_.name, t_, action, info_.action_dim);
   double c = 0.0;
   for (double a : action) c += a * a;
   ++t_;

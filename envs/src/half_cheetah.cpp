@@ -325,10 +325,7 @@ void HalfCheetah::end_diverged(std::string reason) {
 }
 
 const StepResult& HalfCheetah::step(std::span<const double> action) {
-  if (static_cast<int>(action.size()) != kJoints)
-    throw util::InputError("wrong action size for env half_cheetah",
-                           {"", "action", std::to_string(action.size()), std::to_string(kJoints) + " values"});
-  check_action_finite(info_.name, t_, action);
+  check_action(info_.name, t_, action, kJoints);
   result_ = StepResult{};
   result_.observation = obs_;
   result_.reward_terms = terms_;

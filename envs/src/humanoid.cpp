@@ -254,10 +254,7 @@ void Humanoid::end_diverged(std::string reason) {
 }
 
 const StepResult& Humanoid::step(std::span<const double> action) {
-  if (static_cast<int>(action.size()) != kActionDim)
-    throw util::InputError("wrong action size for env humanoid",
-                           {"", "action", std::to_string(action.size()), std::to_string(kActionDim) + " values"});
-  check_action_finite(info_.name, t_, action);
+  check_action(info_.name, t_, action, kActionDim);
   result_ = StepResult{};
   result_.observation = obs_;
   result_.reward_terms = terms_;

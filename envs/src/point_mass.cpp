@@ -57,7 +57,7 @@ std::span<const double> PointMass::reset(std::uint64_t) {
 double PointMass::reset_reward() const { return -dims_ * std::abs(target_); }
 
 const StepResult& PointMass::step(std::span<const double> action) {
-  check_action_finite(info_.name, t_, action);
+  check_action(info_.name, t_, action, info_.action_dim);
   double control = 0.0;
   bool hit_wall = false;
   for (int i = 0; i < dims_; ++i) {

@@ -92,4 +92,11 @@ void check_action_finite(const std::string& env_name, long step, std::span<const
                              {"", "action[" + std::to_string(i) + "]", std::to_string(action[i]), "a finite number"});
 }
 
+void check_action(const std::string& env_name, long step, std::span<const double> action, int action_dim) {
+  if (static_cast<int>(action.size()) != action_dim)
+    throw util::InputError("wrong action size for env " + env_name,
+                           {"", "action", std::to_string(action.size()), std::to_string(action_dim) + " values"});
+  check_action_finite(env_name, step, action);
+}
+
 }  // namespace sprout::envs

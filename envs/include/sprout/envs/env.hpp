@@ -100,5 +100,7 @@ EnvParams resolve_env_params(const std::string& env_name, const EnvParams& param
 
 // Throws InputError naming env, step and dim when an action value is NaN or infinite.
 void check_action_finite(const std::string& env_name, long step, std::span<const double> action);
+// Throws InputError when the action does not have action_dim values, then as check_action_finite.
+void check_action(const std::string& env_name, long step, std::span<const double> action, int action_dim);
 
 }  // namespace sprout::envs
