@@ -125,15 +125,7 @@ Humanoid::Humanoid(const EnvParams& params)
 
 Humanoid::~Humanoid() = default;
 
-std::vector<BodyInfo> Humanoid::bodies() const {
-  std::vector<BodyInfo> out;
-  for (int i = 0; i < kBodies; ++i) {
-    dMass m;
-    dBodyGetMass(sim_->body[i], &m);
-    out.push_back({kBodyNames[i], m.mass, {m.I[0], m.I[5], m.I[10]}});
-  }
-  return out;
-}
+std::vector<BodyInfo> Humanoid::bodies() const { return ode::body_infos(sim_->body, kBodyNames); }
 
 std::vector<Shape> Humanoid::shapes() const { return sim_->scene.shapes(); }
 

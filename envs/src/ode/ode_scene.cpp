@@ -112,6 +112,16 @@ void add_reference_armature(dMass& mass, double k) {
   mass.I[6] += k;
 }
 
+std::vector<BodyInfo> body_infos(std::span<const dBodyID> bodies, std::span<const char* const> names) {
+  std::vector<BodyInfo> out;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    dMass m;
+    dBodyGetMass(bodies[i], &m);
+    out.push_back({names[i], m.mass, {m.I[0], m.I[5], m.I[10]}});
+  }
+  return out;
+}
+
 std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std::span<const char* const> names,
                                            double max_linear, double max_angular) {
   for (std::size_t i = 0; i < bodies.size(); ++i) {

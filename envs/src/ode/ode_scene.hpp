@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "sprout/envs/env.hpp"
+#include "sprout/envs/ode_types.hpp"
 
 namespace sprout::envs::ode {
 
@@ -91,6 +92,9 @@ void add_reference_armature(dMass& mass, double k);
 // (rad/s), as a reason naming the body and the speed; nullopt if none (allocates only then).
 std::optional<std::string> speed_violation(std::span<const dBodyID> bodies, std::span<const char* const> names,
                                            double max_linear, double max_angular);
+
+// Name, mass and diagonal inertia of each body, for inspection and tests.
+std::vector<BodyInfo> body_infos(std::span<const dBodyID> bodies, std::span<const char* const> names);
 
 // The first non-finite value of `obs` as a reason naming the dim; nullopt if all are finite.
 std::optional<std::string> non_finite_observation(std::span<const double> obs, std::span<const std::string> names);
