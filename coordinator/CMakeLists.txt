@@ -3,6 +3,7 @@
 add_subdirectory(sweep)
 add_subdirectory(store)
 add_subdirectory(broker)
+add_subdirectory(report)
 file(GLOB SPROUT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/main/*.cpp)
 add_executable(sprout ${SPROUT_CLI_SOURCES})
-target_link_libraries(sprout PRIVATE sprout_broker sprout_channel sprout_sweep sprout_store sprout_protocol sprout_util CLI11::CLI11)
+target_link_libraries(sprout PRIVATE sprout_report sprout_broker sprout_channel sprout_sweep sprout_store sprout_protocol sprout_util CLI11::CLI11)

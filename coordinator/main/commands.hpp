@@ -28,6 +28,8 @@ void register_coordinator_commands(CLI::App& app, Action& action);
 void register_run_command(CLI::App& app, Action& action);
 // query: progress, configs, seeds, failures, curve and read-only sql on a database (query_command.cpp).
 void register_query_command(CLI::App& app, Action& action);
+// figure: median/quartile figures of a sweep, or the paper's panels (figure_command.cpp).
+void register_figure_command(CLI::App& app, Action& action);
 // db: snapshot, merge and info of database files (db_command.cpp).
 void register_db_command(CLI::App& app, Action& action);
 

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   cli::register_coordinator_commands(app, action);
   cli::register_run_command(app, action);
   cli::register_query_command(app, action);
+  cli::register_figure_command(app, action);
   cli::register_db_command(app, action);
   cli::register_forward_commands(app, action);
   try {

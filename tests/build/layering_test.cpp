@@ -16,7 +16,8 @@ namespace {
 const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
     {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
-    {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/broker", "broker"}, {"coordinator/main", "sprout"}};
+    {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/broker", "broker"}, {"coordinator/report", "report"},
+    {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
@@ -30,6 +31,7 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"sweep", {"util", "protocol", "sweep"}},
     {"store", {"util", "protocol", "store"}},
     {"broker", {"util", "protocol", "channel", "sweep", "store", "broker"}},
+    {"report", {"util", "protocol", "sweep", "store", "report"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.
     {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker"}}};
 }  // namespace

@@ -1,0 +1,241 @@
+// `sprout figure --db FILE (--sweep S | --paper) --out DIR`: median/quartile figures from a database
+// (sprout_report). Per figure DIR/<name>.csv, .json and .svg, and .png when rsvg-convert is installed. --paper
+// builds the panels of the paper's Figures 5 (no DL vs DL + EWC) and 6 (no DL vs DL + initialization) per env and
+// algorithm from every job with a panel seed (0-59), choosing per panel the configuration of each method with
+// the best final median of the best curve (--plan ENV=PLAN pins the development plan).
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "commands.hpp"
+#include "query_common.hpp"
+#include "report_options.hpp"
+#include "sprout/report/figure.hpp"
+#include "sprout/util/error.hpp"
+
+extern char** environ;
+
+namespace sprout::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct FigureCommand {
+  std::string db, sweep, out;
+  bool paper = false, strict = false, png = true;
+  std::vector<std::string> plans;  // ENV=PLAN
+  ReportOptions report;
+};
+
+void write_file(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw util::InputError("cannot write (--out)", {path.string(), "", "", "a writable directory"});
+    f << text;
+    if (!f.flush()) throw util::Error("cannot write", {path.string(), "", "", ""});
+  }
+  fs::rename(tmp, path);
+}
+
+// The converter on PATH, or "".
+std::string find_converter() {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= dirs.size()) {
+    const std::size_t colon = dirs.find(':', start);
+    const fs::path candidate = fs::path(dirs.substr(start, colon - start)) / "rsvg-convert";
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  return "";
+}
+
+// rsvg-convert SVG -> PNG (twice the SVG's size, for screens); false when it fails.
+bool convert_png(const std::string& converter, const fs::path& svg, const fs::path& png) {
+  const std::string tmp = png.string() + ".tmp";
+  std::vector<std::string> args = {converter, "--zoom", "2", "--background-color", "white", "-o", tmp,
+                                   svg.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (::posix_spawn(&pid, converter.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return false;
+  int status = 0;
+  if (::waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    fs::remove(tmp);
+    return false;
+  }
+  fs::rename(tmp, png);
+  return true;
+}
+
+// Refuses (--strict) or warns about series whose results come from more than one build.
+void check_builds(const std::vector<report::Figure>& figures, const FigureCommand& o) {
+  int mixed = 0;
+  for (const auto& f : figures)
+    for (const auto& s : f.series)
+      if (s.aggregate.builds.size() > 1) {
+        ++mixed;
+        std::fprintf(stderr, "sprout: %s: %s: %s mixes results of %zu builds\n", o.strict ? "error" : "warning",
+                     f.name.c_str(), s.legend.c_str(), s.aggregate.builds.size());
+      }
+  if (mixed && o.strict)
+    throw util::Error(std::to_string(mixed) + " series mix results of different builds (--strict)",
+                      {o.db, "", "", "one build per configuration: re-run the other builds' jobs, or drop --strict"});
+}
+
+void write_figures(const std::vector<report::Figure>& figures, const FigureCommand& o) {
+  check_builds(figures, o);
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) throw util::InputError("cannot create the output directory (--out)", {o.out, "", "", ec.message()});
+  const std::string converter = o.png ? find_converter() : "";
+  if (o.png && converter.empty())
+    std::fprintf(stderr, "sprout: note: rsvg-convert not found (Debian: librsvg2-bin): SVG only, no PNG\n");
+  for (const report::Figure& f : figures) {
+    const fs::path stem = fs::path(o.out) / f.name;
+    write_file(stem.string() + ".csv", report::figure_csv(f));
+    write_file(stem.string() + ".json", report::figure_json(f));
+    write_file(stem.string() + ".svg", report::figure_svg(f));
+    bool png = false;
+    if (!converter.empty()) {
+      png = convert_png(converter, stem.string() + ".svg", stem.string() + ".png");
+      if (!png) std::fprintf(stderr, "sprout: warning: %s: rsvg-convert failed, no PNG\n", f.name.c_str());
+    }
+    std::printf("%s.{csv,json,svg%s}: %s\n", stem.c_str(), png ? ",png" : "", f.title.c_str());
+    for (const report::Series& s : f.series) {
+      const auto& r = s.aggregate.runs;
+      std::printf("  %-48s final median %10.3f  max %10.3f at %lld", s.legend.c_str(), s.ranking.final_median,
+                  s.ranking.max_median, static_cast<long long>(s.ranking.max_episode));
+      if (r.running + r.pending) std::printf("  (%d unfinished left out)", r.running + r.pending);
+      if (r.failed + r.cancelled) std::printf("  (%d failed or cancelled)", r.failed + r.cancelled);
+      std::printf("\n");
+    }
+  }
+  std::fflush(stdout);
+}
+
+// --- --paper ----------------------------------------------------------------------------------------------------
+
+std::map<std::string, std::string> pinned_plans(const FigureCommand& o) {
+  std::map<std::string, std::string> out;
+  for (const auto& p : o.plans) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == p.size())
+      throw util::InputError("bad --plan", {"", "--plan", p, "ENV=PLAN, e.g. half_cheetah=[][ankles][knees]"});
+    out[p.substr(0, eq)] = p.substr(eq + 1);
+  }
+  return out;
+}
+
+// The candidate of `method` with the best final median of the best curve, or nullopt.
+std::optional<report::Series> choose(const std::vector<report::Configuration>& configs, const std::string& env,
+                                     const std::string& algorithm, const std::string& method,
+                                     const std::map<std::string, std::string>& pins, report::Metric metric,
+                                     int& candidates) {
+  std::optional<report::Series> best;
+  candidates = 0;
+  const auto pin = pins.find(env);
+  std::vector<std::string> plans;
+  for (const auto& c : configs) {
+    if (c.env != env || c.algorithm != algorithm || c.method != method) continue;
+    plans.push_back(c.plan);
+    if (method != "none" && pin != pins.end() && c.plan != pin->second) continue;
+    ++candidates;
+    report::Series chosen = report::make_series(c, report::Metric::best);
+    if (!best || chosen.ranking.final_median > best->ranking.final_median) best = std::move(chosen);
+  }
+  if (method != "none" && pin != pins.end() && !plans.empty() && candidates == 0) {
+    std::string known;
+    for (const auto& p : plans) known += (known.empty() ? "" : ", ") + p;
+    throw util::InputError("no " + algorithm + " " + method + " configuration with the pinned plan (--plan)",
+                           {"", "--plan", env + "=" + pin->second, "one of " + known});
+  }
+  if (best && metric != report::Metric::best) best = report::make_series(best->config, metric);
+  return best;
+}
+
+std::vector<report::Figure> paper_figures(const std::vector<report::Configuration>& configs, const FigureCommand& o) {
+  const auto pins = pinned_plans(o);
+  std::vector<report::Figure> figures;
+  for (const auto& [number, method] : {std::pair{5, "ewc"}, std::pair{6, "initialization"}})
+    for (const char* env : {"half_cheetah", "humanoid"})
+      for (const char* algorithm : {"ddpg", "nfac"}) {
+        report::Figure f;
+        f.name = "fig" + std::to_string(number) + "-" + env + "-" + algorithm;
+        f.title = "Figure " + std::to_string(number) + ": " + report::display_name(env) + ", " +
+                  report::display_name(algorithm);
+        f.group = {{"env.name", env}, {"algorithm.name", algorithm}, {"transfer.method", method}};
+        f.metric = o.report.metric;
+        f.returns = o.report.returns;
+        for (const std::string m : {"none", method}) {
+          int candidates = 0;
+          auto s = choose(configs, env, algorithm, m, pins, o.report.metric, candidates);
+          if (!s) {
+            std::printf("%s: no %s run with a panel seed (0-59)\n", f.name.c_str(), report::method_legend(m).c_str());
+            continue;
+          }
+          std::printf("%s: %s: configuration %s%s%s, final median of the best curve %.3f (best of %d)\n",
+                      f.name.c_str(), report::method_legend(m).c_str(), s->config.id.substr(0, 12).c_str(),
+                      s->config.plan.empty() ? "" : ", plan ", s->config.plan.c_str(), s->ranking.final_median,
+                      candidates);
+          if (s->aggregate.runs.completed < 60)
+            std::fprintf(stderr, "sprout: warning: %s: %s has %d complete run(s); the paper has 60\n",
+                         f.name.c_str(), report::method_legend(m).c_str(), s->aggregate.runs.completed);
+          f.series.push_back(std::move(*s));
+        }
+        if (!f.series.empty()) figures.push_back(std::move(f));
+      }
+  if (figures.empty())
+    throw util::InputError("no panel of Figures 5 and 6 has runs (--paper)",
+                           {o.db, "", "", "jobs with seeds 0-59 of the sweeps in sweeps/paper/"});
+  return figures;
+}
+
+int run_figure(const FigureCommand& o) {
+  if (o.paper == !o.sweep.empty())
+    throw util::InputError("give exactly one of --sweep S and --paper", {"", "--sweep", o.sweep, ""});
+  auto store = open_for_query(o.db);
+  report::Selection sel;
+  sel.returns = o.report.returns;
+  if (o.paper) {
+    sel.max_seed = 59;
+    write_figures(paper_figures(report::load_configurations(store, sel), o), o);
+    return kExitOk;
+  }
+  sel.sweep = o.sweep;
+  auto configs = report::load_configurations(store, sel);
+  if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweep, ""});
+  write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_figure_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<FigureCommand>();
+  auto* cmd = app.add_subcommand(
+      "figure", "median/quartile learning-curve figures (CSV, JSON, SVG, PNG) of a sweep, or the paper's panels");
+  cmd->add_option("--db", o->db, "the Sprout database (opened read-only)")->required();
+  cmd->add_option("--sweep", o->sweep, "the sweep: one figure per group (--group-by), a series per configuration");
+  cmd->add_flag("--paper", o->paper, "the panels of Figures 5 and 6 from every job with a panel seed (0-59)");
+  cmd->add_option("--out", o->out, "the output directory (created)")->required();
+  add_report_options(*cmd, o->report, "env.name,algorithm.name");
+  cmd->add_option("--plan", o->plans, "with --paper: pin the development plan of an env, e.g. "
+                                      "half_cheetah=[][ankles][knees] (repeatable)");
+  cmd->add_flag("--strict", o->strict, "refuse series that mix results of different builds (default: a warning)");
+  cmd->add_flag_callback("--no-png", [o] { o->png = false; }, "SVG only, even when rsvg-convert is installed");
+  cmd->callback([&action, o] { action = [o] { return run_figure(*o); }; });
+}
+
+}  // namespace sprout::cli

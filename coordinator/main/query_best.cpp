@@ -1,0 +1,147 @@
+// `sprout query best --sweep S [--top K] [--group-by KEYS] [--by final|max|area] [--emit-spec FILE]`: the
+// configurations of a sweep ranked as the authors ranked them (sprout_report): the median curve's mean over the
+// last 10 % of episodes ("final", the default: the paper's "best median of J over the testing phase"), its
+// maximum, or the area under it. --emit-spec writes the winners as a sweep file whose blocks set every field of
+// their spec, so that a plan or EWC setting chosen by a search feeds the next sweep.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "query_common.hpp"
+#include "report_options.hpp"
+#include "sprout/report/figure.hpp"
+#include "sprout/util/error.hpp"
+
+namespace sprout::cli {
+namespace {
+
+struct BestOptions {
+  std::string sweep;
+  int top = 5;
+  std::string by = "final";
+  ReportOptions report;
+  std::string emit_spec;
+};
+
+double criterion(const report::Series& s, const std::string& by) {
+  if (by == "max") return s.ranking.max_median;
+  if (by == "area") return s.ranking.area;
+  return s.ranking.final_median;
+}
+
+// The leaves of a spec as dotted keys (arrays are leaves; nulls and the seed are left out).
+void flatten(const nlohmann::json& node, const std::string& prefix, nlohmann::ordered_json& out) {
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it.value().is_object()) flatten(it.value(), key, out);
+    else if (!it.value().is_null() && key != "seed" && key != "spec_version") out[key] = it.value();
+  }
+}
+
+std::string block_name(const std::string& group, int rank) {
+  std::string out;
+  for (char ch : group) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '_' || ch == '-';
+    out += ok ? ch : '_';
+  }
+  return (out.empty() ? std::string("rank") : out.substr(0, 90) + "-rank") + std::to_string(rank);
+}
+
+void write_spec_file(const std::string& path, const std::string& sweep, const BestOptions& o,
+                     const std::vector<std::pair<std::string, const report::Series*>>& winners) {
+  nlohmann::ordered_json file;
+  file["name"] = (sweep.substr(0, 95) + "-best");
+  file["description"] = "the top " + std::to_string(o.top) + " configuration(s) of sweep " + sweep + " by " + o.by +
+                        " median of the " + report::metric_label(o.report.metric, o.report.returns) +
+                        " (sprout query best)";
+  file["grid"] = nlohmann::ordered_json::array();
+  std::map<std::string, int> rank_in_group;
+  for (const auto& [group, s] : winners) {
+    nlohmann::ordered_json set = nlohmann::ordered_json::object();
+    flatten(s->config.spec, "", set);
+    file["grid"].push_back({{"name", block_name(group, ++rank_in_group[group])}, {"set", set}});
+  }
+  const std::string text =
+      "// Written by `sprout query best --sweep " + sweep + " --emit-spec`: each block sets every field of one\n"
+      "// winner's job spec. Add \"seeds\" (e.g. {\"from\": 0, \"to\": 59}), and move a key from \"set\" to \"axes\"\n"
+      "// to vary it (a key may not be in both). Without seeds each block is its winner's seed-0 job.\n" +
+      file.dump(2) + "\n";
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw util::InputError("cannot write the sweep file (--emit-spec)", {path, "", "", "a writable path"});
+    out << text;
+    if (!out.flush()) throw util::Error("cannot write the sweep file", {path, "", "", ""});
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+int query_best(const QueryOptions& qo, const BestOptions& o) {
+  auto store = open_for_query(qo.db);
+  report::Selection sel;
+  sel.sweep = o.sweep;
+  sel.returns = o.report.returns;
+  report::FigureOptions fo = o.report.figure_options();
+  std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);
+  Table t;
+  t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
+               "final_median", "max_median", "max_episode", "area", "configuration"};
+  std::vector<std::pair<std::string, const report::Series*>> winners;
+  int left_out = 0;
+  for (const report::Figure& g : groups) {
+    std::vector<const report::Series*> ranked;
+    for (const report::Series& s : g.series) ranked.push_back(&s);
+    std::stable_sort(ranked.begin(), ranked.end(), [&](const report::Series* a, const report::Series* b) {
+      const double x = criterion(*a, o.by), y = criterion(*b, o.by);
+      if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
+      return x > y;
+    });
+    const std::string group = g.name;
+    for (std::size_t i = 0; i < ranked.size() && static_cast<int>(i) < o.top; ++i) {
+      const report::Series& s = *ranked[i];
+      const auto& runs = s.aggregate.runs;
+      left_out += runs.running + runs.pending;
+      auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
+      auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
+      auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
+      t.rows.push_back({text(group), integer(static_cast<std::int64_t>(i) + 1), text(s.config.block),
+                        text(s.config.label), text(s.config.method), text(s.config.plan), integer(runs.used),
+                        integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
+                        real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
+                        real(s.ranking.area), text(s.config.id)});
+      winners.emplace_back(group, &s);
+    }
+  }
+  if (left_out > 0)
+    std::fprintf(stderr, "sprout: note: %d unfinished run(s) of the ranked configurations are left out\n", left_out);
+  const int code = emit(store, qo, t);
+  if (!o.emit_spec.empty()) {
+    if (winners.empty())
+      throw util::InputError("nothing to emit: the sweep has no configuration", {qo.db, "", o.sweep, ""});
+    write_spec_file(o.emit_spec, o.sweep, o, winners);
+    std::fprintf(stderr, "sprout: wrote %zu winner(s) to %s\n", winners.size(), o.emit_spec.c_str());
+  }
+  return code;
+}
+
+}  // namespace
+
+void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options) {
+  auto o = std::make_shared<BestOptions>();
+  auto* best = query.add_subcommand(
+      "best", "rank a sweep's configurations by their median curve (per group); --emit-spec writes the winners");
+  best->add_option("--sweep", o->sweep, "the sweep")->required();
+  best->add_option("--top", o->top, "winners per group")->check(CLI::Range(1, 1000000));
+  best->add_option("--by", o->by, "final: the median's mean over the last 10 % of episodes (default); max: its "
+                                  "maximum; area: the area under it")
+      ->check(CLI::IsMember({"final", "max", "area"}));
+  add_report_options(*best, o->report, /*group_by_default=*/"env.name,algorithm.name");
+  best->add_option("--emit-spec", o->emit_spec, "write the winners as a sweep file (a block per winner)");
+  best->callback([&action, options, o] { action = [options, o] { return query_best(*options, *o); }; });
+}
+
+}  // namespace sprout::cli

@@ -1,0 +1,60 @@
+#pragma once
+// What the `sprout query` subcommands share (query_common.cpp): result tables printed as an aligned table, CSV or
+// JSON; opening a database read-only with errors that name it; the sweep check; and the mixed-builds check.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+#include "sprout/store/store.hpp"
+
+struct sqlite3_stmt;
+
+namespace sprout::cli {
+
+struct Cell {
+  enum class Kind { null, integer, real, text, blob } kind = Kind::null;
+  std::int64_t integer = 0;
+  double real = 0;
+  std::string text;  // text, or the raw bytes of a blob
+};
+
+struct Table {
+  std::vector<std::string> columns;
+  std::vector<std::vector<Cell>> rows;
+};
+
+// Runs a cached statement with text parameters ?1, ?2, ... (nullopt binds NULL) and collects every row.
+Table run(store::Store& store, const std::string& sql, const std::vector<std::optional<std::string>>& params = {});
+// Collects every row of `stmt`; `step` returns true while a row is available (and throws on an error).
+Table collect(sqlite3_stmt* stmt, const std::function<bool()>& step);
+
+struct QueryOptions {
+  std::string db;
+  bool csv = false, json = false, strict = false;
+};
+
+// Opens the database read-only; InputError naming the file when it is missing or not a Sprout database.
+store::Store open_for_query(const std::string& path);
+// InputError unless the database has the sweep; `argument` names the option in the message.
+void require_sweep(store::Store& store, const std::string& db, const std::string& sweep, const char* argument);
+// Warns on stderr about printed configurations that mix builds; with --strict that is an error (exit 1).
+void check_builds(store::Store& store, const QueryOptions& o, const std::set<std::string>& configurations);
+// Checks builds (the table's "configuration" column and `configurations`), then prints the table as chosen.
+int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<std::string> configurations = {});
+// Resolves a full id or a unique prefix of one: `sql` yields the matching ids (at least two when ambiguous) with
+// `params`; `given` is what the user typed, `what` names the thing and `argument` the option in errors.
+std::string resolve_prefix(store::Store& store, const std::string& db, const std::string& sql,
+                           const std::vector<std::optional<std::string>>& params, const std::string& given,
+                           const char* what, const char* argument);
+
+// `sprout query best` (query_best.cpp): rankings of a sweep's configurations, and --emit-spec.
+void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
+
+}  // namespace sprout::cli

@@ -1,0 +1,60 @@
+#pragma once
+// Figures like the paper's Figures 5 and 6: configurations grouped into figures by spec keys, each series
+// aggregated (aggregate.hpp) and written as data (CSV with a header, JSON) and as an SVG picture: the median line,
+// a shaded band between the quartiles, a dashed vertical line at each mean transfer episode, and a legend
+// ("no DL", "DL + initialization", "DL + EWC", with n).
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sprout/report/aggregate.hpp"
+#include "sprout/report/load.hpp"
+
+namespace sprout::report {
+
+struct Series {
+  Configuration config;  // with its runs (the data files list the seeds and flag the diverged ones)
+  std::string legend;    // "DL + EWC (n = 60)"
+  Aggregate aggregate;
+  Ranking ranking;
+};
+
+struct Figure {
+  std::string name;                               // file stem: the group values, e.g. "half_cheetah-ddpg"
+  std::string title;                              // "Half-Cheetah, DDPG"
+  std::vector<std::pair<std::string, std::string>> group;  // the group-by keys and values
+  Metric metric = Metric::best;
+  Returns returns = Returns::discounted;
+  std::vector<Series> series;
+};
+
+struct FigureOptions {
+  std::vector<std::string> group_by = {"env.name", "algorithm.name"};
+  Metric metric = Metric::best;
+  Returns returns = Returns::discounted;
+};
+
+// "no DL", "DL + initialization" or "DL + EWC" for a transfer method.
+std::string method_legend(const std::string& method);
+
+// One series of a configuration: aggregated over its budget, legend without disambiguation.
+Series make_series(Configuration config, Metric metric);
+
+// Groups the configurations by the options' keys (in order of first appearance) into figures. Series of a figure
+// that would share a legend get their sweep label (or configuration id) appended.
+std::vector<Figure> make_figures(std::vector<Configuration> configs, const FigureOptions& options);
+
+// The figure's data: one row per series and episode (long format) with a header row.
+std::string figure_csv(const Figure& figure);
+// The figure's data as JSON: the figure's keys, then per series its configuration, spec, run counts, builds,
+// transfer moments, ranking and the per-episode statistics (NaN as null).
+std::string figure_json(const Figure& figure);
+// The picture: a self-contained SVG 1.1 document.
+std::string figure_svg(const Figure& figure);
+
+// "Half-Cheetah", "Humanoid", "DDPG", "NFAC(λ)"; other values as they are.
+std::string display_name(const std::string& value);
+// The y-axis label: "best discounted test return so far", "undiscounted training return", ...
+std::string metric_label(Metric metric, Returns returns);
+
+}  // namespace sprout::report

@@ -1,0 +1,139 @@
+#include "sprout/report/aggregate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace sprout::report {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool plotted(RunState s) { return s == RunState::completed || s == RunState::diverged; }
+
+void count(RunCounts& c, RunState s) {
+  switch (s) {
+    case RunState::completed: ++c.completed; ++c.used; break;
+    case RunState::diverged: ++c.diverged; ++c.used; break;
+    case RunState::running: ++c.running; break;
+    case RunState::pending: ++c.pending; break;
+    case RunState::failed: ++c.failed; break;
+    case RunState::cancelled: ++c.cancelled; break;
+  }
+}
+
+// Mean, min, max and quartiles of `values` (unsorted, non-empty; sorted in place).
+void summarise(std::vector<double>& values, Band& band, std::size_t e) {
+  std::sort(values.begin(), values.end());
+  double sum = 0;
+  for (double v : values) sum += v;
+  band.n[e] = static_cast<int>(values.size());
+  band.mean[e] = sum / static_cast<double>(values.size());
+  band.min[e] = values.front();
+  band.max[e] = values.back();
+  band.q1[e] = quantile7(values, 0.25);
+  band.median[e] = quantile7(values, 0.5);
+  band.q3[e] = quantile7(values, 0.75);
+}
+
+}  // namespace
+
+double quantile7(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) throw std::invalid_argument("quantile7 of no values");
+  const double h = (static_cast<double>(sorted.size()) - 1.0) * p;
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+std::vector<double> series(const Run& run, Metric metric, std::size_t episodes) {
+  const std::vector<double>& raw = metric == Metric::train ? run.train : run.test;
+  std::vector<double> out(episodes, kNaN);
+  std::copy_n(raw.begin(), std::min(raw.size(), episodes), out.begin());
+  if (metric != Metric::best) return out;
+  double best = kNaN;
+  for (double& v : out) {
+    if (!std::isnan(v)) best = std::isnan(best) ? v : std::max(best, v);
+    v = best;  // episodes without a value (none before the first, a diverged run's tail) keep the maximum so far
+  }
+  return out;
+}
+
+Aggregate aggregate(const std::vector<Run>& runs, Metric metric, std::size_t episodes) {
+  Aggregate a;
+  std::vector<std::vector<double>> columns;  // per used run, its series
+  for (const Run& run : runs) {
+    count(a.runs, run.state);
+    if (!plotted(run.state)) continue;
+    columns.push_back(series(run, metric, episodes));
+    if (!run.build_id.empty()) a.builds.insert(run.build_id);
+  }
+  Band& b = a.band;
+  for (auto* v : {&b.median, &b.q1, &b.q3, &b.mean, &b.min, &b.max}) v->assign(episodes, kNaN);
+  b.n.assign(episodes, 0);
+  std::vector<double> values;
+  values.reserve(columns.size());
+  for (std::size_t e = 0; e < episodes; ++e) {
+    values.clear();
+    for (const auto& c : columns)
+      if (!std::isnan(c[e])) values.push_back(c[e]);
+    if (!values.empty()) summarise(values, b, e);
+  }
+  for (std::size_t k = 1;; ++k) {
+    std::vector<double> at;
+    for (const Run& run : runs)
+      if (plotted(run.state) && run.transfers.size() >= k) at.push_back(static_cast<double>(run.transfers[k - 1]));
+    if (at.empty()) break;
+    std::sort(at.begin(), at.end());
+    double sum = 0;
+    for (double v : at) sum += v;
+    a.transfers.push_back({static_cast<int>(k), static_cast<int>(at.size()), sum / static_cast<double>(at.size()),
+                           quantile7(at, 0.25), quantile7(at, 0.5), quantile7(at, 0.75)});
+  }
+  return a;
+}
+
+Ranking rank(const Band& band) {
+  Ranking r{kNaN, -1, kNaN, 0.0};
+  const std::size_t n = band.size();
+  for (std::size_t e = 0; e < n; ++e) {
+    const double m = band.median[e];
+    if (std::isnan(m)) continue;
+    r.area += m;
+    if (r.max_episode < 0 || m > r.max_median) {
+      r.max_median = m;
+      r.max_episode = static_cast<std::int64_t>(e);
+    }
+  }
+  const std::size_t tail = std::max<std::size_t>(1, (n + 9) / 10);
+  double sum = 0;
+  int count = 0;
+  for (std::size_t e = n > tail ? n - tail : 0; e < n; ++e)
+    if (!std::isnan(band.median[e])) sum += band.median[e], ++count;
+  if (count > 0) r.final_median = sum / count;
+  return r;
+}
+
+const char* metric_name(Metric m) {
+  switch (m) {
+    case Metric::best: return "best";
+    case Metric::test: return "test";
+    case Metric::train: return "train";
+  }
+  return "?";
+}
+
+const char* run_state_name(RunState s) {
+  switch (s) {
+    case RunState::completed: return "completed";
+    case RunState::diverged: return "diverged";
+    case RunState::running: return "running";
+    case RunState::pending: return "pending";
+    case RunState::failed: return "failed";
+    case RunState::cancelled: return "cancelled";
+  }
+  return "?";
+}
+
+}  // namespace sprout::report

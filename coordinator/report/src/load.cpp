@@ -1,0 +1,196 @@
+#include "sprout/report/load.hpp"
+
+#include <cmath>
+#include <limits>
+#include <algorithm>
+#include <map>
+#include <tuple>
+#include <unordered_map>
+
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/sweep/plan_generator.hpp"
+#include "sprout/util/error.hpp"
+
+namespace sprout::report {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+RunState state_of(const std::string& job_state) {
+  if (job_state == "done") return RunState::completed;
+  if (job_state == "diverged") return RunState::diverged;
+  if (job_state == "leased") return RunState::running;
+  if (job_state == "failed") return RunState::failed;
+  if (job_state == "cancelled") return RunState::cancelled;
+  return RunState::pending;
+}
+
+// The job rows of the selection: ?1 sweep name (NULL: every job), ?2 .. ?3 the seed range.
+constexpr const char* kJobsSql =
+    "SELECT j.key, j.id, j.configuration, j.spec, j.seed, j.state, m.block, m.label, r.build_id, "
+    "r.diverged_episode FROM jobs j "
+    "JOIN (SELECT job, MIN(block) AS block, MIN(label) AS label FROM sweep_jobs "
+    "      WHERE ?1 IS NULL OR sweep = (SELECT id FROM sweeps WHERE name = ?1) GROUP BY job) m ON m.job = j.key "
+    "LEFT JOIN results r ON r.job = j.key WHERE j.seed BETWEEN ?2 AND ?3";
+
+// The curve rows of the selection's jobs: clustered by job (primary key ranges).
+constexpr const char* kSweepCurvesSql =
+    "SELECT c.job, c.episode, c.train_discounted_return, c.test_discounted_return, c.train_return, c.test_return "
+    "FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN curves c ON c.job = m.job "
+    "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
+constexpr const char* kAllCurvesSql =
+    "SELECT c.job, c.episode, c.train_discounted_return, c.test_discounted_return, c.train_return, c.test_return "
+    "FROM jobs j JOIN curves c ON c.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
+constexpr const char* kSweepTransfersSql =
+    "SELECT t.job, t.stage, t.episode FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN transfers t ON t.job = m.job "
+    "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
+constexpr const char* kAllTransfersSql =
+    "SELECT t.job, t.stage, t.episode FROM jobs j JOIN transfers t ON t.job = j.key "
+    "WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
+
+void bind_selection(store::Statement& s, const Selection& sel) {
+  s.bind(1, sel.sweep);
+  s.bind(2, sel.min_seed);
+  s.bind(3, sel.max_seed);
+}
+
+void describe(Configuration& c, const std::string& spec_text, const std::string& source) {
+  const protocol::JobSpec spec = protocol::parse_job_spec(nlohmann::json::parse(spec_text), source);
+  c.spec = protocol::to_json(spec);
+  c.spec.erase("seed");
+  c.env = c.spec["env"]["name"].get<std::string>();
+  c.algorithm = c.spec["algorithm"]["name"].get<std::string>();
+  c.method = c.spec["transfer"]["method"].get<std::string>();
+  c.plan = c.method == "none" ? "" : sweep::plan_label(spec.development.plan);
+  c.episodes = static_cast<std::size_t>(spec.budget.learning_episodes);
+}
+
+// Running sums of the test returns of one learning episode.
+struct TestSum {
+  double sum = 0;
+  int count = 0;
+};
+
+// Fills the runs' train and test series (test: the mean over the test episodes of each learning episode).
+void read_curves(store::Database& db, const Selection& sel, const std::unordered_map<std::int64_t, Run*>& runs) {
+  const int offset = sel.returns == Returns::discounted ? 2 : 4;
+  std::unordered_map<Run*, std::vector<TestSum>> sums;
+  store::Query q = db.query(sel.sweep ? kSweepCurvesSql : kAllCurvesSql);
+  bind_selection(*q, sel);
+  Run* run = nullptr;
+  std::int64_t run_key = -1;
+  std::vector<TestSum>* test = nullptr;
+  while (q->step()) {
+    const std::int64_t key = q->column_int(0);
+    if (key != run_key) {  // rows come clustered by job
+      run_key = key;
+      const auto it = runs.find(key);
+      run = it == runs.end() ? nullptr : it->second;
+      if (run) {
+        test = &sums[run];
+        test->resize(run->test.size());
+      }
+    }
+    if (!run) continue;
+    const std::int64_t e = q->column_int(1);
+    if (e < 0 || static_cast<std::size_t>(e) >= run->train.size()) continue;
+    if (!q->is_null(offset)) run->train[static_cast<std::size_t>(e)] = q->column_double(offset);
+    if (!q->is_null(offset + 1)) {
+      TestSum& t = (*test)[static_cast<std::size_t>(e)];
+      t.sum += q->column_double(offset + 1);
+      ++t.count;
+    }
+  }
+  for (auto& [r, per_episode] : sums)
+    for (std::size_t e = 0; e < per_episode.size(); ++e)
+      if (per_episode[e].count > 0) r->test[e] = per_episode[e].sum / per_episode[e].count;
+}
+
+void read_transfers(store::Database& db, const Selection& sel, const std::unordered_map<std::int64_t, Run*>& runs) {
+  std::unordered_map<Run*, std::map<std::int64_t, std::int64_t>> stages;  // run -> stage -> episode
+  store::Query q = db.query(sel.sweep ? kSweepTransfersSql : kAllTransfersSql);
+  bind_selection(*q, sel);
+  while (q->step()) {
+    const auto it = runs.find(q->column_int(0));
+    if (it != runs.end() && q->column_int(1) >= 1) stages[it->second][q->column_int(1)] = q->column_int(2);
+  }
+  for (auto& [run, by_stage] : stages)
+    for (const auto& [stage, episode] : by_stage) run->transfers.push_back(episode);
+}
+
+}  // namespace
+
+std::vector<Configuration> load_configurations(store::Store& store, const Selection& sel) {
+  store::Database& db = store.database();
+  if (sel.sweep) {
+    store::Query q = db.query("SELECT 1 FROM sweeps WHERE name = ?1");
+    q->bind(1, *sel.sweep);
+    if (!q->step())
+      throw util::InputError("unknown sweep (--sweep)", {db.path(), "", "\"" + *sel.sweep + "\"",
+                                                         "a sweep of the database: see `sprout query progress`"});
+  }
+  std::map<std::string, Configuration> configs;
+  std::unordered_map<std::string, std::int64_t> key_of;  // job id -> jobs.key
+  {
+    store::Query q = db.query(kJobsSql);
+    bind_selection(*q, sel);
+    while (q->step()) {
+      Run run;
+      run.job_id = q->column_text(1);
+      run.seed = q->column_int(4);
+      run.state = state_of(q->column_text(5));
+      run.build_id = q->column_text(8);
+      if (!q->is_null(9)) run.diverged_episode = q->column_int(9);
+      Configuration& c = configs[q->column_text(2)];
+      if (c.id.empty()) {
+        c.id = q->column_text(2);
+        c.block = q->column_text(6);
+        c.label = q->column_text(7);
+        describe(c, q->column_text(3), db.path() + ": job " + run.job_id);
+      }
+      key_of[run.job_id] = q->column_int(0);
+      c.runs.push_back(std::move(run));
+    }
+  }
+  // From here on the runs stay where they are, so pointers to them are stable.
+  std::unordered_map<std::int64_t, Run*> by_key;
+  for (auto& [id, c] : configs) {
+    std::sort(c.runs.begin(), c.runs.end(), [](const Run& a, const Run& b) { return a.seed < b.seed; });
+    for (Run& run : c.runs) {
+      if (run.state != RunState::completed && run.state != RunState::diverged) continue;
+      run.train.assign(c.episodes, kNaN);
+      run.test.assign(c.episodes, kNaN);
+      by_key[key_of.at(run.job_id)] = &run;
+    }
+  }
+  read_curves(db, sel, by_key);
+  read_transfers(db, sel, by_key);
+  std::vector<Configuration> out;
+  for (auto& [id, c] : configs) out.push_back(std::move(c));
+  std::sort(out.begin(), out.end(), [](const Configuration& a, const Configuration& b) {
+    return std::tie(a.block, a.label, a.id) < std::tie(b.block, b.label, b.id);
+  });
+  return out;
+}
+
+nlohmann::json spec_value(const Configuration& c, const std::string& dotted_key) {
+  const nlohmann::json* node = &c.spec;
+  std::size_t start = 0;
+  while (start <= dotted_key.size()) {
+    const std::size_t dot = dotted_key.find('.', start);
+    const std::string segment = dotted_key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!node->is_object() || !node->contains(segment)) return nullptr;
+    node = &(*node)[segment];
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  return *node;
+}
+
+std::string spec_text(const Configuration& c, const std::string& dotted_key) {
+  if (dotted_key == "development.plan") return c.plan;
+  const nlohmann::json v = spec_value(c, dotted_key);
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+}  // namespace sprout::report
