@@ -3,7 +3,9 @@
 #include <cmath>
 #include <limits>
 #include <algorithm>
+#include <exception>
 #include <map>
+#include <thread>
 #include <tuple>
 #include <unordered_map>
 
@@ -33,14 +35,6 @@ constexpr const char* kJobsSql =
     "      WHERE ?1 IS NULL OR sweep = (SELECT id FROM sweeps WHERE name = ?1) GROUP BY job) m ON m.job = j.key "
     "LEFT JOIN results r ON r.job = j.key WHERE j.seed BETWEEN ?2 AND ?3";
 
-// The curve rows of the selection's jobs: clustered by job (primary key ranges).
-constexpr const char* kSweepCurvesSql =
-    "SELECT c.job, c.episode, c.train_discounted_return, c.test_discounted_return, c.train_return, c.test_return "
-    "FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN curves c ON c.job = m.job "
-    "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
-constexpr const char* kAllCurvesSql =
-    "SELECT c.job, c.episode, c.train_discounted_return, c.test_discounted_return, c.train_return, c.test_return "
-    "FROM jobs j JOIN curves c ON c.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
 constexpr const char* kSweepTransfersSql =
     "SELECT t.job, t.stage, t.episode FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN transfers t ON t.job = m.job "
     "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
@@ -71,42 +65,60 @@ struct TestSum {
   int count = 0;
 };
 
-// Fills the runs' train and test series (test: the mean over the test episodes of each learning episode).
-void read_curves(store::Database& db, const Selection& sel, const std::unordered_map<std::int64_t, Run*>& runs) {
-  const int offset = sel.returns == Returns::discounted ? 2 : 4;
-  std::unordered_map<Run*, std::vector<TestSum>> sums;
-  store::Query q = db.query(sel.sweep ? kSweepCurvesSql : kAllCurvesSql);
-  bind_selection(*q, sel);
-  Run* run = nullptr;
-  std::int64_t run_key = -1;
-  std::vector<TestSum>* test = nullptr;
-  while (q->step()) {
-    const std::int64_t key = q->column_int(0);
-    if (key != run_key) {  // rows come clustered by job
-      run_key = key;
-      const auto it = runs.find(key);
-      run = it == runs.end() ? nullptr : it->second;
-      if (run) {
-        test = &sums[run];
-        test->resize(run->test.size());
-      }
-    }
-    if (!run) continue;
-    const std::int64_t e = q->column_int(1);
-    if (e < 0 || static_cast<std::size_t>(e) >= run->train.size()) continue;
-    if (!q->is_null(offset)) run->train[static_cast<std::size_t>(e)] = q->column_double(offset);
-    if (!q->is_null(offset + 1)) {
-      TestSum& t = (*test)[static_cast<std::size_t>(e)];
-      t.sum += q->column_double(offset + 1);
-      ++t.count;
-    }
-  }
-  for (auto& [r, per_episode] : sums)
-    for (std::size_t e = 0; e < per_episode.size(); ++e)
-      if (per_episode[e].count > 0) r->test[e] = per_episode[e].sum / per_episode[e].count;
+// The curve rows of one run, in primary-key order (episode, test index).
+std::string curve_sql(Returns returns) {
+  return returns == Returns::discounted
+             ? "SELECT episode, train_discounted_return, test_discounted_return FROM curves WHERE job = ?1"
+             : "SELECT episode, train_return, test_return FROM curves WHERE job = ?1";
 }
 
-void read_transfers(store::Database& db, const Selection& sel, const std::unordered_map<std::int64_t, Run*>& runs) {
+// Fills one run's train and test series (test: the mean over the test episodes of each learning episode).
+void read_curve(store::Database& db, const std::string& sql, std::int64_t key, Run& run, std::vector<TestSum>& sums) {
+  sums.assign(run.test.size(), TestSum{});
+  store::Query q = db.query(sql);
+  q->bind(1, key);
+  while (q->step()) {
+    const std::int64_t e = q->column_int(0);
+    if (e < 0 || static_cast<std::size_t>(e) >= run.train.size()) continue;
+    if (!q->is_null(1)) run.train[static_cast<std::size_t>(e)] = q->column_double(1);
+    if (!q->is_null(2)) sums[static_cast<std::size_t>(e)].sum += q->column_double(2), ++sums[static_cast<std::size_t>(e)].count;
+  }
+  for (std::size_t e = 0; e < sums.size(); ++e)
+    if (sums[e].count > 0) run.test[e] = sums[e].sum / sums[e].count;
+}
+
+// Reads the runs' curves with one primary-key SELECT per run. The row scan is SQLite's cost (about 150 ns a
+// row), so large selections are split over up to kReaders read-only connections in parallel; each result is
+// immutable once its job is done, so every connection sees the same rows for the runs it was given.
+constexpr std::size_t kReaders = 4;
+constexpr std::size_t kRunsPerReader = 16;
+void read_curves(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& runs) {
+  const std::string sql = curve_sql(sel.returns);
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t readers = db.path() == ":memory:" ? 1 : std::min({kReaders, cores, runs.size() / kRunsPerReader + 1});
+  auto read_share = [&](store::Database& conn, std::size_t share) {
+    std::vector<TestSum> sums;
+    for (std::size_t i = share; i < runs.size(); i += readers) read_curve(conn, sql, runs[i].first, *runs[i].second, sums);
+  };
+  if (readers == 1) return read_share(db, 0);
+  std::vector<std::exception_ptr> errors(readers);
+  std::vector<std::thread> threads;
+  for (std::size_t r = 0; r < readers; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        store::Store reader = store::Store::open_read_only(db.path());
+        read_share(reader.database(), r);
+      } catch (...) {
+        errors[r] = std::current_exception();
+      }
+    });
+  for (auto& t : threads) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+void read_transfers(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& list) {
+  const std::unordered_map<std::int64_t, Run*> runs(list.begin(), list.end());
   std::unordered_map<Run*, std::map<std::int64_t, std::int64_t>> stages;  // run -> stage -> episode
   store::Query q = db.query(sel.sweep ? kSweepTransfersSql : kAllTransfersSql);
   bind_selection(*q, sel);
@@ -153,14 +165,14 @@ std::vector<Configuration> load_configurations(store::Store& store, const Select
     }
   }
   // From here on the runs stay where they are, so pointers to them are stable.
-  std::unordered_map<std::int64_t, Run*> by_key;
+  std::vector<std::pair<std::int64_t, Run*>> by_key;  // the runs with a result
   for (auto& [id, c] : configs) {
     std::sort(c.runs.begin(), c.runs.end(), [](const Run& a, const Run& b) { return a.seed < b.seed; });
     for (Run& run : c.runs) {
       if (run.state != RunState::completed && run.state != RunState::diverged) continue;
       run.train.assign(c.episodes, kNaN);
       run.test.assign(c.episodes, kNaN);
-      by_key[key_of.at(run.job_id)] = &run;
+      by_key.emplace_back(key_of.at(run.job_id), &run);
     }
   }
   read_curves(db, sel, by_key);
