@@ -138,6 +138,9 @@ std::map<std::string, std::string> pinned_plans(const FigureCommand& o) {
   return out;
 }
 
+// a > b, where NaN (no finished run yet) loses to any number.
+bool better(double a, double b) { return !std::isnan(a) && (std::isnan(b) || a > b); }
+
 // The candidate of `method` with the best final median of the best curve, or nullopt.
 std::optional<report::Series> choose(const std::vector<report::Configuration>& configs, const std::string& env,
                                      const std::string& algorithm, const std::string& method,
@@ -153,7 +156,7 @@ std::optional<report::Series> choose(const std::vector<report::Configuration>& c
     if (method != "none" && pin != pins.end() && c.plan != pin->second) continue;
     ++candidates;
     report::Series chosen = report::make_series(c, report::Metric::best);
-    if (!best || chosen.ranking.final_median > best->ranking.final_median) best = std::move(chosen);
+    if (!best || better(chosen.ranking.final_median, best->ranking.final_median)) best = std::move(chosen);
   }
   if (method != "none" && pin != pins.end() && !plans.empty() && candidates == 0) {
     std::string known;
@@ -182,7 +185,7 @@ std::vector<report::Figure> paper_figures(const std::vector<report::Configuratio
           int candidates = 0;
           auto s = choose(configs, env, algorithm, m, pins, o.report.metric, candidates);
           if (!s) {
-            std::printf("%s: no %s run with a panel seed (0-59)\n", f.name.c_str(), report::method_legend(m).c_str());
+            std::printf("%s: %s: no run with a panel seed (0-59)\n", f.name.c_str(), report::method_legend(m).c_str());
             continue;
           }
           std::printf("%s: %s: configuration %s%s%s, final median of the best curve %.3f (best of %d)\n",
