@@ -34,24 +34,40 @@ nlohmann::json read_json_file(const std::string& path) {
   return j;
 }
 
-// Sends one client request to a running coordinator; throws when it does not answer or answers ERROR.
-protocol::Message ask(const std::string& endpoint, const nlohmann::json& request) {
-  zmq::context_t context(1);
-  auto reply = channel::request(context, endpoint, request, std::chrono::seconds(30));
-  if (!reply) throw util::Error("no answer from the coordinator within 30 s", {endpoint, "", "", "a running `sprout serve`"});
-  if (reply->type == protocol::msg::kError) throw util::InputError(reply->body.value("message", "rejected"));
-  return *reply;
-}
-
 struct Target {
   std::string db;           // --db FILE: straight to the database
   std::string coordinator;  // --coordinator ENDPOINT
+  std::string curve_server_key, curve_secret;  // CURVE: the coordinator's public key, this client's secret key
   void add(CLI::App* cmd) {
     cmd->add_option("--db", db, "work on this database directly (no coordinator)");
     cmd->add_option("--coordinator,-c", coordinator, "the coordinator's endpoint (default tcp://127.0.0.1:5555)");
+    add_curve(cmd);
+  }
+  void add_curve(CLI::App* cmd) {
+    auto* server = cmd->add_option("--curve-server-key", curve_server_key,
+                                   "CURVE: the coordinator's public key file (with --curve-secret)");
+    auto* secret = cmd->add_option("--curve-secret", curve_secret,
+                                   "CURVE: this client's secret key file, from `sprout keygen`");
+    server->needs(secret);
+    secret->needs(server);
   }
   std::string endpoint() const { return coordinator.empty() ? "tcp://127.0.0.1:5555" : coordinator; }
+  std::optional<channel::ClientCurve> curve() const {
+    if (curve_secret.empty()) return std::nullopt;
+    return channel::load_client_curve(curve_server_key, curve_secret);
+  }
 };
+
+// Sends one client request to a running coordinator; throws when it does not answer or answers ERROR.
+protocol::Message ask(const Target& target, const nlohmann::json& request) {
+  zmq::context_t context(1);
+  const auto curve = target.curve();
+  auto reply = channel::request(context, target.endpoint(), request, std::chrono::seconds(30), curve ? &*curve : nullptr);
+  if (!reply)
+    throw util::Error("no answer from the coordinator within 30 s", {target.endpoint(), "", "", "a running `sprout serve`"});
+  if (reply->type == protocol::msg::kError) throw util::InputError(reply->body.value("message", "rejected"));
+  return *reply;
+}
 
 }  // namespace
 
@@ -72,14 +88,22 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
     cmd->add_option("--db", *db, "the SQLite database (created when missing; on local disk, not NFS)")->required();
     cmd->add_option("--bind", *bind, "endpoint to bind (loopback unless --insecure)");
     cmd->add_flag("--insecure", o->insecure, "allow a non-loopback bind without encryption");
+    auto curve_secret = std::make_shared<std::string>(), authorized = std::make_shared<std::string>();
+    auto* secret = cmd->add_option("--curve-secret", *curve_secret,
+                                   "CURVE: the coordinator's secret key file, from `sprout keygen`");
+    auto* keys = cmd->add_option("--authorized-keys", *authorized,
+                                 "CURVE: a directory of the *.pub files of the workers and clients let in");
+    secret->needs(keys);
+    keys->needs(secret);
     cmd->add_option("--lease-s", o->lease_s, "lease length in seconds")->check(CLI::Range(1.0, 86400.0));
     cmd->add_option("--heartbeat-ms", o->heartbeat_ms, "worker heartbeat interval")->check(CLI::Range(50, 60000));
     cmd->add_option("--liveness", o->liveness, "heartbeats missed before a worker is lost")->check(CLI::Range(2, 100));
     cmd->add_option("--max-attempts", o->max_attempts, "lease expiries or failures before a job fails")->check(CLI::Range(1, 100));
-    cmd->callback([&action, db, bind, o] {
-      action = [db, bind, o] {
+    cmd->callback([&action, db, bind, o, curve_secret, authorized] {
+      action = [db, bind, o, curve_secret, authorized] {
         util::setup_logging("info");
         install_stop_handlers();
+        if (!curve_secret->empty()) o->curve = channel::load_server_curve(*curve_secret, *authorized);
         auto store = store::Store::open(*db);
         o->endpoint = *bind;
         broker::Broker b(store, *o);
@@ -110,7 +134,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
                       static_cast<long long>(r.new_jobs), static_cast<long long>(r.new_memberships));
           return kExitOk;
         }
-        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kSubmit, {{"sweep", sweep}, {"source", *file}}));
+        const auto reply = ask(*target, protocol::make_message(protocol::msg::kSubmit, {{"sweep", sweep}, {"source", *file}}));
         std::printf("sweep %s: %lld jobs, %lld new, %lld new memberships\n", reply.string_field("sweep").c_str(),
                     static_cast<long long>(reply.int_field("jobs")), static_cast<long long>(reply.int_field("new_jobs")),
                     static_cast<long long>(reply.int_field("new_memberships")));
@@ -139,7 +163,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
           } else {
             nlohmann::json req = protocol::make_message(protocol::msg::kStatus);
             if (!sweep_name->empty()) req["sweep"] = *sweep_name;
-            status = ask(target->endpoint(), req).body;
+            status = ask(*target, req).body;
           }
           if (*json) {
             std::printf("%s\n", nlohmann::json{{"sweeps", status["sweeps"]}, {"workers", status["workers"]},
@@ -172,7 +196,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
           std::printf("cancelled %zu job(s)\n", r->size());
           return kExitOk;
         }
-        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kCancelSweep, {{"sweep", *name}}));
+        const auto reply = ask(*target, protocol::make_message(protocol::msg::kCancelSweep, {{"sweep", *name}}));
         std::printf("cancelled %lld job(s)\n", static_cast<long long>(reply.int_field("changed")));
         return kExitOk;
       };
@@ -195,7 +219,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
           std::printf("re-queued %lld job(s)\n", static_cast<long long>(*r));
           return kExitOk;
         }
-        const auto reply = ask(target->endpoint(),
+        const auto reply = ask(*target,
                                protocol::make_message(protocol::msg::kRetrySweep, {{"sweep", *name}, {"diverged", *diverged}}));
         std::printf("re-queued %lld job(s)\n", static_cast<long long>(reply.int_field("changed")));
         return kExitOk;
@@ -208,11 +232,29 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
     auto target = std::make_shared<Target>();
     cmd->add_option("WORKER", *id, "the worker id (see `sprout status`)")->required();
     cmd->add_option("--coordinator,-c", target->coordinator, "the coordinator's endpoint");
+    target->add_curve(cmd);
     cmd->callback([&action, id, target] {
       action = [id, target] {
-        const auto reply = ask(target->endpoint(), protocol::make_message(protocol::msg::kDrainWorker, {{"worker_id", *id}}));
+        const auto reply = ask(*target, protocol::make_message(protocol::msg::kDrainWorker, {{"worker_id", *id}}));
         std::printf("%s\n", reply.int_field("changed") ? "draining" : "no such worker");
         return reply.int_field("changed") ? kExitOk : kExitFailure;
+      };
+    });
+  }
+  // keygen
+  {
+    auto* cmd = app.add_subcommand("keygen", "write a CURVE key pair: PREFIX.key (secret, mode 0600) and PREFIX.pub");
+    auto prefix = std::make_shared<std::string>();
+    auto force = std::make_shared<bool>(false);
+    cmd->add_option("--out", *prefix, "the files' path without extension, e.g. keys/coordinator")->required();
+    cmd->add_flag("--force", *force, "replace existing files");
+    cmd->callback([&action, prefix, force] {
+      action = [prefix, force] {
+        const auto keys = channel::generate_key_pair();
+        channel::write_key_files(*prefix, keys, *force);
+        std::printf("%s.key (secret) and %s.pub (public %s)\n", prefix->c_str(), prefix->c_str(),
+                    keys.public_key.c_str());
+        return kExitOk;
       };
     });
   }

@@ -131,11 +131,11 @@ class Cluster {
   Process& coordinator() { return *coordinator_; }
   void stop_coordinator_hard() { coordinator_->kill(SIGKILL); }
 
-  Process& start_worker(const std::string& id, int slots = 1) {
-    workers_.push_back(std::make_unique<Process>(
-        std::vector<std::string>{SPROUT_WORKER_EXE, "--log-level", "info", "connect", endpoint_, "--slots",
-                                 std::to_string(slots), "--id", id},
-        file("worker-" + id + ".log")));
+  Process& start_worker(const std::string& id, int slots = 1, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> args = {SPROUT_WORKER_EXE, "--log-level", "info", "connect", endpoint_, "--slots",
+                                     std::to_string(slots), "--id", id};
+    args.insert(args.end(), extra.begin(), extra.end());
+    workers_.push_back(std::make_unique<Process>(args, file("worker-" + id + ".log")));
     return *workers_.back();
   }
 

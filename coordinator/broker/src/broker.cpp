@@ -44,16 +44,26 @@ void raise_connection_limits(zmq::context_t& context) {
 }
 
 channel::Router bind_router(zmq::context_t& context, const BrokerOptions& o) {
-  if (!o.insecure && !channel::is_local_endpoint(o.endpoint))
+  if (!o.insecure && !o.curve && !channel::is_local_endpoint(o.endpoint))
     throw util::InputError("refusing a non-loopback bind without encryption",
-                           {"", "--bind", o.endpoint, "a loopback or ipc endpoint, or --insecure"});
+                           {"", "--bind", o.endpoint,
+                            "a loopback or ipc endpoint, CURVE (--curve-secret and --authorized-keys), or --insecure"});
   raise_connection_limits(context);
-  return channel::Router(context, o.endpoint);
+  return channel::Router(context, o.endpoint, o.curve ? &*o.curve : nullptr);
+}
+
+std::unique_ptr<channel::ZapHandler> start_zap(zmq::context_t& context, const BrokerOptions& o) {
+  if (!o.curve) return nullptr;
+  spdlog::info("CURVE on: {} authorised key(s)", o.curve->authorized.size());
+  return std::make_unique<channel::ZapHandler>(context, o.curve->authorized);
 }
 }  // namespace
 
 Broker::Broker(store::Store& store, BrokerOptions options)
-    : store_(store), options_(std::move(options)), router_(bind_router(context_, options_)) {
+    : store_(store),
+      options_(std::move(options)),
+      zap_(start_zap(context_, options_)),
+      router_(bind_router(context_, options_)) {
   const double grace = options_.liveness * options_.heartbeat_ms / 1000.0;
   const auto extended = store_.grace_all_leases(unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);

@@ -1,6 +1,9 @@
 #include "sprout/channel/channel.hpp"
 
+#include <algorithm>
 #include <random>
+
+#include "sprout/util/error.hpp"
 
 namespace sprout::channel {
 
@@ -11,8 +14,14 @@ bool is_local_endpoint(const std::string& endpoint) {
   return host == "localhost" || host == "[::1]" || host.rfind("127.", 0) == 0;
 }
 
-Router::Router(zmq::context_t& context, const std::string& endpoint) : socket_(context, zmq::socket_type::router) {
+Router::Router(zmq::context_t& context, const std::string& endpoint, const ServerCurve* curve)
+    : socket_(context, zmq::socket_type::router) {
   socket_.set(zmq::sockopt::linger, 0);
+  if (curve) {
+    socket_.set(zmq::sockopt::curve_server, 1);
+    socket_.set(zmq::sockopt::curve_secretkey, curve->secret_key);
+    socket_.set(zmq::sockopt::zap_domain, "sprout");
+  }
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::rcvhwm, 100000);
@@ -60,8 +69,14 @@ bool Router::send(const std::string& peer, const nlohmann::json& message) {
   }
 }
 
-Dealer::Dealer(zmq::context_t& context, const std::string& endpoint) : socket_(context, zmq::socket_type::dealer) {
+Dealer::Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve)
+    : socket_(context, zmq::socket_type::dealer) {
   socket_.set(zmq::sockopt::linger, 0);
+  if (curve) {
+    socket_.set(zmq::sockopt::curve_serverkey, curve->server_public_key);
+    socket_.set(zmq::sockopt::curve_publickey, curve->keys.public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, curve->keys.secret_key);
+  }
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
   socket_.connect(endpoint);
 }
@@ -82,18 +97,36 @@ void Dealer::send(const nlohmann::json& message) {
 }
 
 std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json req,
-                                         std::chrono::milliseconds timeout) {
+                                         std::chrono::milliseconds timeout, const ClientCurve* curve) {
   std::random_device rd;
   const std::string id = std::to_string(rd()) + "-" + std::to_string(rd());
   req["request_id"] = id;
-  Dealer dealer(context, endpoint);
+  Dealer dealer(context, endpoint, curve);
+  // A refused handshake (a key the coordinator does not admit, or CURVE on one side only) is silent on the socket
+  // itself, which just retries: watch its events so that it is an error at once instead of a timeout.
+  std::optional<zmq::socket_t> events;
+  {
+    const std::string monitor = "inproc://sprout-request-monitor-" + id;
+    if (zmq_socket_monitor(dealer.socket().handle(), monitor.c_str(),
+                           ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL) == 0) {
+      events.emplace(context, zmq::socket_type::pair);
+      events->connect(monitor);
+    }
+  }
   dealer.send(req);
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return std::nullopt;
-    auto reply = dealer.receive(left);
+    auto reply = dealer.receive(std::min(left, std::chrono::milliseconds(100)));
     if (reply && reply->body.value("request_id", "") == id) return reply;
+    zmq::message_t event;
+    if (events && events->recv(event, zmq::recv_flags::dontwait))
+      throw util::Error(curve ? "the coordinator refused this client's CURVE key"
+                              : "the handshake failed: the coordinator may require CURVE (--curve-server-key and "
+                                "--curve-secret)",
+                        {endpoint, "", "", "this client's public key in the coordinator's --authorized-keys "
+                                           "directory, and the coordinator's public key as --curve-server-key"});
   }
 }
 

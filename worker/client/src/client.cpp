@@ -81,7 +81,8 @@ class Client {
   }
 
   void connect() {
-    dealer_ = std::make_unique<channel::Dealer>(context_, options_.endpoint);
+    dealer_ = std::make_unique<channel::Dealer>(context_, options_.endpoint,
+                                                options_.curve ? &*options_.curve : nullptr);
     nlohmann::json held = nlohmann::json::array(), unacked = nlohmann::json::array();
     for (const auto& [id, job] : jobs_) held.push_back({{"job_id", id}, {"lease_id", job->lease_id()}});
     for (const auto& [id, m] : unacked_) unacked.push_back(id);

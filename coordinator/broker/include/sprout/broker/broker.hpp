@@ -8,12 +8,12 @@
 #include <atomic>
 #include <chrono>
 #include <map>
-#include <optional>
-#include <utility>
-#include <vector>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
@@ -31,6 +31,7 @@ struct BrokerOptions {
   double lease_s = 30.0;
   int max_attempts = 3;
   bool insecure = false;  // allow a non-loopback bind without CURVE
+  std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
 };
 
 // The store rows of an expanded sweep.
@@ -86,6 +87,7 @@ class Broker {
   store::Store& store_;
   BrokerOptions options_;
   zmq::context_t context_{1};
+  std::unique_ptr<channel::ZapHandler> zap_;  // before router_: it must serve before the socket accepts anyone
   channel::Router router_;
   std::map<std::string, Worker> workers_;             // by worker_id
   std::map<std::string, std::string> job_owner_;      // job id -> worker_id (leases this process granted)

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 
+#include "sprout/channel/curve.hpp"
 #include "sprout/protocol/messages.hpp"
 
 namespace sprout::channel {
@@ -27,8 +28,9 @@ struct Incoming {
 
 class Router {
  public:
-  // Binds to endpoint (e.g. "tcp://127.0.0.1:5555", "tcp://127.0.0.1:*" for an OS-chosen port).
-  Router(zmq::context_t& context, const std::string& endpoint);
+  // Binds to endpoint (e.g. "tcp://127.0.0.1:5555", "tcp://127.0.0.1:*" for an OS-chosen port). With `curve`
+  // the socket is a CURVE server: only clients admitted by the context's ZapHandler get through.
+  Router(zmq::context_t& context, const std::string& endpoint, const ServerCurve* curve = nullptr);
   // The endpoint actually bound (with the chosen port).
   const std::string& endpoint() const { return endpoint_; }
   // Waits up to `timeout` for one frame.
@@ -44,7 +46,8 @@ class Router {
 
 class Dealer {
  public:
-  Dealer(zmq::context_t& context, const std::string& endpoint);
+  // With `curve` the socket is a CURVE client of the coordinator whose public key it holds.
+  Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve = nullptr);
   // Waits up to `timeout` for a message; a malformed one throws util::InputError.
   std::optional<protocol::Message> receive(std::chrono::milliseconds timeout);
   void send(const nlohmann::json& message);
@@ -57,6 +60,6 @@ class Dealer {
 // One request and its reply (for clients): sends `request` and waits up to `timeout` for the reply with the
 // same request_id. Returns nullopt on timeout.
 std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json request,
-                                         std::chrono::milliseconds timeout);
+                                         std::chrono::milliseconds timeout, const ClientCurve* curve = nullptr);
 
 }  // namespace sprout::channel

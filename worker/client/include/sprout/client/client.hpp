@@ -7,9 +7,12 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "sprout/channel/curve.hpp"
 
 namespace sprout::worker {
 
@@ -20,6 +23,7 @@ struct ClientOptions {
   nlohmann::json info = nlohmann::json::object();  // free-form worker_info (host, Slurm ids, ...)
   bool exit_when_idle = false;              // exit once no job is running and none is offered for idle_exit
   std::chrono::milliseconds idle_exit{3000};
+  std::optional<channel::ClientCurve> curve;  // CURVE: the coordinator's public key and this worker's key pair
 };
 
 // Installs the SIGTERM/SIGINT/SIGUSR1 handlers the client reacts to. Call once before run_client.
