@@ -18,10 +18,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sprout/broker/broker.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/store/store.hpp"
-#include "sprout/sweep/sweep.hpp"
 #include "sprout/util/build_info.hpp"
 
 using namespace sprout;
@@ -69,18 +69,7 @@ int main(int argc, char** argv) {
     std::vector<store::NewJob> jobs;
     for (int c = 0; c < configs; ++c)
       for (int seed = 0; seed < seeds; ++seed) {
-        const protocol::JobSpec js = spec(c, seed, episodes);
-        store::NewJob j;
-        j.id = protocol::job_id(js);
-        j.configuration = sweep::configuration_id(js);
-        j.spec = protocol::canonical_text(js);
-        j.env = "half_cheetah";
-        j.algorithm = c % 2 ? "nfac" : "ddpg";
-        j.method = "none";
-        j.seed = static_cast<std::uint64_t>(seed);
-        j.block = "grid";
-        j.label = "config " + std::to_string(c);
-        jobs.push_back(j);
+        jobs.push_back(broker::to_new_job(spec(c, seed, episodes), "grid", "config " + std::to_string(c)));
       }
     (void)s.add_sweep("bench", "", 0, "", jobs, 0.0);
     for (std::size_t i = 0; i < jobs.size(); ++i)

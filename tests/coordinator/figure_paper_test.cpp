@@ -5,7 +5,7 @@
 
 #include "cli_fixture.hpp"
 #include "sprout/protocol/job_json.hpp"
-#include "sprout/sweep/sweep.hpp"
+#include "sprout/broker/broker.hpp"
 
 using namespace sprout;
 using namespace sprout::cluster_test;
@@ -27,18 +27,7 @@ void add_runs(store::Store& s, const std::string& block, const std::string& meth
               const std::vector<int>& seeds) {
   std::vector<store::NewJob> jobs;
   for (int seed : seeds) {
-    const protocol::JobSpec spec = hc_spec(method, plan, seed);
-    store::NewJob j;
-    j.id = protocol::job_id(spec);
-    j.configuration = sweep::configuration_id(spec);
-    j.spec = protocol::canonical_text(spec);
-    j.env = "half_cheetah";
-    j.algorithm = "ddpg";
-    j.method = method;
-    j.seed = static_cast<std::uint64_t>(seed);
-    j.block = block;
-    j.label = block;
-    jobs.push_back(j);
+    jobs.push_back(broker::to_new_job(hc_spec(method, plan, seed), block, block));
   }
   (void)s.add_sweep("paper-" + block, "", 0, "", jobs, 0.0);
   for (const auto& j : jobs) {

@@ -17,6 +17,12 @@ double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+store::NewJob to_new_job(const protocol::JobSpec& spec, const std::string& block, const std::string& label) {
+  return {protocol::job_id(spec), sweep::configuration_id(spec), protocol::canonical_text(spec), spec.env.name,
+          protocol::algorithm_name(spec.algorithm.name), protocol::transfer_method_name(spec.transfer.method),
+          spec.seed, block, label};
+}
+
 std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion) {
   std::vector<store::NewJob> jobs;
   for (const auto& j : expansion.jobs) {

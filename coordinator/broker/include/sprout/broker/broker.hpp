@@ -34,6 +34,8 @@ struct BrokerOptions {
   std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
 };
 
+// The store row of one job spec (canonical), with its block and label.
+store::NewJob to_new_job(const protocol::JobSpec& spec, const std::string& block, const std::string& label);
 // The store rows of an expanded sweep.
 std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion);
 
