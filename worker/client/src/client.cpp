@@ -94,8 +94,11 @@ class Client {
 
   void reconnect() {
     const auto wait = backoff_.next();
-    spdlog::warn("no word from the coordinator at {} for {} ms: reconnecting in {} ms", options_.endpoint,
-                 (heartbeat_ * liveness_).count(), wait.count());
+    spdlog::warn("no word from the coordinator at {} for {} ms: reconnecting in {} ms{}", options_.endpoint,
+                 (heartbeat_ * liveness_).count(), wait.count(),
+                 // A coordinator that refuses the handshake is silent: say what to check.
+                 options_.curve ? " (if it never answers: is this worker's public key in its --authorized-keys?)"
+                                : " (if it never answers: does it require CURVE? see --curve-server-key)");
     dealer_.reset();
     const auto until = Clock::now() + wait;
     while (Clock::now() < until && g_stop_signals == 0) {
