@@ -7,3 +7,9 @@ target_compile_definitions(sprout_tests PRIVATE
   SPROUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPROUT_WORKER_EXE="$<TARGET_FILE:sprout-worker>" SPROUT_CLI_EXE="$<TARGET_FILE:sprout>")
 include(Catch)
 catch_discover_tests(sprout_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES TIMEOUT 600)
+
+# docker/slurm/ on a real single-node Slurm (munged, slurmctld and slurmd of its own): the smoke sweep through a
+# worker job array, one task scancelled mid-job. Needs root (skipped otherwise) and takes about 30 s.
+add_test(NAME slurm_single_node
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-test --sprout $<TARGET_FILE:sprout> --worker $<TARGET_FILE:sprout-worker>)
+set_tests_properties(slurm_single_node PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

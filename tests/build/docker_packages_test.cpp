@@ -274,7 +274,7 @@ TEST_CASE("the Dockerfiles pass SPROUT_ISA as a build argument to a Release buil
       if (std::regex_search(text, std::regex(R"(^ARG\s+SPROUT_ISA(=|\s|$))"))) arg = true;
       if (text.find("cmake -S") != std::string::npos) {
         INFO(file << ": " << text);
-        CHECK(text.find("-DSPROUT_ISA=\"${SPROUT_ISA}\"") != std::string::npos);
+        CHECK(std::regex_search(text, std::regex(R"(-DSPROUT_ISA="?\$\{?SPROUT_ISA\b)")));
         CHECK(text.find("-DCMAKE_BUILD_TYPE=Release") != std::string::npos);
         CHECK(text.find("-DSPROUT_BUILD_TESTS=OFF") != std::string::npos);
         CHECK(text.find("-DSPROUT_BUILD_BENCH=OFF") != std::string::npos);

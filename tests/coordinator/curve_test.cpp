@@ -35,7 +35,7 @@ struct Keys {
 
 }  // namespace
 
-TEST_CASE("sprout keygen writes a private secret key and a public key; bad key files are named", "[curve]") {
+TEST_CASE("sprout keygen writes a private secret key and a public key, and bad key files are named", "[curve]") {
   Cluster c;
   const Output o = cli(c, {"keygen", "--out", c.file("a")});
   REQUIRE(o.code == 0);

@@ -63,6 +63,34 @@ TEST_CASE("SIGTERM of a worker hands its job back at once, with no attempt charg
   CHECK(c.count("SELECT attempts FROM jobs") == 0);
 }
 
+// The children of a process (Linux /proc).
+std::vector<pid_t> children_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children");
+  std::vector<pid_t> out;
+  for (pid_t child; in >> child;) out.push_back(child);
+  return out;
+}
+
+TEST_CASE("SIGTERM to the runner before its worker (scancel signals the whole job) still hands the job back",
+          "[cluster]") {
+  Cluster c;
+  c.submit(dummy_sweep("scancelled", 1, 400));
+  c.start_coordinator();
+  Process& leaving = c.start_worker("leaving");
+  REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 1; }, 10s));
+  std::vector<pid_t> runners;
+  REQUIRE(eventually([&] { return !(runners = children_of(leaving.pid())).empty(); }, 5s));
+  for (pid_t r : runners) ::kill(r, SIGTERM);  // the order that used to charge an attempt
+  std::this_thread::sleep_for(200ms);
+  leaving.kill(SIGTERM);
+  CHECK(leaving.wait_exit(5s) >= 0);
+  c.start_worker("other");
+  REQUIRE(eventually([&] { return c.finished("scancelled"); }, 30s));
+  CHECK(c.count(kResults) == 1);
+  CHECK(c.count("SELECT attempts FROM jobs") == 0);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 1);
+}
+
 TEST_CASE("kill -9 of the coordinator and a restart 10 s later: workers keep their jobs, nothing lost or doubled", "[cluster]") {
   Cluster c;
   c.submit(dummy_sweep("restart", 4, 2500));  // 4 jobs of 12.5 s on 2 workers: the first two outlive the outage

@@ -101,7 +101,7 @@ TEST_CASE("configurations are grouped into figures with the paper's legends", "[
   CHECK(make_figures({config("a", "ddpg", "none", 1), config("b", "nfac", "none", 1)}, all).size() == 1);
 }
 
-TEST_CASE("the CSV has a header and one row per series and episode; the JSON holds the statistics", "[report]") {
+TEST_CASE("the CSV has a header and one row per series and episode, and the JSON holds the statistics", "[report]") {
   const auto figures = make_figures({config("aaaa", "ddpg", "none", 3), config("bbbb", "ddpg", "ewc", 4, 1)}, {});
   const std::string csv = figure_csv(figures.at(0));
   std::istringstream lines(csv);

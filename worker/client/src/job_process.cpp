@@ -67,8 +67,11 @@ JobProcess::JobProcess(std::string job_id, std::string lease_id, const nlohmann:
     ::close(fds[0]);
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent) _exit(4);
-    ::signal(SIGTERM, SIG_DFL);
-    ::signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the whole group: the worker decides what happens to jobs
+    // SIGTERM and Ctrl-C reach the whole process group (scancel, Slurm preemption, a terminal): the worker decides
+    // what happens to its jobs (hand-back) and ends runners with SIGKILL; a runner that died of the signal first
+    // would be reported FAILED and charged an attempt.
+    ::signal(SIGTERM, SIG_IGN);
+    ::signal(SIGINT, SIG_IGN);
     ::signal(SIGUSR1, SIG_IGN);
     run_child(fds[1], spec);
   }
