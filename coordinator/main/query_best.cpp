@@ -65,11 +65,22 @@ void write_spec_file(const std::string& path, const std::string& sweep, const Be
     flatten(s->config.spec, "", set);
     file["grid"].push_back({{"name", block_name(group, ++rank_in_group[group])}, {"set", set}});
   }
+  // One line per key of a block's "set" (arrays and all), so that a key is easy to move to "axes" or delete.
+  std::string grid;
+  for (std::size_t b = 0; b < file["grid"].size(); ++b) {
+    const auto& block = file["grid"][b];
+    grid += std::string(b ? ",\n" : "") + "    {\n      \"name\": " + block["name"].dump() + ",\n      \"set\": {\n";
+    std::size_t k = 0;
+    for (auto it = block["set"].begin(); it != block["set"].end(); ++it, ++k)
+      grid += std::string(k ? ",\n" : "") + "        " + nlohmann::json(it.key()).dump() + ": " + it.value().dump();
+    grid += "\n      }\n    }";
+  }
   const std::string text =
       "// Written by `sprout query best --sweep " + sweep + " --emit-spec`: each block sets every field of one\n"
       "// winner's job spec. Add \"seeds\" (e.g. {\"from\": 0, \"to\": 59}), and move a key from \"set\" to \"axes\"\n"
-      "// to vary it (a key may not be in both). Without seeds each block is its winner's seed-0 job.\n" +
-      file.dump(2) + "\n";
+      "// to vary it (a key may not be in both). Without seeds each block is its winner's seed-0 job.\n{\n"
+      "  \"name\": " + file["name"].dump() + ",\n  \"description\": " + file["description"].dump() +
+      ",\n  \"grid\": [\n" + grid + "\n  ]\n}\n";
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
