@@ -11,7 +11,7 @@
 #
 # CURVE: the options --curve-secret and --authorized-keys of `sprout serve`, --curve-server-key and --curve-secret
 # of `sprout-worker connect` (and of the client commands submit, status, ...), and `sprout keygen --out PREFIX`
-# (PREFIX.key secret, PREFIX.pub public, Z85 text) come with issue 6's CURVE work. Keys are bind-mounted
+# (PREFIX.key secret, PREFIX.pub public, Z85 text) are described in the README (CURVE). Keys are bind-mounted
 # read-only, one file at a time, so that each container sees only the keys it needs: the coordinator its secret
 # key, the authorised public keys and a client key pair for `sprout submit/status/...` run inside it; a worker
 # the coordinator's public key and its own secret key. All workers here share one key pair (docker/keys/worker.*);

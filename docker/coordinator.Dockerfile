@@ -48,7 +48,7 @@ EXPOSE 5555
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
   CMD ["bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/5555"]
 ENTRYPOINT ["sprout"]
-# CURVE by default (the --curve-secret and --authorized-keys options come with issue 6's CURVE work): mount the
+# CURVE by default: mount the
 # coordinator's secret key at /keys/coordinator.key and the workers' *.pub files in /keys/authorized (docker/README.md).
 CMD ["serve", "--db", "/data/sprout.db", "--bind", "tcp://0.0.0.0:5555", \
      "--curve-secret", "/keys/coordinator.key", "--authorized-keys", "/keys/authorized"]

@@ -46,7 +46,7 @@ WORKDIR /tmp
 # The container stops when the worker exits; SIGTERM hands every job back within 5 s.
 ENTRYPOINT ["sprout-worker"]
 # --slots defaults to the host's core count, which a container's CPU limit does not change: give it explicitly.
-# CURVE (--curve-server-key and --curve-secret come with issue 6's CURVE work): the coordinator's public key at
+# CURVE: the coordinator's public key at
 # /keys/coordinator.pub and this worker's secret key at /keys/worker.key (docker/README.md).
 CMD ["connect", "tcp://coordinator:5555", "--slots", "1", \
      "--curve-server-key", "/keys/coordinator.pub", "--curve-secret", "/keys/worker.key"]

@@ -1,7 +1,7 @@
 # The Sprout coordinator on Kubernetes: a StatefulSet of exactly one pod (one process owns the SQLite database),
 # its database on a PersistentVolumeClaim, and a Service that the workers connect to (tcp://sprout-coordinator:5555).
 # CURVE keys come from the Secret "sprout-curve" (docker/README.md shows how to make it from `sprout keygen` files).
-# The --curve-secret and --authorized-keys options come with issue 6's CURVE work.
+# The --curve-secret and --authorized-keys options: README.md, "Across machines: CURVE".
 #
 #   kubectl apply -f docker/k8s/coordinator.yaml -f docker/k8s/workers.yaml
 ---

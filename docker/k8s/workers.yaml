@@ -1,8 +1,8 @@
 # Sprout workers on Kubernetes: a Deployment of stateless pods, one job slot each, connected to the coordinator's
 # Service (docker/k8s/coordinator.yaml). Scale with `kubectl scale deployment/sprout-worker --replicas=N`; a pod
 # that is stopped gets SIGTERM and hands its job back within 5 s, and the coordinator leases it again.
-# CURVE keys come from the Secret "sprout-curve" (docker/README.md); --curve-server-key and --curve-secret come
-# with issue 6's CURVE work. All replicas share one worker key pair (worker.key, and worker.pub in the
+# CURVE keys come from the Secret "sprout-curve" (docker/README.md; the options --curve-server-key and
+# --curve-secret: README.md, "Across machines: CURVE"). All replicas share one worker key pair (worker.key, and worker.pub in the
 # coordinator's authorized/).
 #
 # Sizing, per job: about 1 core (a job is one thread in its own runner process); memory up to ~350 MB for
