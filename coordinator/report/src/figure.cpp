@@ -37,7 +37,10 @@ std::string file_stem(const std::string& s) {
 
 std::string legend_of(const Series& s, bool disambiguate) {
   std::string legend = method_legend(s.config.method);
-  if (disambiguate) legend += ", " + (s.config.label.empty() ? s.config.id.substr(0, 8) : s.config.label);
+  if (disambiguate)  // the assignment label, else the grid block, else the configuration id
+    legend += ", " + (!s.config.label.empty() ? s.config.label
+                      : !s.config.block.empty() ? s.config.block
+                                                : s.config.id.substr(0, 8));
   legend += " (n = " + std::to_string(s.aggregate.runs.used);
   if (s.aggregate.runs.diverged) legend += ", " + std::to_string(s.aggregate.runs.diverged) + " diverged";
   return legend + ")";
