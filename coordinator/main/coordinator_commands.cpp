@@ -4,9 +4,7 @@
 
 #include <atomic>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <thread>
 
 #include <spdlog/spdlog.h>
@@ -23,16 +21,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 void on_stop(int) { g_stop = true; }
-
-nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw util::InputError("cannot read the sweep file", {path, "", "", "a readable JSON file"});
-  std::stringstream text;
-  text << in.rdbuf();
-  const auto j = nlohmann::json::parse(text.str(), nullptr, false, /*ignore_comments=*/true);
-  if (j.is_discarded()) throw util::InputError("the sweep file is not valid JSON", {path, "", "", "a JSON object"});
-  return j;
-}
 
 struct Target {
   std::string db;           // --db FILE: straight to the database
@@ -123,7 +111,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
     target->add(cmd);
     cmd->callback([&action, file, target] {
       action = [file, target] {
-        const nlohmann::json sweep = read_json_file(*file);
+        const nlohmann::json sweep = sweep::read_sweep_document(*file);
         if (!target->db.empty()) {
           const auto parsed = sweep::parse_sweep(sweep, *file);
           const auto expansion = sweep::expand(parsed);

@@ -3,15 +3,9 @@
 // builds the panels of the paper's Figures 5 (no DL vs DL + EWC) and 6 (no DL vs DL + initialization) per env and
 // algorithm from every job with a panel seed (0-59), choosing per panel the configuration of each method with
 // the best final median of the best curve (--plan ENV=PLAN pins the development plan).
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 
 #include "commands.hpp"
@@ -19,8 +13,7 @@
 #include "report_options.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/util/error.hpp"
-
-extern char** environ;
+#include "sprout/util/files.hpp"
 
 namespace sprout::cli {
 namespace {
@@ -34,45 +27,12 @@ struct FigureCommand {
   ReportOptions report;
 };
 
-void write_file(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw util::InputError("cannot write (--out)", {path.string(), "", "", "a writable directory"});
-    f << text;
-    if (!f.flush()) throw util::Error("cannot write", {path.string(), "", "", ""});
-  }
-  fs::rename(tmp, path);
-}
-
-// The converter on PATH, or "".
-std::string find_converter() {
-  const char* path = std::getenv("PATH");
-  std::string dirs = path ? path : "/usr/bin:/bin";
-  std::size_t start = 0;
-  while (start <= dirs.size()) {
-    const std::size_t colon = dirs.find(':', start);
-    const fs::path candidate = fs::path(dirs.substr(start, colon - start)) / "rsvg-convert";
-    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-    if (colon == std::string::npos) break;
-    start = colon + 1;
-  }
-  return "";
-}
-
-// rsvg-convert SVG -> PNG (twice the SVG's size, for screens); false when it fails.
-bool convert_png(const std::string& converter, const fs::path& svg, const fs::path& png) {
-  const std::string tmp = png.string() + ".tmp";
-  std::vector<std::string> args = {converter, "--zoom", "2", "--background-color", "white", "-o", tmp,
-                                   svg.string()};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (::posix_spawn(&pid, converter.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return false;
-  int status = 0;
-  if (::waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    fs::remove(tmp);
+// rsvg-convert SVG -> PNG at twice the SVG's size (for screens), through a temporary file; false when it fails.
+bool convert_png(const std::string& converter, const std::string& svg, const std::string& png) {
+  const std::string tmp = png + ".tmp";
+  if (!util::run_program(converter, {converter, "--zoom", "2", "--background-color", "white", "-o", tmp, svg})) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
     return false;
   }
   fs::rename(tmp, png);
@@ -80,7 +40,7 @@ bool convert_png(const std::string& converter, const fs::path& svg, const fs::pa
 }
 
 // Refuses (--strict) or warns about series whose results come from more than one build.
-void check_builds(const std::vector<report::Figure>& figures, const FigureCommand& o) {
+void check_series_builds(const std::vector<report::Figure>& figures, const FigureCommand& o) {
   int mixed = 0;
   for (const auto& f : figures)
     for (const auto& s : f.series)
@@ -95,18 +55,18 @@ void check_builds(const std::vector<report::Figure>& figures, const FigureComman
 }
 
 void write_figures(const std::vector<report::Figure>& figures, const FigureCommand& o) {
-  check_builds(figures, o);
+  check_series_builds(figures, o);
   std::error_code ec;
   fs::create_directories(o.out, ec);
   if (ec) throw util::InputError("cannot create the output directory (--out)", {o.out, "", "", ec.message()});
-  const std::string converter = o.png ? find_converter() : "";
+  const std::string converter = o.png ? util::find_program("rsvg-convert") : "";
   if (o.png && converter.empty())
     std::fprintf(stderr, "sprout: note: rsvg-convert not found (Debian: librsvg2-bin): SVG only, no PNG\n");
   for (const report::Figure& f : figures) {
     const fs::path stem = fs::path(o.out) / f.name;
-    write_file(stem.string() + ".csv", report::figure_csv(f));
-    write_file(stem.string() + ".json", report::figure_json(f));
-    write_file(stem.string() + ".svg", report::figure_svg(f));
+    util::write_file_atomically(stem.string() + ".csv", report::figure_csv(f));
+    util::write_file_atomically(stem.string() + ".json", report::figure_json(f));
+    util::write_file_atomically(stem.string() + ".svg", report::figure_svg(f));
     bool png = false;
     if (!converter.empty()) {
       png = convert_png(converter, stem.string() + ".svg", stem.string() + ".png");

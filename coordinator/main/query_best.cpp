@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 
 #include <nlohmann/json.hpp>
@@ -15,6 +14,7 @@
 #include "report_options.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::cli {
 namespace {
@@ -81,14 +81,7 @@ void write_spec_file(const std::string& path, const std::string& sweep, const Be
       "// to vary it (a key may not be in both). Without seeds each block is its winner's seed-0 job.\n{\n"
       "  \"name\": " + file["name"].dump() + ",\n  \"description\": " + file["description"].dump() +
       ",\n  \"grid\": [\n" + grid + "\n  ]\n}\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw util::InputError("cannot write the sweep file (--emit-spec)", {path, "", "", "a writable path"});
-    out << text;
-    if (!out.flush()) throw util::Error("cannot write the sweep file", {path, "", "", ""});
-  }
-  std::filesystem::rename(tmp, path);
+  util::write_file_atomically(path, text);
 }
 
 int query_best(const QueryOptions& qo, const BestOptions& o) {

@@ -12,6 +12,7 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::worker {
 
@@ -60,29 +61,8 @@ ojson json_reals(std::span<const double> xs) {
   return a;
 }
 
-std::string read_text_file(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw util::InputError("cannot read " + what, {path, "", "", "a readable file"});
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw util::InputError("cannot read " + what, {path, "", "", "a readable file"});
-  return text.str();
-}
-
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw util::Error("cannot write file", {path, "", "", "a writable path"});
-    out << text;
-    out.flush();
-    if (!out) throw util::Error("cannot write file", {path, "", "", "a writable path with free space"});
-  }
-  std::filesystem::rename(tmp, path);
-}
-
 LoadedResult load_result(const std::string& result_path, const std::optional<std::string>& job_path) {
-  const std::string text = read_text_file(result_path, "result");
+  const std::string text = util::read_text_file(result_path, "result");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -116,21 +96,6 @@ runner::Policy parse_policy(const std::string& text) {
 
 const protocol::ActorSnapshot& policy_actor(const protocol::JobResult& result, runner::Policy policy) {
   return policy == runner::Policy::best ? result.best_actor : result.final_actor;
-}
-
-std::optional<std::string> find_program(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  if (path == nullptr) return std::nullopt;
-  std::string dirs = path;
-  std::size_t start = 0;
-  while (start <= dirs.size()) {
-    const std::size_t end = std::min(dirs.find(':', start), dirs.size());
-    const std::string dir = end > start ? dirs.substr(start, end - start) : ".";
-    const std::string candidate = dir + "/" + program;
-    if (::access(candidate.c_str(), X_OK) == 0 && std::filesystem::is_regular_file(candidate)) return candidate;
-    start = end + 1;
-  }
-  return std::nullopt;
 }
 
 }  // namespace sprout::worker

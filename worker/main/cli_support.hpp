@@ -29,13 +29,6 @@ ojson json_real(double x);
 // An array of json_real.
 ojson json_reals(std::span<const double> xs);
 
-// The whole file at `path`. Throws InputError naming the file when it cannot be read.
-std::string read_text_file(const std::string& path, const std::string& what);
-
-// Writes `text` to `path` through a temporary file renamed over it (a reader never sees half a file). Throws
-// util::Error naming the path on failure.
-void write_atomically(const std::string& path, const std::string& text);
-
 // A result file with the job spec it ran: the spec from the result's "spec" field, or from `job_path` (then
 // its job id must equal the result's).
 struct LoadedResult {
@@ -51,8 +44,5 @@ LoadedResult load_result(const std::string& result_path, const std::optional<std
 runner::Policy parse_policy(const std::string& text);
 // The snapshot of `result` that `policy` names.
 const protocol::ActorSnapshot& policy_actor(const protocol::JobResult& result, runner::Policy policy);
-
-// The full path of `program` found on PATH (as the shell's `command -v` finds it), or nullopt.
-std::optional<std::string> find_program(const std::string& program);
 
 }  // namespace sprout::worker

@@ -1,8 +1,5 @@
 // `sprout-worker env render`: a picture of one rollout (given actions, or a saved actor) as SVG, and as PNG when
 // rsvg-convert or ImageMagick's convert is on PATH.
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -14,8 +11,7 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/runner/replay.hpp"
 #include "sprout/util/error.hpp"
-
-extern char** environ;
+#include "sprout/util/files.hpp"
 
 namespace sprout::worker {
 namespace {
@@ -33,27 +29,15 @@ struct RenderOptions {
   std::string out;                     // the SVG path
 };
 
-// Runs `argv` (a program found on PATH) and waits; true when it exits with 0.
-bool run_program(const std::string& path, const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, path.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return false;
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return false;
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
-}
-
 // Writes the PNG beside the SVG with the first converter found; returns the line to print.
 std::string convert_to_png(const std::string& svg_path) {
   const std::string png = std::filesystem::path(svg_path).replace_extension(".png").string();
-  if (auto rsvg = find_program("rsvg-convert")) {
-    if (run_program(*rsvg, {"rsvg-convert", "--background-color=white", "-o", png, svg_path})) return "wrote " + png;
+  if (const std::string rsvg = util::find_program("rsvg-convert"); !rsvg.empty()) {
+    if (util::run_program(rsvg, {"rsvg-convert", "--background-color=white", "-o", png, svg_path})) return "wrote " + png;
     return "rsvg-convert failed: no PNG written";
   }
-  if (auto convert = find_program("convert")) {
-    if (run_program(*convert, {"convert", svg_path, png})) return "wrote " + png;
+  if (const std::string convert = util::find_program("convert"); !convert.empty()) {
+    if (util::run_program(convert, {"convert", svg_path, png})) return "wrote " + png;
     return "ImageMagick convert failed: no PNG written";
   }
   return "no PNG: neither rsvg-convert (librsvg2-bin) nor ImageMagick convert is on PATH";
@@ -115,7 +99,7 @@ int render_command(const RenderOptions& o) {
                   (s.diverged ? " (diverged)" : "");
   picture.subtitle = what + "; side view (x-z), a frame every " + std::to_string(every) + " steps";
   if (picture.frames.front().shapes.empty()) picture.subtitle += "; this env has no bodies to draw";
-  write_atomically(o.out, render_svg(picture));
+  util::write_file_atomically(o.out, render_svg(picture));
   std::printf("wrote %s (%zu frames, %d steps, return %.6g)\n", o.out.c_str(), picture.frames.size(), s.steps,
               s.return_);
   std::printf("%s\n", convert_to_png(o.out).c_str());

@@ -8,6 +8,7 @@
 
 #include "cli_support.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 #include "sprout/util/rng.hpp"
 
 namespace sprout::worker {
@@ -69,7 +70,7 @@ class RandomSource final : public ActionSource {
 class FileSource final : public ActionSource {
  public:
   FileSource(const std::string& path, int action_dim) : path_(path) {
-    std::istringstream in(read_text_file(path, "action file"));
+    std::istringstream in(util::read_text_file(path, "action file"));
     std::string line;
     for (int line_no = 1; std::getline(in, line); ++line_no) {
       const auto first = line.find_first_not_of(" \t\r,");

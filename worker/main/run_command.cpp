@@ -13,6 +13,7 @@
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/runner/runner.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::worker {
 namespace {
@@ -67,7 +68,7 @@ int run_job_command(const RunOptions& o) {
   runner::RunOptions options;
   if (!o.quiet) options.on_progress = [tty](const runner::Progress& p) { show_progress(p, tty); };
   const protocol::JobResult result = runner::run_job(spec, options);
-  write_atomically(o.out_path, protocol::to_json(result).dump() + "\n");
+  util::write_file_atomically(o.out_path, protocol::to_json(result).dump() + "\n");
   const bool diverged = result.status == protocol::JobStatus::diverged;
   double best = -1e300;
   for (const auto& t : result.tests) best = std::max(best, t.return_);

@@ -1,14 +1,13 @@
 // Parsing of sweep files into SweepFile (the structural half of sweep.hpp; sweep_expand.cpp expands).
-#include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include "dotted_key.hpp"
 #include "reader.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::sweep {
 namespace {
@@ -299,19 +298,16 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
   return out;
 }
 
-SweepFile load_sweep_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw util::InputError("cannot open the sweep file", {path, "", "", "a readable JSON file"});
-  std::ostringstream text;
-  text << in.rdbuf();
-  json document;
+json read_sweep_document(const std::string& path) {
+  const std::string text = util::read_text_file(path, "the sweep file");
   try {
-    document = json::parse(text.str(), nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    return json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
     throw util::InputError(std::string("not valid JSON: ") + e.what(),
                            {path, "", "", "a JSON object (comments allowed)"});
   }
-  return parse_sweep(document, path);
 }
+
+SweepFile load_sweep_file(const std::string& path) { return parse_sweep(read_sweep_document(path), path); }
 
 }  // namespace sprout::sweep

@@ -1,7 +1,5 @@
 #include "sprout/channel/curve.hpp"
 
-#include <sys/stat.h>
-
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::channel {
 namespace {
@@ -22,18 +21,6 @@ bool is_z85_key(const std::string& s) {
   if (s.size() != kZ85KeyLength) return false;
   std::uint8_t raw[32];
   return zmq_z85_decode(raw, s.c_str()) != nullptr;
-}
-
-void write_text(const fs::path& path, const std::string& text, bool secret) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw util::InputError("cannot write the key file", {path.string(), "", "", "a writable path"});
-    if (secret) ::chmod(tmp.c_str(), 0600);
-    out << text;
-    if (!out.flush()) throw util::InputError("cannot write the key file", {path.string(), "", "", ""});
-  }
-  fs::rename(tmp, path);
 }
 
 }  // namespace
@@ -56,10 +43,12 @@ void write_key_files(const std::string& prefix, const KeyPair& keys, bool force)
   for (const auto& p : {secret, pub})
     if (!force && fs::exists(p))
       throw util::InputError("the key file exists (--force replaces it)", {p.string(), "", "", "a new file"});
-  write_text(secret, "# Sprout CURVE secret key (Z85). Keep it private: whoever has it is this party.\n" +
-                         keys.secret_key + "\n", true);
-  write_text(pub, "# Sprout CURVE public key (Z85). Give it to the coordinator's --authorized-keys directory.\n" +
-                      keys.public_key + "\n", false);
+  util::write_file_atomically(
+      secret, "# Sprout CURVE secret key (Z85). Keep it private: whoever has it is this party.\n" + keys.secret_key + "\n",
+      /*owner_only=*/true);
+  util::write_file_atomically(
+      pub, "# Sprout CURVE public key (Z85). Give it to the coordinator's --authorized-keys directory.\n" +
+               keys.public_key + "\n");
 }
 
 std::string read_key_file(const std::string& path) {

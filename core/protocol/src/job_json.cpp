@@ -3,15 +3,14 @@
 
 #include <climits>
 #include <cmath>
-#include <fstream>
 #include <map>
-#include <sstream>
 
 #include "job_fields.hpp"
 #include "sprout/protocol/json_read.hpp"
 #include "sprout/protocol/catalogue.hpp"
 #include "sprout/protocol/plan.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::protocol {
 namespace {
@@ -265,13 +264,10 @@ JobSpec parse_job_spec(const json& j, const std::string& source_name) {
 }
 
 JobSpec load_job_spec(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw util::InputError("cannot open the job spec", {path, "", "", "a readable JSON file"});
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = util::read_text_file(path, "the job spec");
   json j;
   try {
-    j = json::parse(text.str());
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw util::InputError(std::string("not valid JSON: ") + e.what(), {path, "", "", "a JSON object"});
   }

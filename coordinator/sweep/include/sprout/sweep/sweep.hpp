@@ -120,8 +120,10 @@ struct Expansion {
 
 inline constexpr std::size_t kMaxCombinations = 1000000;  // per sweep; more is a typo, not a grid
 
-// Reads and parses the sweep file at `path` (JSON with // and /* */ comments allowed). Throws util::InputError
-// when it cannot be read, is not JSON (with the byte offset), or is not a valid sweep (see parse_sweep).
+// The JSON document of the sweep file at `path` (// and /* */ comments allowed), unparsed as a sweep (`sprout
+// submit` sends it as it is). Throws util::InputError when it cannot be read or is not JSON (with the byte offset).
+nlohmann::json read_sweep_document(const std::string& path);
+// Reads and parses the sweep file at `path`: parse_sweep(read_sweep_document(path), path).
 SweepFile load_sweep_file(const std::string& path);
 
 // Parses a sweep document; `source` names it in errors. Checks structure, types, unknown keys, dotted key

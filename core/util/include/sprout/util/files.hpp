@@ -1,0 +1,22 @@
+#pragma once
+// Files and programs for the command lines: whole-file reads with errors that name the file, writes that a reader
+// never sees half done, and external programs (the PNG converters) found on PATH.
+#include <string>
+#include <vector>
+
+namespace sprout::util {
+
+// The file's bytes. Throws util::InputError naming the file and `what` ("the sweep file") when it cannot be read.
+std::string read_text_file(const std::string& path, const std::string& what);
+
+// Writes `text` to a temporary file beside `path`, then renames it over `path`. `owner_only` creates it with mode
+// 0600 (secret keys). Throws util::InputError when the file cannot be created (a bad path), util::Error when
+// writing fails (a full disk); the temporary file is removed either way.
+void write_file_atomically(const std::string& path, const std::string& text, bool owner_only = false);
+
+// The executable `program` on PATH, or "" when there is none.
+std::string find_program(const std::string& program);
+// Runs `path` with `args` (args[0] is the program's name) and waits; true when it exits with 0.
+bool run_program(const std::string& path, const std::vector<std::string>& args);
+
+}  // namespace sprout::util
