@@ -24,7 +24,7 @@ protocol::JobSpec hc_spec(const std::string& method, const json& plan, int seed)
 
 // Stores one run per seed whose test return at episode e is `slope` * e (and a transfer at episode 2 for DL).
 void add_runs(store::Store& s, const std::string& block, const std::string& method, const json& plan, double slope,
-              const std::vector<int>& seeds) {
+              const std::vector<int>& seeds, const std::string& build = "test build") {
   std::vector<store::NewJob> jobs;
   for (int seed : seeds) {
     jobs.push_back(broker::to_new_job(hc_spec(method, plan, seed), block, block));
@@ -33,7 +33,7 @@ void add_runs(store::Store& s, const std::string& block, const std::string& meth
   for (const auto& j : jobs) {
     protocol::JobResult r;
     r.job_id = j.id;
-    r.build_id = "test build";
+    r.build_id = build;
     for (int e = 0; e < 6; ++e) {
       r.learning.push_back({e, 500, 0.0, 0.0, method == "none" || e < 2 ? 0 : 1});
       r.tests.push_back({e, 0, 500, slope * e, slope * e + static_cast<double>(j.seed % 3)});
@@ -100,4 +100,23 @@ TEST_CASE("figure --paper picks per panel the best plan of each method and --pla
   CHECK(bad.err.find("[][ankles][knees]") != std::string::npos);
   const Output malformed = cli(d.dir, {"figure", "--db", d.db, "--paper", "--out", out + "-bad", "--plan", "oops"});
   CHECK(malformed.code == 2);
+}
+
+TEST_CASE("a figure whose series mixes builds warns, and with --strict writes nothing and fails", "[report][cli]") {
+  Cluster dir;
+  const std::string db = dir.file("mixed.db");
+  {
+    store::Store s = store::Store::open(db);
+    add_runs(s, "mixed", "none", nullptr, 1.0, {0, 1}, "build A");
+    add_runs(s, "mixed", "none", nullptr, 1.0, {2}, "build B");  // the same configuration, another build
+  }
+  const std::string out = dir.file("out");
+  const Output warned = cli(dir, {"figure", "--db", db, "--sweep", "paper-mixed", "--out", out, "--no-png"});
+  CHECK(warned.code == 0);
+  CHECK(warned.err.find("mixes results of 2 builds") != std::string::npos);
+  CHECK(json::parse(slurp(out + "/half_cheetah-ddpg.json"))["series"][0]["builds"].size() == 2);
+  const Output strict =
+      cli(dir, {"figure", "--db", db, "--sweep", "paper-mixed", "--out", out + "-strict", "--no-png", "--strict"});
+  CHECK(strict.code == 1);
+  CHECK_FALSE(fs::exists(out + "-strict"));
 }
