@@ -26,7 +26,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
-pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)  # cppzmq is header-only (zmq.hpp)
+# cppzmq (header-only zmq.hpp) brings libzmq. Not pkg_check_modules(libzmq): its -isystem cflags land in other
+# flags on the first configure only, so a second configure rebuilt everything that includes zmq.hpp.
+find_package(cppzmq REQUIRED)
 if(SPROUT_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
 endif()

@@ -2,4 +2,4 @@
 find_package(Threads REQUIRED)
 add_library(sprout_channel src/channel.cpp src/curve.cpp)
 target_include_directories(sprout_channel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sprout_channel PUBLIC sprout_protocol sprout_util PkgConfig::ZMQ PRIVATE Threads::Threads)
+target_link_libraries(sprout_channel PUBLIC sprout_protocol sprout_util cppzmq PRIVATE Threads::Threads)
