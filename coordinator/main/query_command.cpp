@@ -208,6 +208,7 @@ void register_query_command(CLI::App& app, Action& action) {
   raw->callback([&action, o, sql] { action = [o, sql] { return query_sql(*o, *sql); }; });
 
   add_query_best(*query, action, o);
+  add_query_shocks(*query, action, o);
 }
 
 }  // namespace sprout::cli

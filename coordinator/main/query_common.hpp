@@ -56,5 +56,7 @@ std::string resolve_prefix(store::Store& store, const std::string& db, const std
 
 // `sprout query best` (query_best.cpp): rankings of a sweep's configurations, and --emit-spec.
 void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
+// `query shocks` (query_shocks.cpp).
+void add_query_shocks(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
 
 }  // namespace sprout::cli

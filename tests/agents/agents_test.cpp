@@ -165,7 +165,7 @@ TEST_CASE("at a transfer: EWC writes theta_source into the actor only - initiali
   }
 }
 
-TEST_CASE("the reset options clear BN statistics and Adam state at a transfer", "[agents]") {
+TEST_CASE("the reset options restart BN statistics and clear the Adam state at a transfer", "[agents]") {
   auto patch = hide_dims_23("initialization", 6);
   patch["transfer"]["reset_batch_norm"] = true;
   patch["transfer"]["reset_adam"] = true;
@@ -176,5 +176,5 @@ TEST_CASE("the reset options clear BN statistics and Adam state at a transfer", 
   REQUIRE(agent.actor_adam().steps() > 0);
   agent.begin_episode(env->reset(0), env->reset_reward(), true);
   CHECK(agent.actor_adam().steps() == 0);
-  CHECK(agent.actor().batch_norm().count() == 0);
+  CHECK(agent.actor().batch_norm().count() == Approx(50));  // the last episode's states (nfac_cacla_test.cpp)
 }

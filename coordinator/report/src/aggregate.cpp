@@ -115,6 +115,42 @@ Ranking rank(const Band& band) {
   return r;
 }
 
+namespace {
+double median_of(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  return quantile7(values, 0.5);
+}
+}  // namespace
+
+std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return) {
+  std::size_t transfers = 0;
+  for (const Run& r : runs) transfers = std::max(transfers, r.shocks.size());
+  std::vector<ShockSummary> out;
+  for (std::size_t k = 0; k < transfers; ++k) {
+    ShockSummary s;
+    s.transfer = static_cast<int>(k) + 1;
+    std::vector<double> before, after, drop;
+    for (const Run& r : runs) {
+      if (k >= r.shocks.size()) continue;
+      const protocol::TransferShock& shock = r.shocks[k];
+      if (!shock.test_before || !shock.test_after) continue;
+      ++s.reached;
+      before.push_back(*shock.test_before);
+      after.push_back(*shock.test_after);
+      drop.push_back(*shock.test_before - *shock.test_after);
+      if (*shock.test_before < gait_return) continue;
+      ++s.gaits_before;
+      if (shock.test_max_window && *shock.test_max_window >= *shock.test_before / 2) ++s.gaits_kept;
+    }
+    s.median_before = median_of(before);
+    s.median_after = median_of(after);
+    s.median_drop = median_of(drop);
+    out.push_back(s);
+  }
+  return out;
+}
+
 const char* metric_name(Metric m) {
   switch (m) {
     case Metric::best: return "best";

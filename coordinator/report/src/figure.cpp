@@ -170,6 +170,13 @@ std::string figure_json(const Figure& figure) {
     for (const TransferMoment& t : a.transfers)
       o["transfers"].push_back({{"transfer", t.transfer}, {"reached", t.reached}, {"mean", t.mean},
                                 {"q1", t.q1}, {"median", t.median}, {"q3", t.q3}});
+    o["shocks"] = nlohmann::ordered_json::array();  // undiscounted test returns, whatever the figure plots
+    for (const ShockSummary& k : summarize_shocks(s.config.runs))
+      o["shocks"].push_back({{"transfer", k.transfer}, {"reached", k.reached},
+                             {"median_test_before", json_number(k.median_before)},
+                             {"median_test_after", json_number(k.median_after)},
+                             {"median_drop", json_number(k.median_drop)}, {"gaits_before", k.gaits_before},
+                             {"gaits_kept", k.gaits_kept}});
     o["ranking"] = {{"max_median", json_number(s.ranking.max_median)}, {"max_episode", s.ranking.max_episode},
                     {"final_median", json_number(s.ranking.final_median)}, {"area", s.ranking.area}};
     o["spec"] = s.config.spec;

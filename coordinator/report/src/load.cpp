@@ -35,12 +35,15 @@ constexpr const char* kJobsSql =
     "      WHERE ?1 IS NULL OR sweep = (SELECT id FROM sweeps WHERE name = ?1) GROUP BY job) m ON m.job = j.key "
     "LEFT JOIN results r ON r.job = j.key WHERE j.seed BETWEEN ?2 AND ?3";
 
+// The transfers with their shocks (schema/003_transfer_shocks.sql) of the selection's jobs.
+constexpr const char* kShockColumns =
+    "SELECT t.job, t.stage, t.episode, t.train_before, t.test_before, t.train_after, t.test_after, "
+    "t.test_max_window, t.test_min_window ";
 constexpr const char* kSweepTransfersSql =
-    "SELECT t.job, t.stage, t.episode FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN transfers t ON t.job = m.job "
+    "FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN transfer_shocks t ON t.job = m.job "
     "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
 constexpr const char* kAllTransfersSql =
-    "SELECT t.job, t.stage, t.episode FROM jobs j JOIN transfers t ON t.job = j.key "
-    "WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
+    "FROM jobs j JOIN transfer_shocks t ON t.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
 
 void bind_selection(store::Statement& s, const Selection& sel) {
   s.bind(1, sel.sweep);
@@ -117,17 +120,34 @@ void read_curves(store::Database& db, const Selection& sel, const std::vector<st
     if (e) std::rethrow_exception(e);
 }
 
+std::optional<double> optional_column(store::Statement& q, int column) {
+  if (q.is_null(column)) return std::nullopt;
+  return q.column_double(column);
+}
+
 void read_transfers(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& list) {
   const std::unordered_map<std::int64_t, Run*> runs(list.begin(), list.end());
-  std::unordered_map<Run*, std::map<std::int64_t, std::int64_t>> stages;  // run -> stage -> episode
-  store::Query q = db.query(sel.sweep ? kSweepTransfersSql : kAllTransfersSql);
+  std::unordered_map<Run*, std::map<std::int64_t, protocol::TransferShock>> stages;  // run -> stage -> shock
+  store::Query q = db.query(std::string(kShockColumns) + (sel.sweep ? kSweepTransfersSql : kAllTransfersSql));
   bind_selection(*q, sel);
   while (q->step()) {
     const auto it = runs.find(q->column_int(0));
-    if (it != runs.end() && q->column_int(1) >= 1) stages[it->second][q->column_int(1)] = q->column_int(2);
+    if (it == runs.end() || q->column_int(1) < 1) continue;
+    protocol::TransferShock& s = stages[it->second][q->column_int(1)];
+    s.stage = static_cast<int>(q->column_int(1));
+    s.episode = static_cast<int>(q->column_int(2));
+    s.train_before = optional_column(*q, 3);
+    s.test_before = optional_column(*q, 4);
+    s.train_after = optional_column(*q, 5);
+    s.test_after = optional_column(*q, 6);
+    s.test_max_window = optional_column(*q, 7);
+    s.test_min_window = optional_column(*q, 8);
   }
   for (auto& [run, by_stage] : stages)
-    for (const auto& [stage, episode] : by_stage) run->transfers.push_back(episode);
+    for (const auto& [stage, shock] : by_stage) {
+      run->transfers.push_back(shock.episode);
+      run->shocks.push_back(shock);
+    }
 }
 
 }  // namespace

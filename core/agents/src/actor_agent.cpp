@@ -22,7 +22,7 @@ nn::Activation to_activation(protocol::HiddenActivation a) {
 
 nn::MlpShape actor_shape(const protocol::JobSpec& spec, int obs_dim, int action_dim) {
   return {obs_dim, spec.network.actor_hidden, action_dim, to_activation(spec.network.activation),
-          spec.network.actor_input_batch_norm};
+          spec.network.actor_input_batch_norm, spec.transfer.ungated_bn_statistics};
 }
 
 nn::MlpShape critic_shape(const protocol::JobSpec& spec, int input_dim) {
@@ -87,6 +87,7 @@ void ActorAgent::gate_v_input(nn::Mlp& net) const {
 void ActorAgent::begin_episode(std::span<const double> obs, double reset_reward, bool learning) {
   learning_ = learning;
   if (learning && development_ && development_->should_transfer(learning_episode_)) transfer();
+  if (learning) last_episode_obs_.clear();
   for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<Scalar>(obs[static_cast<std::size_t>(i)]);
   discounted_return_ = reset_reward;
   discount_ = 1.0;
@@ -97,10 +98,22 @@ void ActorAgent::transfer() {
   if (ewc_) ewc_->transfer(actor_.params());
   development_->transfer();
   gate_actor_like(actor_);
-  if (spec_.transfer.reset_batch_norm) actor_.batch_norm().reset_running();
+  if (spec_.transfer.reset_batch_norm) restart_batch_norm();
   if (spec_.transfer.reset_adam) actor_adam_.reset();
   acting_.copy_from(actor_);
   on_transfer();
+}
+
+// The statistics restart from the last learning episode's states, gated as from now on, as if one training
+// forward had seen them: the acting network never normalises with an empty count after a transfer.
+void ActorAgent::restart_batch_norm() {
+  if (!actor_.has_batch_norm()) return;
+  nn::BatchNorm& bn = actor_.batch_norm();
+  bn.reset_running();
+  nn::Matrix states = nn::ConstMatrixMap(last_episode_obs_.data(), obs_dim_,
+                                         static_cast<Eigen::Index>(last_episode_obs_.size()) / obs_dim_);
+  if (!actor_.shape().ungated_input_statistics) actor_.input_dl().apply(states);
+  bn.accumulate(states);
 }
 
 void ActorAgent::overwrite_disabled_actions() {
@@ -127,7 +140,10 @@ std::span<const double> ActorAgent::act() {
 void ActorAgent::observe(double reward, std::span<const double> next_obs, bool absorbing) {
   discount_ *= gamma_;
   discounted_return_ += discount_ * reward;
-  if (learning_) store(obs_, action_, reward, next_obs, absorbing);
+  if (learning_) {
+    if (spec_.transfer.reset_batch_norm) last_episode_obs_.insert(last_episode_obs_.end(), obs_.data(), obs_.data() + obs_dim_);
+    store(obs_, action_, reward, next_obs, absorbing);
+  }
   for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<Scalar>(next_obs[static_cast<std::size_t>(i)]);
 }
 

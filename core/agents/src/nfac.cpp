@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 namespace sprout::agents {
 
@@ -74,31 +75,40 @@ Vector Nfac::temporal_differences() {
   return delta;
 }
 
-void Nfac::update_actor() {
-  const Vector delta = temporal_differences();
-  std::vector<Eigen::Index> chosen;
-  for (Eigen::Index t = 0; t < delta.size(); ++t)
-    if (delta[t] > 0 || params_.update_delta_neg) chosen.push_back(t);
-  last_positive_ = static_cast<int>(std::count_if(delta.begin(), delta.end(), [](Scalar d) { return d > 0; }));
-  if (chosen.empty()) return;
-  const auto n = static_cast<Eigen::Index>(chosen.size());
-  const auto all_s = columns(obs_data_, obs_dim_);
-  const auto executed = columns(action_data_, action_dim_), policy = columns(policy_data_, action_dim_);
-  Matrix s(obs_dim_, n), target(action_dim_, n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const Eigen::Index t = chosen[static_cast<std::size_t>(k)];
-    s.col(k) = all_s.col(t);
-    target.col(k) = delta[t] > 0 ? executed.col(t) : policy.col(t);
+void cacla_update(nn::Mlp& actor, const Matrix& states, const Matrix& targets, const Vector& pulls, int steps,
+                  const std::function<void()>& optimizer_step) {
+  if (pulls.sum() == 0) {
+    actor.forward(states, Mode::train);  // no step, but the statistics still see the episode
+    return;
   }
   Matrix error;
-  for (int step = 0; step < params_.actor_steps; ++step) {
-    // The error uses the output with running BN statistics; the gradient flows through the training forward.
-    if (actor_.has_batch_norm()) error = actor_.forward(s, Mode::infer) - target;
-    const Matrix& out = actor_.forward(s, Mode::train);
-    if (!actor_.has_batch_norm()) error = out - target;
-    actor_.backward(error, true, false);
-    actor_step(static_cast<double>(last_positive_));
+  for (int step = 0; step < steps; ++step) {
+    const Matrix& out = actor.forward(states, Mode::train);
+    error = actor.has_batch_norm() ? actor.predict(states) : out;
+    error = (error - targets) * pulls.asDiagonal();
+    actor.backward(error, true, false);
+    optimizer_step();
   }
+}
+
+void Nfac::update_actor() {
+  const Vector delta = temporal_differences();
+  const auto executed = columns(action_data_, action_dim_), policy = columns(policy_data_, action_dim_);
+  const Eigen::Index n = delta.size();
+  Matrix target = Matrix::Zero(action_dim_, n);
+  Vector pulls = Vector::Zero(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    if (delta[t] > 0) {
+      target.col(t) = executed.col(t);
+      pulls[t] = 1;
+    } else if (params_.update_delta_neg) {
+      target.col(t) = policy.col(t);
+      pulls[t] = 1;
+    }
+  }
+  last_positive_ = static_cast<int>(std::count_if(delta.begin(), delta.end(), [](Scalar d) { return d > 0; }));
+  cacla_update(actor_, columns(obs_data_, obs_dim_), target, pulls, params_.actor_steps,
+               [this] { actor_step(static_cast<double>(last_positive_)); });
 }
 
 void Nfac::update_critic() {

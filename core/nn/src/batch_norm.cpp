@@ -6,7 +6,9 @@ namespace sprout::nn {
 
 BatchNorm::BatchNorm(int dim) : mean_sum_(Vector::Zero(dim)), var_sum_(Vector::Zero(dim)) {}
 
-void BatchNorm::forward_train(const Matrix& x, Matrix& y) {
+void BatchNorm::forward_train(const Matrix& x, Matrix& y) { forward_train(x, y, x); }
+
+void BatchNorm::forward_train(const Matrix& x, Matrix& y, const Matrix& stats_x) {
   const auto n = static_cast<Scalar>(x.cols());
   const Vector mean = x.rowwise().sum() / n;
   y = x.colwise() - mean;
@@ -14,7 +16,23 @@ void BatchNorm::forward_train(const Matrix& x, Matrix& y) {
   inv_std_ = (var.array() + kEpsilon).rsqrt();
   y.array().colwise() *= inv_std_.array();
   normalized_ = y;
-  const Scalar unbias = x.cols() > 1 ? n / (n - 1) : Scalar(1);
+  if (&stats_x == &x)
+    add_to_running(mean, var, n);
+  else
+    accumulate(stats_x);
+}
+
+void BatchNorm::accumulate(const Matrix& x) {
+  if (x.rows() != dim()) throw std::invalid_argument("BatchNorm::accumulate: wrong number of rows");
+  if (x.cols() == 0) return;
+  const auto n = static_cast<Scalar>(x.cols());
+  const Vector mean = x.rowwise().sum() / n;
+  const Vector var = (x.colwise() - mean).array().square().rowwise().sum() / n;
+  add_to_running(mean, var, n);
+}
+
+void BatchNorm::add_to_running(const Vector& mean, const Vector& var, Scalar n) {
+  const Scalar unbias = n > 1 ? n / (n - 1) : Scalar(1);
   count_ = kDecay * count_ + n;
   mean_sum_ = kDecay * mean_sum_ + n * mean;
   var_sum_ = kDecay * var_sum_ + (n * unbias) * var;

@@ -27,18 +27,29 @@ void Mlp::init_normal(util::Rng& rng, Scalar std) {
   for (Eigen::Index i = 0; i < params_.size(); ++i) params_[i] = static_cast<Scalar>(rng.normal(0.0, std));
 }
 
+void Mlp::infer_input(const Matrix& x, Matrix& gated, Matrix& out) const {
+  if (!shape_.input_batch_norm) {
+    out = x;
+    input_dl_.apply(out);
+    return;
+  }
+  gated = x;
+  input_dl_.apply(gated);
+  bn_.forward_infer(gated, out);
+  if (shape_.ungated_input_statistics) input_dl_.apply(out);  // the raw statistics would shift gated-off zeros
+}
+
 const Matrix& Mlp::forward(const Matrix& x, Mode mode) {
   if (x.rows() != shape_.input) throw std::invalid_argument("Mlp::forward: input has the wrong number of rows");
-  if (shape_.input_batch_norm) {
+  if (mode == Mode::train && shape_.input_batch_norm) {
     gated_input_ = x;
     input_dl_.apply(gated_input_);
-    if (mode == Mode::train)
-      bn_.forward_train(gated_input_, inputs_[0]);
+    if (shape_.ungated_input_statistics)
+      bn_.forward_train(gated_input_, inputs_[0], x);  // gated-off rows are 0 in the batch, so their output is 0
     else
-      bn_.forward_infer(gated_input_, inputs_[0]);
+      bn_.forward_train(gated_input_, inputs_[0]);
   } else {
-    inputs_[0] = x;
-    input_dl_.apply(inputs_[0]);
+    infer_input(x, gated_input_, inputs_[0]);
   }
   const Scalar* p = params_.data();
   const std::size_t last = layers_.size() - 1;
@@ -49,6 +60,22 @@ const Matrix& Mlp::forward(const Matrix& x, Mode mode) {
   layers_[last].forward(p, inputs_[last], output_);
   output_dl_.apply(output_);
   return output_;
+}
+
+Matrix Mlp::predict(const Matrix& x) const {
+  if (x.rows() != shape_.input) throw std::invalid_argument("Mlp::predict: input has the wrong number of rows");
+  Matrix gated, h, next;
+  infer_input(x, gated, h);
+  const Scalar* p = params_.data();
+  const std::size_t last = layers_.size() - 1;
+  for (std::size_t l = 0; l < last; ++l) {
+    layers_[l].forward(p, h, next);
+    activate(shape_.activation, next);
+    h.swap(next);
+  }
+  layers_[last].forward(p, h, next);
+  output_dl_.apply(next);
+  return next;
 }
 
 void Mlp::backward(const Matrix& dy, bool with_param_grads, bool with_input_grad) {

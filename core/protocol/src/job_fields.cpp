@@ -86,7 +86,11 @@ const FieldTable<TransferSpec>& ewc_fields() {
 const FieldTable<TransferSpec>& transfer_fields() {
   using S = TransferSpec;
   static const FieldTable<S> t{
-      {}, {}, {{"reset_batch_norm", &S::reset_batch_norm}, {"reset_adam", &S::reset_adam}}};
+      {},
+      {},
+      {{"reset_batch_norm", &S::reset_batch_norm},
+       {"reset_adam", &S::reset_adam},
+       {"ungated_bn_statistics", &S::ungated_bn_statistics, true}}};
   return t;
 }
 

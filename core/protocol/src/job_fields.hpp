@@ -24,6 +24,8 @@ struct FieldTable {
   struct Bool {
     const char* key;
     bool S::*member;
+    // Added after spec version 1: left out of the canonical form while false, so older job ids stay valid.
+    bool omitted_when_false = false;
   };
   std::vector<Real> reals;
   std::vector<Int> ints;
@@ -43,7 +45,8 @@ template <class S>
 void write_fields(json& out, const S& in, const FieldTable<S>& table) {
   for (const auto& f : table.reals) out[f.key] = static_cast<double>(in.*f.member);
   for (const auto& f : table.ints) out[f.key] = static_cast<int>(in.*f.member);
-  for (const auto& f : table.bools) out[f.key] = static_cast<bool>(in.*f.member);
+  for (const auto& f : table.bools)
+    if (in.*f.member || !f.omitted_when_false) out[f.key] = static_cast<bool>(in.*f.member);
 }
 
 const FieldTable<DdpgSpec>& ddpg_fields();
@@ -52,7 +55,7 @@ const FieldTable<DummyAgentSpec>& dummy_fields();
 const FieldTable<NetworkSpec>& network_fields();       // without actor_hidden, critic_hidden, activation
 const FieldTable<TriggerSpec>& intrinsic_fields();     // sm, wi
 const FieldTable<TransferSpec>& ewc_fields();          // the "ewc" object: beta, eta, fisher_beta
-const FieldTable<TransferSpec>& transfer_fields();     // reset_batch_norm, reset_adam
+const FieldTable<TransferSpec>& transfer_fields();     // reset_batch_norm, reset_adam, ungated_bn_statistics
 const FieldTable<BudgetSpec>& budget_fields();
 
 const NameTable<Algorithm>& algorithm_names();

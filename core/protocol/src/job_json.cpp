@@ -110,6 +110,7 @@ void parse_transfer(const json& v, const Where& at, TransferSpec& out) {
   if (out.method == TransferMethod::none) {
     out.reset_batch_norm = defaults.reset_batch_norm;
     out.reset_adam = defaults.reset_adam;
+    out.ungated_bn_statistics = defaults.ungated_bn_statistics;
   }
 }
 

@@ -154,7 +154,18 @@ const detail::NameTable<JobStatus>& status_names() {
 
 json to_json(const JobResult& r) {
   json transfers = json::array();
-  for (const auto& t : r.transfers) transfers.push_back({{"episode", t.episode}, {"stage", t.stage}});
+  const std::vector<TransferShock> shocks = transfer_shocks(r);
+  auto value = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  for (const auto& s : shocks)
+    transfers.push_back({{"episode", s.episode},
+                         {"stage", s.stage},
+                         {"shock",
+                          {{"train_before", value(s.train_before)},
+                           {"test_before", value(s.test_before)},
+                           {"train_after", value(s.train_after)},
+                           {"test_after", value(s.test_after)},
+                           {"test_max_window", value(s.test_max_window)},
+                           {"test_min_window", value(s.test_min_window)}}}});
   json divergence = nullptr;
   if (r.status == JobStatus::diverged)
     divergence = {{"episode", r.diverged_episode.value_or(-1)}, {"reason", r.diverged_reason}};
@@ -196,6 +207,7 @@ JobResult parse_job_result(const json& j, const std::string& source_name) {
     Transfer tr;
     tr.episode = detail::read_int(t.require("episode"), t.at("episode"), 0, INT_MAX);
     tr.stage = detail::read_int(t.require("stage"), t.at("stage"), 1, INT_MAX);
+    t.find("shock");  // derived from the curves (transfer_shocks), so not read back
     t.finish("transfer");
     out.transfers.push_back(tr);
   }

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "sprout/protocol/result.hpp"
+
 namespace sprout::report {
 
 // What is plotted per run and episode.
@@ -35,6 +37,7 @@ struct Run {
   std::vector<double> train;               // learning episode's return
   std::vector<double> test;                // mean over the test episodes after that learning episode
   std::vector<std::int64_t> transfers;     // transfers[k-1]: the first learning episode of stage k
+  std::vector<protocol::TransferShock> shocks;  // shocks[k-1]: the returns around transfer k (undiscounted)
 };
 
 // The per-episode statistics over runs, for episodes 0 .. size-1.
@@ -89,6 +92,19 @@ struct Ranking {
   double area = 0;                // the area under the median curve: its sum over episodes with a value
 };
 Ranking rank(const Band& band);
+
+// What transfer k did to the runs that reached it (issue 10), from their undiscounted test returns. A run "had a
+// gait" when its test return before the transfer was at least `gait_return`; it "kept" it when the test return
+// came back to at least half of that within the shock window (protocol::kShockWindow episodes).
+struct ShockSummary {
+  int transfer = 1;
+  int reached = 0;                // runs that reached it (with a test return before and after it)
+  double median_before = 0, median_after = 0;
+  double median_drop = 0;         // the median over runs of (test before - test after)
+  int gaits_before = 0, gaits_kept = 0;
+};
+inline constexpr double kGaitReturn = 300;  // Half-Cheetah: an undiscounted test return of a running gait
+std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return = kGaitReturn);
 
 const char* metric_name(Metric m);
 const char* run_state_name(RunState s);

@@ -80,7 +80,9 @@ class ActorAgent : public Agent {
 
  private:
   void transfer();
+  void restart_batch_norm();
   void overwrite_disabled_actions();
+  std::vector<nn::Scalar> last_episode_obs_;  // the states of the last learning episode (for restart_batch_norm)
   std::vector<double> pi_plus_;
   double discounted_return_ = 0.0, discount_ = 1.0;
   int learning_episode_ = 0;

@@ -18,6 +18,10 @@ class BatchNorm {
   int dim() const { return static_cast<int>(mean_sum_.size()); }
   // Batch statistics; updates the running sums; keeps what backward needs.
   void forward_train(const Matrix& x, Matrix& y);
+  // Like forward_train, but the running sums are updated from `stats_x` (same shape) instead of x.
+  void forward_train(const Matrix& x, Matrix& y, const Matrix& stats_x);
+  // Updates the running sums from a batch as a training forward would, without normalising anything.
+  void accumulate(const Matrix& x);
   // Running statistics; changes nothing.
   void forward_infer(const Matrix& x, Matrix& y) const;
   // dX of the last forward_train (dx is resized).
@@ -31,6 +35,8 @@ class BatchNorm {
   void reset_running();
 
  private:
+  void add_to_running(const Vector& mean, const Vector& var, Scalar n);
+
   Scalar count_ = 0;
   Vector mean_sum_, var_sum_;
   Matrix normalized_;  // x-hat of the last training forward

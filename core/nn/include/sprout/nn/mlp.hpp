@@ -25,6 +25,9 @@ struct MlpShape {
   int output = 0;
   Activation activation = Activation::leaky_relu;
   bool input_batch_norm = false;
+  // With input BN: the running statistics of gated-off inputs come from the raw (ungated) input, and their
+  // normalised output stays 0, so a dim that opens is normalised with statistics of its own.
+  bool ungated_input_statistics = false;
 };
 
 // One named block of the flat parameter vector.
@@ -72,6 +75,8 @@ class Mlp {
   // Forward a batch (input x N); returns the output (output x N), valid until the next forward.
   // Mode::train updates the BN running statistics.
   const Matrix& forward(const Matrix& x, Mode mode);
+  // The Mode::infer output of x, leaving the buffers of the last forward (and so backward) untouched.
+  Matrix predict(const Matrix& x) const;
   // Back-propagates dL/dy of the last forward (which must have been Mode::train when BN is on).
   // with_param_grads: writes grads(); with_input_grad: makes input_grad() valid.
   void backward(const Matrix& dy, bool with_param_grads, bool with_input_grad);
@@ -87,6 +92,9 @@ class Mlp {
   void set_state(const MlpState& state);
 
  private:
+  // x gated by DL_in and normalised with the running statistics (the first layer's input in Mode::infer).
+  void infer_input(const Matrix& x, Matrix& gated, Matrix& out) const;
+
   MlpShape shape_;
   std::vector<Dense> layers_;
   std::vector<ParamBlock> layout_;

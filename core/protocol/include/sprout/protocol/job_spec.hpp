@@ -136,8 +136,13 @@ struct TransferSpec {
   double ewc_beta = 1.0;
   double ewc_eta = 0.995;         // per learning episode decay of the penalty; < 0: no decay
   double ewc_fisher_beta = 0.99;  // decay of the Fisher estimate per actor update
-  bool reset_batch_norm = false;  // option: reset the actor's BN running statistics at a transfer
+  // Option: at a transfer the actor's BN running statistics restart from the last learning episode's states,
+  // seen through the new gates (so the acting network never normalises with an empty count).
+  bool reset_batch_norm = false;
   bool reset_adam = false;        // option: reset the Adam state at a transfer
+  // Option beyond the paper: the BN running statistics of hidden state dims are gathered from the ungated
+  // observations during the source task, so a dim that opens is normalised correctly from its first step.
+  bool ungated_bn_statistics = false;
 
   bool operator==(const TransferSpec&) const = default;
 };

@@ -38,6 +38,18 @@ struct Transfer {
   bool operator==(const Transfer&) const = default;
 };
 
+// The returns around one transfer (issue 10), undiscounted; a learning episode's test return is the mean over its
+// test episodes. "before" is the last learning episode before the transfer, "after" the first with the new stage,
+// the window that episode and the ones after it. Empty where the curve has no value. The store's view
+// transfer_shocks (schema/003_transfer_shocks.sql) gives the same numbers.
+struct TransferShock {
+  int stage = 0;
+  int episode = 0;
+  std::optional<double> train_before, test_before, train_after, test_after, test_max_window, test_min_window;
+
+  bool operator==(const TransferShock&) const = default;
+};
+
 enum class JobStatus { completed, diverged };
 
 // A flat parameter vector of the actor with its layout, for eval and analysis.
@@ -67,5 +79,10 @@ struct JobResult {
 
   bool operator==(const JobResult&) const = default;
 };
+
+inline constexpr int kShockWindow = 20;  // learning episodes, from the first one with the new stage
+
+// The shock of each transfer of a result, from its curves.
+std::vector<TransferShock> transfer_shocks(const JobResult& result, int window = kShockWindow);
 
 }  // namespace sprout::protocol
