@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     store::Store s = store::Store::open_read_only(path);
     auto t0 = Clock::now();
     report::Selection sel;
-    sel.sweep = "bench";
+    sel.sweeps = {"bench"};
     auto loaded = report::load_configurations(s, sel);
     const double l = seconds_since(t0);
     t0 = Clock::now();

@@ -5,4 +5,4 @@ add_library(sprout_envs
   src/half_cheetah.cpp src/humanoid.cpp src/humanoid_model.cpp)
 target_include_directories(sprout_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sprout_envs PUBLIC sprout_util PRIVATE PkgConfig::ODE)
+target_link_libraries(sprout_envs PUBLIC sprout_util sprout_protocol PRIVATE PkgConfig::ODE)

@@ -143,10 +143,19 @@ int db_info(const std::string& db, bool json) {
   return kExitOk;
 }
 
+// Brings an older database to the current schema (Store::open migrates, one transaction per schema file).
+int db_migrate(const std::string& db) {
+  require_file(db, "--db");
+  auto store = schema_as_input([&] { return store::Store::open(db); });
+  std::printf("%s: schema version %lld\n", db.c_str(),
+              static_cast<long long>(store.database().pragma_int("PRAGMA user_version")));
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_db_command(CLI::App& app, Action& action) {
-  CLI::App* db = app.add_subcommand("db", "database files: consistent snapshots, merges by job id, info");
+  CLI::App* db = app.add_subcommand("db", "database files: consistent snapshots, merges by job id, migrations, info");
   db->require_subcommand(1);
   db->fallthrough();  // --db may also follow the subcommand
   auto path = std::make_shared<std::string>();
@@ -172,6 +181,9 @@ void register_db_command(CLI::App& app, Action& action) {
   merge->callback([&action, path, from, json] {
     action = [path, from, json] { return db_merge(*path, *from, *json); };
   });
+
+  auto* migrate = db->add_subcommand("migrate", "bring an older database to this build's schema, in place");
+  migrate->callback([&action, path] { action = [path] { return db_migrate(*path); }; });
 
   auto* info = db->add_subcommand("info", "schema version, application id, row counts and file size");
   info->add_flag("--json", *json, "one JSON object");

@@ -1,8 +1,10 @@
-// `sprout figure --db FILE (--sweep S | --paper) --out DIR`: median/quartile figures from a database
-// (sprout_report). Per figure DIR/<name>.csv, .json and .svg, and .png when rsvg-convert is installed. --paper
-// builds the panels of the paper's Figures 5 (no DL vs DL + EWC) and 6 (no DL vs DL + initialization) per env and
-// algorithm from every job with a panel seed (0-59), choosing per panel the configuration of each method with
-// the best final median of the best curve (--plan ENV=PLAN pins the development plan).
+// `sprout figure --db FILE (--sweep S | --paper [--sweep S ...]) --out DIR`: median/quartile figures from a
+// database (sprout_report). Per figure DIR/<name>.csv, .json and .svg, and .png when rsvg-convert is installed.
+// --paper builds the panels of the paper's Figures 5 (no DL vs DL + EWC) and 6 (no DL vs DL + initialization) per
+// env and algorithm from the jobs with a panel seed (0-59) of the named panel sweeps (or of the whole database),
+// choosing per panel the configuration of each method with the best final median of the best curve (--plan
+// ENV=PLAN pins the development plan). Naming the sweeps keeps a committed figure rebuildable byte for byte
+// when later sweeps add configurations.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,7 +23,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct FigureCommand {
-  std::string db, sweep, out;
+  std::string db, out;
+  std::vector<std::string> sweeps;  // one without --paper; with it, the panel sweeps to read (default: every job)
   bool paper = false, strict = false, png = true;
   std::vector<std::string> plans;  // ENV=PLAN
   ReportOptions report;
@@ -166,19 +169,23 @@ std::vector<report::Figure> paper_figures(const std::vector<report::Configuratio
 }
 
 int run_figure(const FigureCommand& o) {
-  if (o.paper == !o.sweep.empty())
-    throw util::InputError("give exactly one of --sweep S and --paper", {"", "--sweep", o.sweep, ""});
+  if (!o.paper && o.sweeps.size() != 1)
+    throw util::InputError("give one --sweep S, or --paper (with any number of --sweep)",
+                           {"", "--sweep", std::to_string(o.sweeps.size()) + " given", "one"});
   auto store = open_for_query(o.db);
   report::Selection sel;
   sel.returns = o.report.returns;
+  sel.sweeps = o.sweeps;
   if (o.paper) {
     sel.max_seed = 59;
+    if (o.sweeps.empty())
+      std::fprintf(stderr, "sprout: note: --paper reads every job with a panel seed; name the panel sweeps with "
+                           "--sweep to rebuild a figure from exactly them\n");
     write_figures(paper_figures(report::load_configurations(store, sel), o), o);
     return kExitOk;
   }
-  sel.sweep = o.sweep;
   auto configs = report::load_configurations(store, sel);
-  if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweep, ""});
+  if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});
   write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
   return kExitOk;
 }
@@ -190,8 +197,11 @@ void register_figure_command(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "figure", "median/quartile learning-curve figures (CSV, JSON, SVG, PNG) of a sweep, or the paper's panels");
   cmd->add_option("--db", o->db, "the Sprout database (opened read-only)")->required();
-  cmd->add_option("--sweep", o->sweep, "the sweep: one figure per group (--group-by), a series per configuration");
-  cmd->add_flag("--paper", o->paper, "the panels of Figures 5 and 6 from every job with a panel seed (0-59)");
+  cmd->add_option("--sweep", o->sweeps,
+                  "the sweep: one figure per group (--group-by), a series per configuration; with --paper, the "
+                  "panel sweeps to read (repeatable)");
+  cmd->add_flag("--paper", o->paper,
+                "the panels of Figures 5 and 6 from the jobs with a panel seed (0-59), of the --sweep given or all");
   cmd->add_option("--out", o->out, "the output directory (created)")->required();
   add_report_options(*cmd, o->report, "env.name,algorithm.name");
   cmd->add_option("--plan", o->plans, "with --paper: pin the development plan of an env, e.g. "

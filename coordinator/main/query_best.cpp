@@ -87,7 +87,7 @@ void write_spec_file(const std::string& path, const std::string& sweep, const Be
 int query_best(const QueryOptions& qo, const BestOptions& o) {
   auto store = open_for_query(qo.db);
   report::Selection sel;
-  sel.sweep = o.sweep;
+  sel.sweeps = {o.sweep};
   sel.returns = o.report.returns;
   report::FigureOptions fo = o.report.figure_options();
   std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);

@@ -18,7 +18,7 @@ struct ShockOptions {
 int query_shocks(const QueryOptions& qo, const ShockOptions& o) {
   auto store = open_for_query(qo.db);
   report::Selection sel;
-  sel.sweep = o.sweep;
+  sel.sweeps = {o.sweep};
   Table t;
   t.columns = {"block", "label", "method", "plan", "transfer", "reached", "median_test_before", "median_test_after",
                "median_drop", "gaits_before", "gaits_kept", "configuration"};

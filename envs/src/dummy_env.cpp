@@ -4,16 +4,6 @@
 
 namespace sprout::envs {
 
-const std::vector<ParamSpec>& DummyEnv::param_specs() {
-  using K = ParamSpec::Kind;
-  static const std::vector<ParamSpec> specs = {
-      {"steps", K::integer, 10, 1, 1e6, "episode length in steps"},
-      {"obs_dim", K::integer, 2, 1, 1024, "observation size"},
-      {"action_dim", K::integer, 1, 1, 1024, "action size"},
-  };
-  return specs;
-}
-
 DummyEnv::DummyEnv(const EnvParams& p) : steps_(static_cast<long>(p.at("steps"))) {
   info_.name = "dummy";
   info_.obs_dim = static_cast<int>(p.at("obs_dim"));

@@ -71,23 +71,18 @@ constexpr std::array<JointSpec, kJoints> kJointSpecs = {{
     {"ffoot", 6, 5, -0.5, 0.5, 30.0},
 }};
 
+// Names, dims and limb groups come from the env catalogue (REFERENCE.md 7.4 / 3.6: joint k has angle 3 + k and
+// rate 12 + k).
 EnvInfo make_info(double total_mass) {
+  const protocol::CatalogueEntry& entry = catalogue_entry("half_cheetah");
   EnvInfo info;
-  info.name = "half_cheetah";
-  info.obs_dim = 18;
-  info.action_dim = kJoints;
-  info.observation_names = {"torso_x", "torso_z", "torso_pitch_sinhalf"};
-  for (const auto& j : kJointSpecs) info.observation_names.push_back(std::string(j.name) + "_angle");
-  for (const char* n : {"torso_vx", "torso_vz", "torso_wy"}) info.observation_names.push_back(n);
-  for (const auto& j : kJointSpecs) info.observation_names.push_back(std::string(j.name) + "_rate");
-  for (const auto& j : kJointSpecs) info.action_names.push_back(std::string(j.name) + "_torque");
+  info.name = entry.name;
+  info.obs_dim = entry.obs_dim;
+  info.action_dim = entry.action_dim;
+  info.observation_names = entry.observation_names;
+  info.action_names = entry.action_names;
   info.reward_term_names = {"forward", "control", "alive", "terminal"};
-  // REFERENCE.md 7.4 / 3.6: joint k has angle 3 + k and rate 12 + k.
-  info.limb_groups = {
-      {"thighs", {3, 6, 12, 15}, {0, 3}}, {"knees", {4, 7, 13, 16}, {1, 4}}, {"ankles", {5, 8, 14, 17}, {2, 5}},
-      {"back_thigh", {3, 12}, {0}},       {"front_thigh", {6, 15}, {3}},     {"back_knee", {4, 13}, {1}},
-      {"front_knee", {7, 16}, {4}},       {"back_ankle", {5, 14}, {2}},      {"front_ankle", {8, 17}, {5}},
-  };
+  info.limb_groups = entry.limb_groups;
   info.total_mass = total_mass;
   return info;
 }
@@ -201,22 +196,6 @@ HalfCheetahConfig HalfCheetahConfig::from_params(const EnvParams& p) {
   c.bounce = p.at("bounce");
   c.bounce_vel = p.at("bounce_vel");
   return c;
-}
-
-const std::vector<ParamSpec>& HalfCheetah::param_specs() {
-  using K = ParamSpec::Kind;
-  static const std::vector<ParamSpec> specs = {
-      {"max_steps", K::integer, 500, 1, 1e6, "episode length in control steps (time limit, truncates)"},
-      {"first_substep_double_torque", K::boolean, 1, 0, 1,
-       "reference quirk: the first of the 5 sub-steps receives twice the torque"},
-      {"apply_armature", K::boolean, 1, 0, 1, "reference armature: 0.1 added to raw inertia slots 0, 3, 6"},
-      {"pd_controller", K::boolean, 0, 0, 1, "add the reference PD term (2/pi) atan(-2 q - 0.05 qdot) to the action"},
-      {"soft_cfm", K::real, 0.001, -1, 1, "contact soft CFM (< 0 disables; the paper's era used 0.02)"},
-      {"bounce", K::real, -1, -1, 1, ">= 0 enables contact bounce (coefficient bounce_vel, reference quirk)"},
-      {"bounce_vel", K::real, 0, 0, 1, "bounce coefficient used when bounce >= 0 (threshold stays 0)"},
-      {"damping", K::integer, 0, 0, 0, "reference damping mode; only 0 (none) is usable (REFERENCE.md 19.9)"},
-  };
-  return specs;
 }
 
 HalfCheetah::HalfCheetah(const EnvParams& params)

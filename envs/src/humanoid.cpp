@@ -22,43 +22,21 @@ constexpr double kMaxAngularSpeed = 1000.0;
 // Gears (4.3), in coordinate order.
 constexpr std::array<double, Humanoid::kActionDim> kGears = {40, 40, 40, 120, 40, 40, 80, 120, 40,
                                                              40, 80, 10, 10,  10, 10, 10, 10};
-// Coordinate names (4.5), in coordinate order.
-constexpr std::array<const char*, Humanoid::kActionDim> kCoordinateNames = {
-    "abdomen_z",       "abdomen_y",   "abdomen_x",      "right_hip_y",    "right_hip_x", "right_hip_z",
-    "right_knee",      "left_hip_y",  "left_hip_x",     "left_hip_z",     "left_knee",   "right_shoulder1",
-    "right_shoulder2", "right_elbow", "left_shoulder1", "left_shoulder2", "left_elbow"};
-
 constexpr int kAngle0 = 5;  // observation index of coordinate 0's angle
 constexpr int kRate0 = 28;  // observation index of coordinate 0's rate
 
+// Names, dims and limb groups come from the env catalogue (REFERENCE.md 7.4 / 4.5 / 4.3: coordinate k has angle
+// 5 + k, rate 28 + k and action k).
 EnvInfo make_info(double total_mass) {
+  const protocol::CatalogueEntry& entry = catalogue_entry("humanoid");
   EnvInfo info;
-  info.name = "humanoid";
-  info.obs_dim = Humanoid::kObsDim;
-  info.action_dim = Humanoid::kActionDim;
-  info.observation_names = {"torso_z", "torso_qw", "torso_qx", "torso_qy", "torso_qz"};
-  for (const char* n : kCoordinateNames) info.observation_names.push_back(std::string(n) + "_angle");
-  for (const char* n : {"torso_vx", "torso_vy", "torso_vz", "torso_wx", "torso_wy", "torso_wz"})
-    info.observation_names.push_back(n);
-  for (const char* n : kCoordinateNames) info.observation_names.push_back(std::string(n) + "_rate");
-  for (const char* n : kCoordinateNames) info.action_names.push_back(std::string(n) + "_torque");
+  info.name = entry.name;
+  info.obs_dim = entry.obs_dim;
+  info.action_dim = entry.action_dim;
+  info.observation_names = entry.observation_names;
+  info.action_names = entry.action_names;
   info.reward_term_names = {"forward", "control", "alive", "terminal"};
-  // REFERENCE.md 7.4 / 4.5 / 4.3: coordinate k has angle 5 + k, rate 28 + k and action k.
-  info.limb_groups = {
-      {"abdomen", {5, 6, 7, 28, 29, 30}, {0, 1, 2}},
-      {"hips", {8, 9, 10, 12, 13, 14, 31, 32, 33, 35, 36, 37}, {3, 4, 5, 7, 8, 9}},
-      {"right_hip", {8, 9, 10, 31, 32, 33}, {3, 4, 5}},
-      {"left_hip", {12, 13, 14, 35, 36, 37}, {7, 8, 9}},
-      {"knees", {11, 15, 34, 38}, {6, 10}},
-      {"right_knee", {11, 34}, {6}},
-      {"left_knee", {15, 38}, {10}},
-      {"shoulders", {16, 17, 19, 20, 39, 40, 42, 43}, {11, 12, 14, 15}},
-      {"right_shoulder", {16, 17, 39, 40}, {11, 12}},
-      {"left_shoulder", {19, 20, 42, 43}, {14, 15}},
-      {"elbows", {18, 21, 41, 44}, {13, 16}},
-      {"right_elbow", {18, 41}, {13}},
-      {"left_elbow", {21, 44}, {16}},
-  };
+  info.limb_groups = entry.limb_groups;
   info.total_mass = total_mass;
   return info;
 }
@@ -91,29 +69,6 @@ HumanoidConfig HumanoidConfig::from_params(const EnvParams& p) {
     throw util::InputError("parameter of env humanoid needs control = 1 and reapply_motors",
                            {"", "reupdate_state", "true", "false unless control is 1 and reapply_motors is true"});
   return c;
-}
-
-const std::vector<ParamSpec>& Humanoid::param_specs() {
-  using K = ParamSpec::Kind;
-  static const std::vector<ParamSpec> specs = {
-      {"max_steps", K::integer, 1000, 1, 1e6, "episode length in control steps (time limit, truncates)"},
-      {"control", K::integer, 0, 0, 1, "0: torque = gear * action; 1: add the reference PD term before clipping"},
-      {"reapply_motors", K::boolean, 1, 0, 1, "apply the torques in every sub-step (false: the first only)"},
-      {"reupdate_state", K::boolean, 0, 0, 1, "recompute the PD term before every sub-step (control 1 only)"},
-      {"apply_armature", K::boolean, 1, 0, 1, "reference armature into raw inertia slots 0, 3, 6"},
-      {"approx_ground", K::integer, 1, 0, 4, "ground friction: 0 none, 1 Approx1, 2 Approx1_1, 3 Approx1_N, 4 1_1|1_2"},
-      {"soft_cfm", K::real, 0.001, -1, 1, "contact soft CFM (< 0 disables)"},
-      {"bounce_ground", K::real, 0.05, -1, 1, "ground contact bounce (< 0 disables)"},
-      {"bounce_vel", K::real, 0.3, 0, 100, "ground contact bounce velocity threshold, m/s"},
-      {"soft_erp", K::real, -1, -1, 1, "ground contact soft ERP (< 0 disables)"},
-      {"slip1", K::real, -1, -1, 1, "ground contact slip in friction direction 1 (< 0 disables)"},
-      {"slip2", K::real, -1, -1, 1, "ground contact slip in friction direction 2 (< 0 disables)"},
-      {"reward_alive_bonus", K::real, 3, -1000, 1000, "alive term of each non-absorbing step and reset reward"},
-      {"reward_scale_lvc", K::real, 5, -1000, 1000, "weight of the velocity term (COM displacement / 0.003 s)"},
-      {"reward_penalty_dead", K::real, 0, -1e6, 1e6, "reward of the absorbing step (replaces the others)"},
-      {"hip_angle_lag", K::boolean, 1, 0, 1, "reference quirk: hip Euler angles one sub-step old (ODE's getter)"},
-  };
-  return specs;
 }
 
 Humanoid::Humanoid(const EnvParams& params)

@@ -5,19 +5,6 @@
 
 namespace sprout::envs {
 
-const std::vector<ParamSpec>& PointMass::param_specs() {
-  using K = ParamSpec::Kind;
-  static const std::vector<ParamSpec> specs = {
-      {"dims", K::integer, 4, 1, 64, "number of dimensions (obs_dim = action_dim = dims)"},
-      {"max_steps", K::integer, 50, 1, 1e6, "episode length in steps (time limit, truncates)"},
-      {"step_size", K::real, 0.1, 1e-6, 1.0, "displacement per unit action"},
-      {"target", K::real, 0.5, -1.0, 1.0, "target position of every dim"},
-      {"control_cost", K::real, 0.0, 0.0, 100.0, "weight of the control cost term"},
-      {"wall", K::boolean, 0, 0, 1, "touching |x| = 1 is absorbing with reward -100"},
-  };
-  return specs;
-}
-
 PointMass::PointMass(const EnvParams& p)
     : dims_(static_cast<int>(p.at("dims"))),
       max_steps_(static_cast<int>(p.at("max_steps"))),

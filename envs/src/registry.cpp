@@ -1,7 +1,9 @@
-// The registry of envs: one row per env. Add a new env here (name, its ParamSpecs, a factory).
+// The registry of envs: one row per env. Add a new env here (name, a factory) and its entry to the env catalogue
+// of sprout_protocol (parameters, names, limb groups).
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
 
 #include "sprout/envs/dummy_env.hpp"
 #include "sprout/envs/env.hpp"
@@ -15,17 +17,15 @@ namespace {
 
 struct Registration {
   std::string name;
-  const std::vector<ParamSpec>& (*specs)();
   std::function<std::unique_ptr<Env>(const EnvParams&)> make;
 };
 
 const std::vector<Registration>& registry() {
   static const std::vector<Registration> rows = {
-      {"point_mass", &PointMass::param_specs, [](const EnvParams& p) { return std::make_unique<PointMass>(p); }},
-      {"dummy", &DummyEnv::param_specs, [](const EnvParams& p) { return std::make_unique<DummyEnv>(p); }},
-      {"half_cheetah", &HalfCheetah::param_specs,
-       [](const EnvParams& p) { return std::make_unique<HalfCheetah>(p); }},
-      {"humanoid", &Humanoid::param_specs, [](const EnvParams& p) { return std::make_unique<Humanoid>(p); }},
+      {"point_mass", [](const EnvParams& p) { return std::make_unique<PointMass>(p); }},
+      {"dummy", [](const EnvParams& p) { return std::make_unique<DummyEnv>(p); }},
+      {"half_cheetah", [](const EnvParams& p) { return std::make_unique<HalfCheetah>(p); }},
+      {"humanoid", [](const EnvParams& p) { return std::make_unique<Humanoid>(p); }},
   };
   return rows;
 }
@@ -45,7 +45,15 @@ std::string number_text(double v) {
 
 }  // namespace
 
-const std::vector<ParamSpec>& env_param_specs(const std::string& env_name) { return find(env_name).specs(); }
+const protocol::CatalogueEntry& catalogue_entry(const std::string& env_name) {
+  const protocol::CatalogueEntry* entry = protocol::find_catalogue_entry(env_name);
+  if (!entry) throw std::logic_error("env " + env_name + " has no entry in the env catalogue");
+  return *entry;
+}
+
+const std::vector<ParamSpec>& env_param_specs(const std::string& env_name) {
+  return catalogue_entry(find(env_name).name).params;
+}
 
 std::vector<std::string> env_names() {
   std::vector<std::string> names;

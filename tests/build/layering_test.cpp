@@ -22,7 +22,7 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
     {"protocol", {"util", "protocol"}},
-    {"envs", {"util", "envs"}},
+    {"envs", {"util", "protocol", "envs"}},
     {"agents", {"util", "nn", "protocol", "agents"}},
     {"runner", {"util", "nn", "protocol", "envs", "agents", "runner"}},
     {"worker", {"util", "nn", "protocol", "envs", "agents", "runner", "channel", "client"}},

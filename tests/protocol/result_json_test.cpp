@@ -72,7 +72,11 @@ TEST_CASE("job results are stored column-wise", "[protocol]") {
   CHECK(j["tests"]["return"][1] == "Infinity");
   CHECK(j["status"] == "diverged");
   CHECK(j["divergence"] == json({{"episode", 2}, {"reason", "speed"}}));
-  CHECK(j["transfers"] == json::parse(R"([{"episode": 2, "stage": 1}])"));
+  CHECK(j["transfers"].size() == 1);
+  CHECK(j["transfers"][0]["episode"] == 2);
+  CHECK(j["transfers"][0]["stage"] == 1);
+  CHECK(j["transfers"][0]["shock"]["train_after"] == 123456.789);
+  CHECK(j["transfers"][0]["shock"]["test_after"].is_null());  // an infinite return has no finite shock value
   CHECK(to_json(sample_result())["divergence"].is_null());
   CHECK(to_json(sample_result())["wall_time_s"].is_number_float());
 }

@@ -27,12 +27,13 @@ RunState state_of(const std::string& job_state) {
   return RunState::pending;
 }
 
-// The job rows of the selection: ?1 sweep name (NULL: every job), ?2 .. ?3 the seed range.
+// The job rows of the selection: ?1 a JSON array of sweep names (NULL: every job), ?2 .. ?3 the seed range.
 constexpr const char* kJobsSql =
     "SELECT j.key, j.id, j.configuration, j.spec, j.seed, j.state, m.block, m.label, r.build_id, "
     "r.diverged_episode FROM jobs j "
     "JOIN (SELECT job, MIN(block) AS block, MIN(label) AS label FROM sweep_jobs "
-    "      WHERE ?1 IS NULL OR sweep = (SELECT id FROM sweeps WHERE name = ?1) GROUP BY job) m ON m.job = j.key "
+    "      WHERE ?1 IS NULL OR sweep IN (SELECT s.id FROM sweeps s JOIN json_each(?1) n ON s.name = n.value) "
+    "      GROUP BY job) m ON m.job = j.key "
     "LEFT JOIN results r ON r.job = j.key WHERE j.seed BETWEEN ?2 AND ?3";
 
 // The transfers with their shocks (schema/003_transfer_shocks.sql) of the selection's jobs.
@@ -40,13 +41,13 @@ constexpr const char* kShockColumns =
     "SELECT t.job, t.stage, t.episode, t.train_before, t.test_before, t.train_after, t.test_after, "
     "t.test_max_window, t.test_min_window ";
 constexpr const char* kSweepTransfersSql =
-    "FROM sweep_jobs m JOIN jobs j ON j.key = m.job JOIN transfer_shocks t ON t.job = m.job "
-    "WHERE m.sweep = (SELECT id FROM sweeps WHERE name = ?1) AND j.seed BETWEEN ?2 AND ?3";
+    "FROM jobs j JOIN transfer_shocks t ON t.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND j.key IN "
+    "(SELECT m.job FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN json_each(?1) n ON s.name = n.value)";
 constexpr const char* kAllTransfersSql =
     "FROM jobs j JOIN transfer_shocks t ON t.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
 
 void bind_selection(store::Statement& s, const Selection& sel) {
-  s.bind(1, sel.sweep);
+  s.bind(1, sel.sweeps.empty() ? std::nullopt : std::optional<std::string>(nlohmann::json(sel.sweeps).dump()));
   s.bind(2, sel.min_seed);
   s.bind(3, sel.max_seed);
 }
@@ -128,7 +129,7 @@ std::optional<double> optional_column(store::Statement& q, int column) {
 void read_transfers(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& list) {
   const std::unordered_map<std::int64_t, Run*> runs(list.begin(), list.end());
   std::unordered_map<Run*, std::map<std::int64_t, protocol::TransferShock>> stages;  // run -> stage -> shock
-  store::Query q = db.query(std::string(kShockColumns) + (sel.sweep ? kSweepTransfersSql : kAllTransfersSql));
+  store::Query q = db.query(std::string(kShockColumns) + (sel.sweeps.empty() ? kAllTransfersSql : kSweepTransfersSql));
   bind_selection(*q, sel);
   while (q->step()) {
     const auto it = runs.find(q->column_int(0));
@@ -154,11 +155,11 @@ void read_transfers(store::Database& db, const Selection& sel, const std::vector
 
 std::vector<Configuration> load_configurations(store::Store& store, const Selection& sel) {
   store::Database& db = store.database();
-  if (sel.sweep) {
+  for (const std::string& sweep : sel.sweeps) {
     store::Query q = db.query("SELECT 1 FROM sweeps WHERE name = ?1");
-    q->bind(1, *sel.sweep);
+    q->bind(1, sweep);
     if (!q->step())
-      throw util::InputError("unknown sweep (--sweep)", {db.path(), "", "\"" + *sel.sweep + "\"",
+      throw util::InputError("unknown sweep (--sweep)", {db.path(), "", "\"" + sweep + "\"",
                                                          "a sweep of the database: see `sprout query progress`"});
   }
   std::map<std::string, Configuration> configs;

@@ -75,7 +75,7 @@ void check_version(Database& db, const std::string& schema, const std::string& f
   if (s.version != schema_version())
     throw SchemaError(s.version == 0                 ? "not a Sprout database (empty file)"
                       : s.version > schema_version() ? "the database was written by a newer Sprout"
-                                                     : "the database needs a migration: open it read-write once",
+                                                     : "the database needs a migration: run `sprout db --db FILE migrate` (or open it read-write once)",
                       {name, "user_version", std::to_string(s.version), std::to_string(schema_version())});
 }
 

@@ -1,5 +1,5 @@
-// Catalogue entries of the ODE envs (half_cheetah, humanoid): data only, kept equal to envs/ (half_cheetah.cpp,
-// humanoid.cpp) by tests/envs/catalogue_test.cpp.
+// Catalogue entries of the ODE envs (half_cheetah, humanoid): data only, and the one source of their parameters,
+// names and limb groups: the coordinator reads them here without ODE, and envs/ builds its EnvInfo from them.
 #include "catalogue_entries.hpp"
 
 namespace sprout::protocol::detail {

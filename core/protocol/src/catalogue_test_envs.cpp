@@ -1,4 +1,5 @@
-// Catalogue entries of the test envs (point_mass, dummy). Kept equal to envs/ by tests/envs/catalogue_test.cpp.
+// Catalogue entries of the test envs (point_mass, dummy): the one source of their parameters. Their names and
+// groups depend on their dims parameter, so envs/ computes them; tests/envs/catalogue_test.cpp checks the default.
 #include "catalogue_entries.hpp"
 
 namespace sprout::protocol::detail {

@@ -9,7 +9,6 @@ namespace sprout::envs {
 
 class DummyEnv final : public Env {
  public:
-  static const std::vector<ParamSpec>& param_specs();
   explicit DummyEnv(const EnvParams& params);
 
   const EnvInfo& info() const override { return info_; }

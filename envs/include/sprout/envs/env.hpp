@@ -16,25 +16,18 @@
 #include <string>
 #include <vector>
 
+#include "sprout/protocol/catalogue.hpp"
+
 namespace sprout::envs {
 
-// A named set of state and action indices that a development plan enables together.
-struct LimbGroup {
-  std::string name;          // e.g. "knees", "back_knee"
-  std::vector<int> state;    // observation indices of the group
-  std::vector<int> action;   // action indices of the group
-};
-
+// An env's parameters, names and limb groups have one source, its entry in the env catalogue of sprout_protocol,
+// which the coordinator reads without linking ODE (as a model file serves both sides); the envs read it too.
+// A named set of state and action indices that a development plan enables together (name, state, action).
+using LimbGroup = protocol::CatalogueLimbGroup;
 // One declared env parameter: its default and bounds (bools are 0 or 1, ints are whole numbers).
-struct ParamSpec {
-  enum class Kind { real, integer, boolean };
-  std::string name;
-  Kind kind = Kind::real;
-  double default_value = 0.0;
-  double min = 0.0;
-  double max = 0.0;
-  std::string doc;  // one line: what it does
-};
+using ParamSpec = protocol::CatalogueParam;
+// The catalogue entry of a registered env (throws std::logic_error when it has none).
+const protocol::CatalogueEntry& catalogue_entry(const std::string& env_name);
 
 // Parameter values by name; validated against the env's ParamSpecs by make_env.
 using EnvParams = std::map<std::string, double>;

@@ -62,7 +62,6 @@ struct HalfCheetahConfig {
 
 class HalfCheetah final : public Env {
  public:
-  static const std::vector<ParamSpec>& param_specs();
   // params must be resolved (resolve_env_params). Throws util::Error if ODE is not usable.
   explicit HalfCheetah(const EnvParams& params);
   ~HalfCheetah() override;

@@ -83,7 +83,6 @@ class Humanoid final : public Env {
  public:
   static constexpr int kObsDim = 45;
   static constexpr int kActionDim = 17;
-  static const std::vector<ParamSpec>& param_specs();
   // params must be resolved (resolve_env_params). Throws InputError (see HumanoidConfig) or util::Error if
   // ODE is not usable.
   explicit Humanoid(const EnvParams& params);

@@ -14,7 +14,6 @@ namespace sprout::envs {
 
 class PointMass final : public Env {
  public:
-  static const std::vector<ParamSpec>& param_specs();
   // params must be resolved (resolve_env_params).
   explicit PointMass(const EnvParams& params);
 

@@ -26,7 +26,7 @@ struct Configuration {
 };
 
 struct Selection {
-  std::optional<std::string> sweep;  // only this sweep's jobs (else every job of the database)
+  std::vector<std::string> sweeps;  // only these sweeps' jobs (empty: every job of the database)
   std::int64_t min_seed = 0;
   std::int64_t max_seed = INT64_MAX;
   Returns returns = Returns::discounted;
