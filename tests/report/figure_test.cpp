@@ -155,3 +155,21 @@ TEST_CASE("the checker used above rejects broken XML", "[report]") {
   CHECK_FALSE(well_formed("<svg>a & b</svg>", why));
   CHECK(well_formed("<svg><path d=\"M0,0\"/><text>a &amp; b</text></svg>", why));
 }
+
+TEST_CASE("close transfer labels go to separate rows and notes go under the legend", "[report]") {
+  // Both DL series transfer at episode 2: their labels would sit on each other.
+  auto figures = make_figures({config("aaaa", "ddpg", "none", 3, 1), config("bbbb", "ddpg", "ewc", 4),
+                               config("cccc", "ddpg", "initialization", 2)},
+                              {});
+  const std::string svg = figure_svg(figures.at(0));
+  const std::regex label(R"re(<text x="([0-9.]+)" y="([0-9.]+)" text-anchor="middle" font-size="11"[^>]*>T1</text>)re");
+  std::vector<std::pair<std::string, std::string>> at;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), label); it != std::sregex_iterator(); ++it)
+    at.emplace_back((*it)[1], (*it)[2]);
+  REQUIRE(at.size() == 2);
+  CHECK(at[0].first == at[1].first);    // the same episode
+  CHECK(at[0].second != at[1].second);  // different rows
+  // The diverged run is noted under the legend, not on the subtitle line, whose length is fixed.
+  CHECK(count(svg, "class=\"note\"") == 1);
+  CHECK(svg.find("1 diverged run(s) keep their last value") > svg.find("class=\"legend\""));
+}

@@ -141,17 +141,38 @@ void curves(std::string& out, const Frame& fr, const Series& s, const char* colo
          "\" stroke-width=\"1.8\" stroke-linejoin=\"round\"/>\n";
 }
 
-// A dashed vertical line at each mean transfer episode, marked "T1", "T2", ... at the top; the episodes and run
-// counts are in the legend.
-void transfer_lines(std::string& out, const Frame& fr, const Series& s, const char* color) {
+// A dashed vertical line at each mean transfer episode; its label ("T1", "T2", ...) goes to `labels`.
+struct TransferLabel {
+  double x;
+  std::string text;
+  const char* color;
+};
+void transfer_lines(std::string& out, const Frame& fr, const Series& s, const char* color,
+                    std::vector<TransferLabel>& labels) {
   for (const TransferMoment& t : s.aggregate.transfers) {
     if (t.mean < fr.x0 || t.mean > fr.x1) continue;
     const std::string x = fmt("%.1f", fr.px(t.mean));
     out += "<line class=\"transfer\" data-configuration=\"" + s.config.id + "\" x1=\"" + x + "\" y1=\"" +
            fmt("%.1f", kTop) + "\" x2=\"" + x + "\" y2=\"" + fmt("%.1f", kPlotHeight - kBottom) + "\" stroke=\"" +
            color + "\" stroke-width=\"1.3\" stroke-dasharray=\"6 4\"/>\n";
-    out += "<text x=\"" + x + "\" y=\"" + fmt("%.1f", kTop - 4) + "\" text-anchor=\"middle\" font-size=\"11\" fill=\"" +
-           color + "\">T" + std::to_string(t.transfer) + "</text>\n";
+    labels.push_back({fr.px(t.mean), "T" + std::to_string(t.transfer), color});
+  }
+}
+
+// The transfer labels above the plot, left to right; a label closer than its width to the one before it in a row
+// goes down a row (into the plot's top margin), so close transfer means stay readable.
+void transfer_labels(std::string& out, std::vector<TransferLabel> labels) {
+  constexpr double kLabelWidth = 22, kRowHeight = 13;
+  std::stable_sort(labels.begin(), labels.end(), [](const auto& a, const auto& b) { return a.x < b.x; });
+  std::vector<double> row_end;  // the x where each row's last label ends
+  for (const TransferLabel& l : labels) {
+    std::size_t row = 0;
+    while (row < row_end.size() && l.x - kLabelWidth / 2 < row_end[row]) ++row;
+    if (row == row_end.size()) row_end.push_back(0);
+    row_end[row] = l.x + kLabelWidth / 2;
+    const double y = row == 0 ? kTop - 4 : kTop + kRowHeight * static_cast<double>(row);
+    out += "<text x=\"" + fmt("%.1f", l.x) + "\" y=\"" + fmt("%.1f", y) +
+           "\" text-anchor=\"middle\" font-size=\"11\" fill=\"" + l.color + "\">" + l.text + "</text>\n";
   }
 }
 
@@ -178,15 +199,19 @@ void legend(std::string& out, const Figure& f, const std::vector<const char*>& c
   }
 }
 
-std::string subtitle(const Figure& f) {
+const char* kSubtitle = "median and quartiles over runs; dashed (T1, T2, ...): mean transfer episodes";
+
+// What the figure leaves out or carries, as a line under the legend ("" when nothing): kept off the subtitle,
+// whose width is fixed.
+std::string note(const Figure& f) {
   int left_out = 0, diverged = 0;
   for (const Series& s : f.series) {
     left_out += s.aggregate.runs.running + s.aggregate.runs.pending;
     diverged += s.aggregate.runs.diverged;
   }
-  std::string text = "median and quartiles over runs; dashed (T1, T2, ...): mean transfer episodes";
-  if (diverged) text += "; " + std::to_string(diverged) + " diverged run(s) keep their last value";
-  if (left_out) text += "; " + std::to_string(left_out) + " unfinished run(s) left out";
+  std::string text;
+  if (diverged) text += std::to_string(diverged) + " diverged run(s) keep their last value";
+  if (left_out) text += (text.empty() ? "" : "; ") + std::to_string(left_out) + " unfinished run(s) left out";
   return text;
 }
 
@@ -194,7 +219,9 @@ std::string subtitle(const Figure& f) {
 
 std::string figure_svg(const Figure& f) {
   const Frame fr = frame_of(f);
-  const double height = kPlotHeight + kLegendRow * static_cast<double>(f.series.size()) + 10;
+  const std::string notes = note(f);
+  const double rows = static_cast<double>(f.series.size()) + (notes.empty() ? 0 : 1);
+  const double height = kPlotHeight + kLegendRow * rows + 10;
   std::vector<const char*> colors;
   std::map<std::string, int> methods;
   for (const Series& s : f.series) ++methods[s.config.method];
@@ -210,12 +237,18 @@ std::string figure_svg(const Figure& f) {
   out += "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n";
   out += "<text x=\"" + fmt("%.1f", kLeft) + "\" y=\"24\" font-size=\"17\" font-weight=\"bold\">" + escape(f.title) +
          "</text>\n";
-  out += "<text x=\"" + fmt("%.1f", kLeft) + "\" y=\"44\" font-size=\"12\" fill=\"#555555\">" + escape(subtitle(f)) +
+  out += "<text x=\"" + fmt("%.1f", kLeft) + "\" y=\"44\" font-size=\"12\" fill=\"#555555\">" + kSubtitle +
          "</text>\n";
   axes(out, fr, f);
   for (std::size_t i = 0; i < f.series.size(); ++i) curves(out, fr, f.series[i], colors[i]);
-  for (std::size_t i = 0; i < f.series.size(); ++i) transfer_lines(out, fr, f.series[i], colors[i]);
+  std::vector<TransferLabel> labels;
+  for (std::size_t i = 0; i < f.series.size(); ++i) transfer_lines(out, fr, f.series[i], colors[i], labels);
+  transfer_labels(out, std::move(labels));
   legend(out, f, colors);
+  if (!notes.empty())
+    out += "<text class=\"note\" x=\"" + fmt("%.1f", kLeft) + "\" y=\"" +
+           fmt("%.1f", kPlotHeight + kLegendRow * static_cast<double>(f.series.size()) + 12) +
+           "\" font-size=\"12\" fill=\"#555555\">" + escape(notes) + "</text>\n";
   out += "</svg>\n";
   return out;
 }
