@@ -163,3 +163,26 @@ TEST_CASE("sprout figure and query best reject bad input naming what is wrong", 
   const Output metric = cli(d.dir, {"query", "--db", d.db, "best", "--sweep", "fig-test", "--metric", "speed"});
   CHECK(metric.code == 2);
 }
+
+TEST_CASE("sprout query shocks summarises each transfer as the figure JSON does", "[report][cli]") {
+  auto& d = figure_db();
+  const json rows = cli_json(d.dir, {"query", "--db", d.db, "--json", "shocks", "--sweep", "fig-test"});
+  REQUIRE(rows.size() == 2);  // the two DL configurations, one transfer each
+  const std::string out = d.dir.file("shock-figures");
+  REQUIRE(cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--out", out, "--no-png"}).code == 0);
+  const json fig = json::parse(slurp(out + "/dummy-ddpg.json"));
+  for (const auto& row : rows) {
+    CHECK(row["transfer"] == 1);
+    CHECK(row["reached"] == 3);
+    const json shock = series_by_method(fig, row["method"])["shocks"].at(0);
+    CHECK(shock["reached"] == 3);
+    CHECK(shock["median_drop"].get<double>() == Approx(row["median_drop"].get<double>()));
+    CHECK(shock["gaits_kept"] == row["gaits_kept"]);
+  }
+  // The per-run numbers are the transfer_shocks view: one row per DL run.
+  const json view = cli_json(d.dir, {"query", "--db", d.db, "--json", "sql", "SELECT * FROM transfer_shocks"});
+  CHECK(view.size() == 6);
+  const Output bad = cli(d.dir, {"query", "--db", d.db, "shocks", "--sweep", "no-such-sweep"});
+  CHECK(bad.code == 2);
+  CHECK(bad.err.find("no-such-sweep") != std::string::npos);
+}
