@@ -5,6 +5,7 @@
 // choosing per panel the configuration of each method with the best final median of the best curve (--plan
 // ENV=PLAN pins the development plan). Naming the sweeps keeps a committed figure rebuildable byte for byte
 // when later sweeps add configurations.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -27,6 +28,7 @@ struct FigureCommand {
   std::vector<std::string> sweeps;  // one without --paper; with it, the panel sweeps to read (default: every job)
   bool paper = false, strict = false, png = true;
   std::vector<std::string> plans;  // ENV=PLAN
+  std::vector<std::string> blocks;  // only the configurations of these grid blocks (empty: all)
   ReportOptions report;
 };
 
@@ -168,6 +170,19 @@ std::vector<report::Figure> paper_figures(const std::vector<report::Configuratio
   return figures;
 }
 
+// The configurations of the blocks named by --blocks (all without it); an unknown block is bad input.
+std::vector<report::Configuration> only_blocks(std::vector<report::Configuration> configs, const FigureCommand& o) {
+  if (o.blocks.empty()) return configs;
+  for (const std::string& b : o.blocks)
+    if (std::none_of(configs.begin(), configs.end(), [&](const auto& c) { return c.block == b; }))
+      throw util::InputError("no configuration of the sweep is in this block (--blocks)",
+                             {o.db, "--blocks", b, "a grid block of the sweep: see `sprout query configs`"});
+  std::erase_if(configs, [&](const report::Configuration& c) {
+    return std::find(o.blocks.begin(), o.blocks.end(), c.block) == o.blocks.end();
+  });
+  return configs;
+}
+
 int run_figure(const FigureCommand& o) {
   if (!o.paper && o.sweeps.size() != 1)
     throw util::InputError("give one --sweep S, or --paper (with any number of --sweep)",
@@ -184,7 +199,7 @@ int run_figure(const FigureCommand& o) {
     write_figures(paper_figures(report::load_configurations(store, sel), o), o);
     return kExitOk;
   }
-  auto configs = report::load_configurations(store, sel);
+  auto configs = only_blocks(report::load_configurations(store, sel), o);
   if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});
   write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
   return kExitOk;
@@ -206,6 +221,8 @@ void register_figure_command(CLI::App& app, Action& action) {
   add_report_options(*cmd, o->report, "env.name,algorithm.name");
   cmd->add_option("--plan", o->plans, "with --paper: pin the development plan of an env, e.g. "
                                       "half_cheetah=[][ankles][knees] (repeatable)");
+  cmd->add_option("--blocks", o->blocks, "with --sweep: only the configurations of these grid blocks")
+      ->delimiter(',');
   cmd->add_flag("--strict", o->strict, "refuse series that mix results of different builds (default: a warning)");
   cmd->add_flag_callback("--no-png", [o] { o->png = false; }, "SVG only, even when rsvg-convert is installed");
   cmd->callback([&action, o] { action = [o] { return run_figure(*o); }; });

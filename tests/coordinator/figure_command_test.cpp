@@ -186,3 +186,21 @@ TEST_CASE("sprout query shocks summarises each transfer as the figure JSON does"
   CHECK(bad.code == 2);
   CHECK(bad.err.find("no-such-sweep") != std::string::npos);
 }
+
+TEST_CASE("sprout figure --blocks draws only the named grid blocks", "[report][cli]") {
+  auto& d = figure_db();
+  const std::string out = d.dir.file("block-figures");
+  const Output o = cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--blocks", "no-dl,diverging", "--out",
+                               out, "--no-png"});
+  INFO(o.err);
+  REQUIRE(o.code == 0);
+  const json fig = json::parse(slurp(out + "/dummy-ddpg.json"));
+  REQUIRE(fig["series"].size() == 1);
+  CHECK(fig["series"][0]["block"] == "no-dl");
+  CHECK(fs::exists(fs::path(out) / "dummy-dummy.json"));
+  const Output bad = cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--blocks", "nope", "--out",
+                                 d.dir.file("bad-figures"), "--no-png"});
+  CHECK(bad.code == 2);
+  CHECK(bad.err.find("nope") != std::string::npos);
+  CHECK_FALSE(fs::exists(d.dir.file("bad-figures")));
+}
