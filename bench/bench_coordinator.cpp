@@ -31,6 +31,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -65,6 +66,19 @@ double seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 [[noreturn]] void die(const std::string& what) {
   std::fprintf(stderr, "bench_coordinator: %s\n", what.c_str());
   std::exit(1);
+}
+
+// fork() whose child dies with this process, even when it is killed (a timeout would otherwise leave the
+// children spinning).
+pid_t fork_tied() {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) die("fork");
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) _exit(1);  // the parent died before prctl
+  }
+  return pid;
 }
 
 void raise_fd_limit() {
@@ -140,8 +154,7 @@ struct BrokerProcess {
   BrokerProcess(const std::string& db, broker::BrokerOptions options) {
     int fds[2];
     if (::pipe(fds) != 0) die("pipe");
-    pid = ::fork();
-    if (pid < 0) die("fork");
+    pid = fork_tied();
     if (pid == 0) {
       ::close(fds[0]);
       std::signal(SIGTERM, on_term);
@@ -376,8 +389,7 @@ Hold hold(const std::string& db, int workers) {
     const int count = std::min(kSocketsPerChild, workers - c * kSocketsPerChild);
     int fds[2];
     if (::pipe(fds) != 0) die("pipe");
-    const pid_t pid = ::fork();
-    if (pid < 0) die("fork");
+    const pid_t pid = fork_tied();
     if (pid == 0) {
       ::close(fds[0]);
       hold_child(coordinator.endpoint, c, children, count, fds[1]);

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "query_common.hpp"
 #include "status_view.hpp"
 #include "sprout/broker/broker.hpp"
 #include "sprout/channel/channel.hpp"
@@ -146,7 +147,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
         do {
           nlohmann::json status;
           if (!target->db.empty()) {
-            auto store = store::Store::open_read_only(target->db);
+            auto store = open_for_query(target->db);  // a bad file is bad input, as for `query`
             status = {{"sweeps", broker::sweeps_status(store, *sweep_name)}, {"workers", nlohmann::json::array()}};
           } else {
             nlohmann::json req = protocol::make_message(protocol::msg::kStatus);

@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/log.hpp"
 
 int main(int argc, char** argv) {
   using namespace sprout;
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   }
   if (!action) return cli::kExitOk;
   try {
+    util::setup_logging("warn");  // warnings on stderr, never in a command's output
     return action();
   } catch (const util::InputError& e) {
     std::cerr << "sprout: " << e.what() << "\n";

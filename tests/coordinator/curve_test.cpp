@@ -116,3 +116,60 @@ TEST_CASE("a non-loopback bind needs CURVE or --insecure", "[curve][cluster]") {
   curve.kill(SIGTERM);
   CHECK(curve.wait_exit(10s) == 0);
 }
+
+TEST_CASE("refused workers log the refused handshake, keep retrying, and SIGTERM ends them", "[curve][cluster]") {
+  Cluster c;
+  Keys keys(c);
+  c.start_coordinator({"--curve-secret", keys.dir + "/coordinator.key", "--authorized-keys", c.file("authorized")});
+  REQUIRE(!c.endpoint().empty());
+  Process& outsider = c.start_worker("outsider", 1, keys.as("outsider"));
+  Process& plain = c.start_worker("plain", 1);
+  auto refusals = [&](const std::string& id) {
+    const std::string log = slurp(c.file("worker-" + id + ".log"));
+    std::size_t n = 0;
+    for (auto at = log.find("cannot connect"); at != std::string::npos; at = log.find("cannot connect", at + 1)) ++n;
+    return n;
+  };
+  CHECK(eventually([&] { return refusals("outsider") >= 2 && refusals("plain") >= 2; }, 20s));  // retried
+  CHECK_THAT(slurp(c.file("worker-outsider.log")), Catch::Contains("refused this CURVE key"));
+  CHECK_THAT(slurp(c.file("worker-plain.log")), Catch::Contains("may require CURVE"));
+  for (Process* p : {&outsider, &plain}) {
+    p->kill(SIGTERM);
+    CHECK(p->wait_exit(5s) >= 0);
+  }
+}
+
+TEST_CASE("a client with the wrong --curve-server-key fails at once with the cause", "[curve][cluster]") {
+  Cluster c;
+  Keys keys(c);
+  c.start_coordinator({"--curve-secret", keys.dir + "/coordinator.key", "--authorized-keys", c.file("authorized")});
+  REQUIRE(!c.endpoint().empty());
+  // The admitted client's key, but the outsider's public key taken for the coordinator's.
+  const Output o = cli(c, {"status", "-c", c.endpoint(), "--curve-server-key", keys.dir + "/outsider.pub",
+                           "--curve-secret", keys.dir + "/client.key"});
+  INFO(o.err);
+  CHECK(o.code == 1);
+  CHECK_THAT(o.err, Catch::Contains("--curve-server-key"));
+  CHECK_THAT(o.err, !Catch::Contains("no answer"));
+}
+
+TEST_CASE("a public key given as --curve-secret is refused, a secret key others can read gets a warning", "[curve]") {
+  Cluster c;
+  Keys keys(c);
+  for (const std::string& command : {"status", "serve"}) {
+    std::vector<std::string> args = {command, "--curve-secret", keys.dir + "/worker.pub"};
+    if (command == "status") args.insert(args.end(), {"-c", "tcp://127.0.0.1:1", "--curve-server-key", keys.dir + "/coordinator.pub"});
+    else args.insert(args.end(), {"--db", c.db(), "--authorized-keys", c.file("authorized")});
+    const Output o = cli(c, args);
+    INFO(command << ": " << o.err);
+    CHECK(o.code == 2);
+    CHECK_THAT(o.err, Catch::Contains("worker.pub: a public key file given as a secret key"));
+  }
+  // A secret key others can read is still used, with a warning (the database in a missing directory ends the
+  // command right after the keys are read).
+  REQUIRE(::chmod((keys.dir + "/coordinator.key").c_str(), 0644) == 0);
+  const Output readable = cli(c, {"serve", "--db", c.file("missing/sweep.db"), "--curve-secret",
+                                  keys.dir + "/coordinator.key", "--authorized-keys", c.file("authorized")});
+  CHECK(readable.code != 0);
+  CHECK_THAT(readable.err, Catch::Contains("coordinator.key: the secret key file is readable by other users"));
+}

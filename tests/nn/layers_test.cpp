@@ -117,3 +117,9 @@ TEST_CASE("developmental layer gates forward and backward with theta >= 0.5", "[
   CHECK(dl.theta()[0] == 1);
   CHECK(dl.theta()[1] == 0);
 }
+
+TEST_CASE("dense and MLP parameter counts are 64-bit: 100000-wide layers do not overflow", "[nn]") {
+  const Dense wide(100000, 100000, 5);
+  CHECK(wide.size() == 10'000'100'000LL);
+  CHECK(wide.weight_count() == 10'000'000'000LL);
+}

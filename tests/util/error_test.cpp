@@ -24,3 +24,13 @@ TEST_CASE("InputError keeps its message and context", "[util]") {
   const sprout::util::Error& base = e;  // an InputError is an Error
   CHECK(base.context().file == "job.json");
 }
+
+TEST_CASE("errors quote at most 200 characters of a value or a path", "[util]") {
+  const std::string huge(1 << 20, 'x');
+  const std::string text = format_error("bad value", {"f.json", "/" + huge, huge, "something small"});
+  CHECK(text.size() < 500);
+  CHECK(text.find("...") != std::string::npos);
+  CHECK(text.find("expected something small") != std::string::npos);
+  CHECK(sprout::util::shorten("short") == "short");
+  CHECK(sprout::util::shorten(huge).size() == sprout::util::kMaxQuoted);
+}

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -63,14 +64,8 @@ ojson json_reals(std::span<const double> xs) {
 
 LoadedResult load_result(const std::string& result_path, const std::optional<std::string>& job_path) {
   const std::string text = util::read_text_file(result_path, "result");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw util::InputError("not valid JSON", {result_path, "", "", std::string("a job result (") + e.what() + ")"});
-  }
   LoadedResult out;
-  out.result = protocol::parse_job_result(j, result_path);
+  out.result = protocol::parse_job_result(protocol::parse_json(text, {result_path, "a job result"}), result_path);
   if (job_path) {
     out.spec = protocol::load_job_spec(*job_path);
     out.spec_source = *job_path;

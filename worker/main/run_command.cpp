@@ -63,6 +63,7 @@ void print_curve_summary(const protocol::JobResult& r) {
 
 int run_job_command(const RunOptions& o) {
   const protocol::JobSpec spec = protocol::load_job_spec(o.job_path);
+  util::check_output_file(o.out_path);  // before the job, not after it
   spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   runner::RunOptions options;

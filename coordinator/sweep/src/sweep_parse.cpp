@@ -5,6 +5,7 @@
 
 #include "dotted_key.hpp"
 #include "reader.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -300,12 +301,7 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
 
 json read_sweep_document(const std::string& path) {
   const std::string text = util::read_text_file(path, "the sweep file");
-  try {
-    return json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
-    throw util::InputError(std::string("not valid JSON: ") + e.what(),
-                           {path, "", "", "a JSON object (comments allowed)"});
-  }
+  return protocol::parse_json(text, {path, "a JSON object (comments allowed)", /*comments=*/true});
 }
 
 SweepFile load_sweep_file(const std::string& path) { return parse_sweep(read_sweep_document(path), path); }

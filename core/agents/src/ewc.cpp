@@ -4,7 +4,7 @@ namespace sprout::agents {
 
 using nn::Scalar;
 
-Ewc::Ewc(int num_params, EwcConfig config)
+Ewc::Ewc(Eigen::Index num_params, EwcConfig config)
     : config_(config), fisher_sum_(nn::Vector::Zero(num_params)), fisher_(nn::Vector::Zero(num_params)) {}
 
 void Ewc::accumulate_fisher(const nn::Vector& grad, double batch_size) {

@@ -1,6 +1,8 @@
 #include "sprout/channel/channel.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <cstring>
 #include <random>
 
 #include "sprout/util/error.hpp"
@@ -14,6 +16,15 @@ bool is_local_endpoint(const std::string& endpoint) {
   return host == "localhost" || host == "[::1]" || host.rfind("127.", 0) == 0;
 }
 
+namespace {
+// ZeroMQ binds to addresses and interface names, not host names: it would look for an interface named "localhost".
+std::string bind_address(const std::string& endpoint) {
+  const std::string localhost = "tcp://localhost:";
+  if (endpoint.rfind(localhost, 0) == 0) return "tcp://127.0.0.1:" + endpoint.substr(localhost.size());
+  return endpoint;
+}
+}  // namespace
+
 Router::Router(zmq::context_t& context, const std::string& endpoint, const ServerCurve* curve)
     : socket_(context, zmq::socket_type::router) {
   socket_.set(zmq::sockopt::linger, 0);
@@ -25,7 +36,14 @@ Router::Router(zmq::context_t& context, const std::string& endpoint, const Serve
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::rcvhwm, 100000);
-  socket_.bind(endpoint);
+  try {
+    socket_.bind(bind_address(endpoint));
+  } catch (const zmq::error_t& e) {
+    if (e.num() != ENODEV && e.num() != EINVAL) throw;
+    throw util::InputError(std::string("cannot bind: ") + e.what(),
+                           {endpoint, "", "", "tcp://ADDRESS:PORT with an address of this machine (or localhost), "
+                                              "or ipc://PATH"});
+  }
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
 
@@ -69,9 +87,43 @@ bool Router::send(const std::string& peer, const nlohmann::json& message) {
   }
 }
 
-Dealer::Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve)
+std::string refusal_cause(ConnectionEvent event, bool curve) {
+  switch (event) {
+    case ConnectionEvent::refused_key:
+      return curve ? "the coordinator refused this CURVE key: is its public key in the coordinator's --authorized-keys?"
+                   : "the coordinator refused the connection: it may require CURVE (--curve-server-key and --curve-secret)";
+    case ConnectionEvent::refused_handshake:
+      return curve ? "the CURVE handshake failed: the coordinator may not use CURVE"
+                   : "the handshake failed: the coordinator may require CURVE (--curve-server-key and --curve-secret)";
+    case ConnectionEvent::disconnected:
+      return curve ? "the coordinator closed the connection during the CURVE handshake: is --curve-server-key its "
+                     "public key?"
+                   : "the coordinator closed the connection during the handshake";
+    case ConnectionEvent::connected: break;
+  }
+  return "connected";
+}
+
+namespace {
+constexpr int kWatchedEvents = ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
+                               ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
+
+std::string new_monitor_address() {
+  static std::atomic<unsigned long> count{0};
+  return "inproc://sprout-dealer-monitor-" + std::to_string(++count);
+}
+}  // namespace
+
+Dealer::Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve, bool watch_connection)
     : socket_(context, zmq::socket_type::dealer) {
   socket_.set(zmq::sockopt::linger, 0);
+  if (watch_connection) {
+    const std::string monitor = new_monitor_address();
+    if (zmq_socket_monitor(socket_.handle(), monitor.c_str(), kWatchedEvents) != 0) throw zmq::error_t();
+    events_.emplace(context, zmq::socket_type::pair);
+    events_->set(zmq::sockopt::linger, 0);
+    events_->connect(monitor);
+  }
   if (curve) {
     socket_.set(zmq::sockopt::curve_serverkey, curve->server_public_key);
     socket_.set(zmq::sockopt::curve_publickey, curve->keys.public_key);
@@ -91,9 +143,34 @@ std::optional<protocol::Message> Dealer::receive(std::chrono::milliseconds timeo
   return protocol::decode(frame.to_string_view());
 }
 
-void Dealer::send(const nlohmann::json& message) {
+Dealer::~Dealer() {
+  if (events_) zmq_socket_monitor(socket_.handle(), nullptr, 0);
+}
+
+bool Dealer::send(const nlohmann::json& message) {
   const std::string text = protocol::encode(message);
-  (void)socket_.send(zmq::buffer(text), zmq::send_flags::none);
+  return socket_.send(zmq::buffer(text), zmq::send_flags::dontwait).has_value();
+}
+
+std::optional<ConnectionEvent> Dealer::next_event() {
+  while (events_) {
+    zmq::message_t head;
+    if (!events_->recv(head, zmq::recv_flags::dontwait)) return std::nullopt;
+    while (events_->get(zmq::sockopt::rcvmore)) {  // the endpoint's address
+      zmq::message_t rest;
+      (void)events_->recv(rest, zmq::recv_flags::none);
+    }
+    std::uint16_t event = 0;
+    if (head.size() < sizeof event) continue;
+    std::memcpy(&event, head.data(), sizeof event);
+    switch (event) {
+      case ZMQ_EVENT_HANDSHAKE_SUCCEEDED: ever_connected_ = true; return ConnectionEvent::connected;
+      case ZMQ_EVENT_DISCONNECTED: return ConnectionEvent::disconnected;
+      case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH: return ConnectionEvent::refused_key;
+      default: return ConnectionEvent::refused_handshake;
+    }
+  }
+  return std::nullopt;
 }
 
 std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json req,
@@ -101,18 +178,7 @@ std::optional<protocol::Message> request(zmq::context_t& context, const std::str
   std::random_device rd;
   const std::string id = std::to_string(rd()) + "-" + std::to_string(rd());
   req["request_id"] = id;
-  Dealer dealer(context, endpoint, curve);
-  // A refused handshake (a key the coordinator does not admit, or CURVE on one side only) is silent on the socket
-  // itself, which just retries: watch its events so that it is an error at once instead of a timeout.
-  std::optional<zmq::socket_t> events;
-  {
-    const std::string monitor = "inproc://sprout-request-monitor-" + id;
-    if (zmq_socket_monitor(dealer.socket().handle(), monitor.c_str(),
-                           ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL) == 0) {
-      events.emplace(context, zmq::socket_type::pair);
-      events->connect(monitor);
-    }
-  }
+  Dealer dealer(context, endpoint, curve, /*watch_connection=*/true);
   dealer.send(req);
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
@@ -120,13 +186,10 @@ std::optional<protocol::Message> request(zmq::context_t& context, const std::str
     if (left.count() <= 0) return std::nullopt;
     auto reply = dealer.receive(std::min(left, std::chrono::milliseconds(100)));
     if (reply && reply->body.value("request_id", "") == id) return reply;
-    zmq::message_t event;
-    if (events && events->recv(event, zmq::recv_flags::dontwait))
-      throw util::Error(curve ? "the coordinator refused this client's CURVE key"
-                              : "the handshake failed: the coordinator may require CURVE (--curve-server-key and "
-                                "--curve-secret)",
-                        {endpoint, "", "", "this client's public key in the coordinator's --authorized-keys "
-                                           "directory, and the coordinator's public key as --curve-server-key"});
+    // A refused handshake is an error at once, with its likely cause, instead of a timeout.
+    const auto event = dealer.next_event();
+    if (event && event != ConnectionEvent::connected && !dealer.ever_connected())
+      throw util::Error(refusal_cause(*event, curve != nullptr), {endpoint, "", "", ""});
   }
 }
 

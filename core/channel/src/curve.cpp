@@ -1,5 +1,7 @@
 #include "sprout/channel/curve.hpp"
 
+#include <sys/stat.h>
+
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -51,9 +53,20 @@ void write_key_files(const std::string& prefix, const KeyPair& keys, bool force)
                keys.public_key + "\n");
 }
 
-std::string read_key_file(const std::string& path) {
+namespace {
+
+struct KeyFile {
+  std::string key;
+  std::string comments;  // the comment lines before the key
+};
+
+KeyFile read_key_lines(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw util::InputError("the key file is a directory", {path, "", "", "a key file written by sprout keygen"});
   std::ifstream in(path);
   if (!in) throw util::InputError("cannot read the key file", {path, "", "", "a key file written by sprout keygen"});
+  KeyFile file;
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
@@ -62,12 +75,39 @@ std::string read_key_file(const std::string& path) {
     std::size_t start = 0;
     while (start < line.size() && std::isspace(static_cast<unsigned char>(line[start]))) ++start;
     line = line.substr(start);
-    if (line.empty() || line[0] == '#') continue;
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      file.comments += line + "\n";
+      continue;
+    }
     if (!is_z85_key(line))
       throw util::InputError("not a CURVE key", {path, "line " + std::to_string(number), "", "40 Z85 characters"});
-    return line;
+    file.key = line;
+    return file;
   }
   throw util::InputError("no key in the file", {path, "", "", "a key file written by sprout keygen"});
+}
+
+// A secret key readable by others is no longer only this party's.
+void warn_if_others_can_read(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & (S_IRGRP | S_IROTH)) != 0)
+    spdlog::warn("{}: the secret key file is readable by other users (mode {:o}): chmod 600 it", path,
+                 st.st_mode & 0777);
+}
+
+}  // namespace
+
+std::string read_key_file(const std::string& path) { return read_key_lines(path).key; }
+
+std::string read_secret_key_file(const std::string& path) {
+  const KeyFile file = read_key_lines(path);
+  // Both kinds are 40 Z85 characters: tell them apart by what sprout keygen wrote (the name and the comment).
+  if (fs::path(path).extension() == ".pub" || file.comments.find("public key") != std::string::npos)
+    throw util::InputError("a public key file given as a secret key",
+                           {path, "", "", "the secret key file (PREFIX.key of sprout keygen, not PREFIX.pub)"});
+  warn_if_others_can_read(path);
+  return file.key;
 }
 
 std::set<std::string> read_authorized_keys(const std::string& dir) {
@@ -84,7 +124,7 @@ std::set<std::string> read_authorized_keys(const std::string& dir) {
 }
 
 ServerCurve load_server_curve(const std::string& secret_file, const std::string& authorized_dir) {
-  ServerCurve c{read_key_file(secret_file), read_authorized_keys(authorized_dir)};
+  ServerCurve c{read_secret_key_file(secret_file), read_authorized_keys(authorized_dir)};
   (void)public_key_of(c.secret_key);
   return c;
 }
@@ -92,7 +132,7 @@ ServerCurve load_server_curve(const std::string& secret_file, const std::string&
 ClientCurve load_client_curve(const std::string& server_public_file, const std::string& secret_file) {
   ClientCurve c;
   c.server_public_key = read_key_file(server_public_file);
-  c.keys.secret_key = read_key_file(secret_file);
+  c.keys.secret_key = read_secret_key_file(secret_file);
   c.keys.public_key = public_key_of(c.keys.secret_key);
   return c;
 }

@@ -5,7 +5,7 @@
 
 namespace sprout::nn {
 
-Adam::Adam(int num_params, AdamConfig config)
+Adam::Adam(Eigen::Index num_params, AdamConfig config)
     : config_(config), m_(Vector::Zero(num_params)), v_(Vector::Zero(num_params)) {}
 
 void Adam::step(Vector& params, const Vector& grad) {

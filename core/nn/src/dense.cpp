@@ -10,7 +10,7 @@ void Dense::forward(const Scalar* params, const Matrix& x, Matrix& y) const {
 
 void Dense::param_grads(const Matrix& x, const Matrix& dy, Scalar* grads) const {
   MatrixMap dw(grads + offset_, out_, in_);
-  VectorMap db(grads + offset_ + in_ * out_, out_);
+  VectorMap db(grads + offset_ + weight_count(), out_);
   dw.noalias() = dy * x.transpose();
   db.noalias() = dy.rowwise().sum();
 }

@@ -7,15 +7,17 @@ namespace sprout::nn {
 Mlp::Mlp(const MlpShape& shape)
     : shape_(shape), input_dl_(shape.input), output_dl_(shape.output), bn_(shape.input_batch_norm ? shape.input : 0) {
   if (shape.input <= 0 || shape.output <= 0) throw std::invalid_argument("Mlp: input and output sizes must be positive");
-  int in = shape.input, offset = 0;
+  int in = shape.input;
+  Eigen::Index offset = 0;
   std::vector<int> widths = shape.hidden;
   widths.push_back(shape.output);
   for (std::size_t l = 0; l < widths.size(); ++l) {
     layers_.emplace_back(in, widths[l], offset);
     const std::string prefix = "fc" + std::to_string(l);
-    layout_.push_back({prefix + ".weight", offset, in * widths[l]});
-    layout_.push_back({prefix + ".bias", offset + in * widths[l], widths[l]});
-    offset += layers_.back().size();
+    const Dense& layer = layers_.back();
+    layout_.push_back({prefix + ".weight", offset, layer.weight_count()});
+    layout_.push_back({prefix + ".bias", offset + layer.weight_count(), widths[l]});
+    offset += layer.size();
     in = widths[l];
   }
   params_ = Vector::Zero(offset);

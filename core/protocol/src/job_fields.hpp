@@ -66,6 +66,9 @@ const NameTable<TransferMethod>& method_names();
 
 inline constexpr int kMaxHiddenLayers = 16;
 inline constexpr int kMaxHiddenWidth = 100000;
+// Weights and biases of one network. A job holds several copies of each (gradients, Adam's moments, a target
+// network, EWC's Fisher and anchor) at 8 bytes a parameter: 10^7 is under a gigabyte in all.
+inline constexpr std::int64_t kMaxNetworkParameters = 10'000'000;
 inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;  // exact in every JSON implementation
 
 }  // namespace sprout::protocol::detail

@@ -7,6 +7,7 @@
 
 #include "job_fields.hpp"
 #include "sprout/protocol/json_read.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/catalogue.hpp"
 #include "sprout/protocol/plan.hpp"
 #include "sprout/util/error.hpp"
@@ -81,6 +82,28 @@ std::vector<int> parse_hidden(const json& v, const Where& at) {
   std::vector<int> out;
   for (std::size_t i = 0; i < a.size(); ++i) out.push_back(detail::read_int(a[i], at / i, 1, detail::kMaxHiddenWidth));
   return out;
+}
+
+// The weights and biases of an MLP, in 64 bits: a few 100000-wide layers overflow an int.
+std::int64_t parameter_count(std::int64_t input, const std::vector<int>& hidden, std::int64_t output) {
+  std::int64_t count = 0, in = input;
+  for (const int width : hidden) {
+    count += (in + 1) * width;
+    in = width;
+  }
+  return count + (in + 1) * output;
+}
+
+// Both networks must fit in memory; the critic is counted as DDPG's Q(s, a), the larger of the two critics.
+void check_network_sizes(const NetworkSpec& n, const EnvDims& dims, const Where& at) {
+  const auto check = [&](const char* key, const std::vector<int>& hidden, std::int64_t input, std::int64_t output) {
+    const std::int64_t count = parameter_count(input, hidden, output);
+    if (count > detail::kMaxNetworkParameters)
+      detail::fail(at / key, json(hidden), "network too large: " + std::to_string(count) + " weights and biases",
+                   "at most " + std::to_string(detail::kMaxNetworkParameters) + " per network");
+  };
+  check("actor_hidden", n.actor_hidden, dims.obs_dim, dims.action_dim);
+  check("critic_hidden", n.critic_hidden, std::int64_t{dims.obs_dim} + dims.action_dim, 1);
 }
 
 void parse_network(const json& v, const Where& at, NetworkSpec& out) {
@@ -260,19 +283,15 @@ JobSpec parse_job_spec(const json& j, const std::string& source_name) {
   ObjectReader b(or_null(budget), root / "budget");
   detail::read_fields(b, spec.budget, detail::budget_fields());
   b.finish("budget");
-  parse_development(or_null(development), root / "development", resolved_dims(entry, spec.env.params).action_dim, spec);
+  const EnvDims dims = resolved_dims(entry, spec.env.params);
+  check_network_sizes(spec.network, dims, root / "network");
+  parse_development(or_null(development), root / "development", dims.action_dim, spec);
   return spec;
 }
 
 JobSpec load_job_spec(const std::string& path) {
   const std::string text = util::read_text_file(path, "the job spec");
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw util::InputError(std::string("not valid JSON: ") + e.what(), {path, "", "", "a JSON object"});
-  }
-  return parse_job_spec(j, path);
+  return parse_job_spec(parse_json(text, {path, "a JSON object"}), path);
 }
 
 }  // namespace sprout::protocol

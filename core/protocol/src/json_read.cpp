@@ -16,6 +16,31 @@ std::string format_number(double x) {
   return json(x).dump();
 }
 
+// Appends the compact text of `value` to `out` until `out` is longer than `limit`: a bad value can be megabytes,
+// or nested thousands of levels deep (every level adds a character, so this stops long before the stack would).
+void append_bounded(const json& value, std::string& out, std::size_t limit) {
+  if (out.size() > limit) return;
+  if (value.is_object() || value.is_array()) {
+    const bool object = value.is_object();
+    out += object ? '{' : '[';
+    bool first = true;
+    for (auto it = value.begin(); it != value.end() && out.size() <= limit; ++it) {
+      if (!first) out += ',';
+      first = false;
+      if (object) {
+        append_bounded(json(it.key().substr(0, limit)), out, limit);
+        out += ':';
+      }
+      append_bounded(*it, out, limit);
+    }
+    out += object ? '}' : ']';
+  } else if (value.is_string()) {
+    out += json(value.get_ref<const std::string&>().substr(0, limit + 1)).dump();
+  } else {
+    out += value.dump();
+  }
+}
+
 }  // namespace
 
 const char* type_name(const json& v) {
@@ -52,9 +77,8 @@ std::string show(const json& value) {
   if (value.is_number_float() && !std::isfinite(value.get<double>()))
     text = std::isnan(value.get<double>()) ? "NaN" : format_number(value.get<double>());
   else
-    text = value.dump();
-  if (text.size() > 80) text = text.substr(0, 77) + "...";
-  return text;
+    append_bounded(value, text, 80);
+  return util::shorten(text, 80);
 }
 
 void fail(const Where& at, const json& value, const std::string& message, const std::string& expected) {
@@ -172,7 +196,7 @@ void ObjectReader::finish(const std::string& what) const {
     if (known_.count(key)) continue;
     std::string all;
     for (const auto& k : known_) all += (all.empty() ? "" : ", ") + k;
-    throw util::InputError("unknown key \"" + key + "\"" + (what.empty() ? "" : " in " + what), {*at_.source, (at_ / key).path, show(json(key)),
+    throw util::InputError("unknown key \"" + util::shorten(key) + "\"" + (what.empty() ? "" : " in " + what), {*at_.source, (at_ / key).path, show(json(key)),
                                                            all.empty() ? "no keys here" : "one of " + all});
   }
 }

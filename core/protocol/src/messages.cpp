@@ -1,5 +1,7 @@
 #include "sprout/protocol/messages.hpp"
 
+#include "sprout/protocol/json_read.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::protocol {
@@ -7,7 +9,7 @@ namespace {
 [[noreturn]] void bad_field(const Message& m, const char* name, const char* expected) {
   const auto it = m.body.find(name);
   throw util::InputError("bad field in " + m.type + " message",
-                         {"message", std::string("/") + name, it == m.body.end() ? "nothing" : it->dump().substr(0, 80), expected});
+                         {"message", std::string("/") + name, it == m.body.end() ? "nothing" : detail::show(*it), expected});
 }
 const nlohmann::json& field(const Message& m, const char* name, bool (nlohmann::json::*is)() const noexcept,
                             const char* expected) {
@@ -55,12 +57,11 @@ std::string encode(const nlohmann::json& message) { return message.dump(); }
 Message decode(std::string_view frame) {
   if (frame.size() > kMaxMessageBytes)
     throw util::InputError("message too large", {"message", "", std::to_string(frame.size()) + " bytes", "at most 64 MiB"});
-  nlohmann::json j = nlohmann::json::parse(frame.begin(), frame.end(), nullptr, false);
-  if (j.is_discarded()) throw util::InputError("message is not JSON", {"message", "", "", "one JSON object"});
+  nlohmann::json j = parse_json(frame, {"message", "one JSON object"});
   if (!j.is_object()) throw util::InputError("message is not a JSON object", {"message", "", j.type_name(), "an object"});
   const auto v = j.find("v");
   if (v == j.end() || !v->is_number_integer() || v->get<std::int64_t>() != kProtocolVersion)
-    throw util::InputError("wrong protocol version", {"message", "/v", v == j.end() ? "nothing" : v->dump(),
+    throw util::InputError("wrong protocol version", {"message", "/v", v == j.end() ? "nothing" : detail::show(*v),
                                                        std::to_string(kProtocolVersion)});
   const auto t = j.find("type");
   if (t == j.end() || !t->is_string()) throw util::InputError("message without a type", {"message", "/type", "", "a string"});

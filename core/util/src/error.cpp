@@ -2,14 +2,19 @@
 
 namespace sprout::util {
 
+std::string shorten(std::string_view text, std::size_t limit) {
+  if (text.size() <= limit) return std::string(text);
+  return std::string(text.substr(0, limit > 3 ? limit - 3 : 0)) + "...";
+}
+
 std::string format_error(const std::string& message, const ErrorContext& c) {
   std::string out;
   if (!c.file.empty()) out += c.file + ": ";
-  if (!c.path.empty()) out += c.path + ": ";
+  if (!c.path.empty()) out += shorten(c.path) + ": ";
   out += message;
   if (!c.value.empty() || !c.expected.empty()) {
     out += " (";
-    if (!c.value.empty()) out += "got " + c.value;
+    if (!c.value.empty()) out += "got " + shorten(c.value);
     if (!c.value.empty() && !c.expected.empty()) out += ", ";
     if (!c.expected.empty()) out += "expected " + c.expected;
     out += ")";

@@ -16,7 +16,11 @@ extern char** environ;
 
 namespace sprout::util {
 
+namespace fs = std::filesystem;
+
 std::string read_text_file(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError("cannot read " + what + ": it is a directory", {path, "", "", "a file"});
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + what, {path, "", "", "a readable file"});
   std::ostringstream text;
@@ -25,7 +29,24 @@ std::string read_text_file(const std::string& path, const std::string& what) {
   return text.str();
 }
 
+void check_output_file(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status target = fs::status(path, ec);  // through symbolic links
+  if (fs::is_directory(target)) throw InputError("the output is a directory", {path, "", "", "a file name"});
+  // The rename would replace a device node or a pipe with a regular file.
+  if (fs::exists(target) && !fs::is_regular_file(target))
+    throw InputError("the output is not a regular file (a device, a pipe or a socket)",
+                     {path, "", "", "a regular file or a new file name"});
+  const fs::path parent = fs::path(path).parent_path();
+  const fs::path dir = parent.empty() ? fs::path(".") : parent;
+  if (!fs::is_directory(dir, ec))
+    throw InputError("no such directory for the output", {path, "", "", "a file in an existing directory"});
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw InputError("cannot write in the output's directory", {path, "", "", "a file in a writable directory"});
+}
+
 void write_file_atomically(const std::string& path, const std::string& text, bool owner_only) {
+  check_output_file(path);
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -35,11 +56,11 @@ void write_file_atomically(const std::string& path, const std::string& text, boo
     out.flush();
     if (!out) {
       std::error_code ec;
-      std::filesystem::remove(tmp, ec);
+      fs::remove(tmp, ec);
       throw Error("cannot write the file", {path, "", "", "a writable path with free space"});
     }
   }
-  std::filesystem::rename(tmp, path);
+  fs::rename(tmp, path);
 }
 
 std::string find_program(const std::string& program) {
@@ -51,7 +72,7 @@ std::string find_program(const std::string& program) {
     const std::size_t end = std::min(dirs.find(':', start), dirs.size());
     const std::string dir = end > start ? dirs.substr(start, end - start) : ".";
     const std::string candidate = dir + "/" + program;
-    if (::access(candidate.c_str(), X_OK) == 0 && std::filesystem::is_regular_file(candidate)) return candidate;
+    if (::access(candidate.c_str(), X_OK) == 0 && fs::is_regular_file(candidate)) return candidate;
     start = end + 1;
   }
   return "";

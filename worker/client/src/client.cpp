@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <random>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -22,6 +23,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 namespace msg = protocol::msg;
+
+// The start of the coordinator's ERROR for a message from a worker it has no READY from (PROTOCOL.md 3.6).
+constexpr std::string_view kUnknownWorker = "unknown worker";
 
 std::atomic<int> g_stop_signals{0};
 std::atomic<bool> g_drain{false};
@@ -65,7 +69,12 @@ class Client {
       reap();
       const auto now = Clock::now();
       if (now - last_heartbeat_ >= heartbeat_) send_heartbeat();
-      if (now - last_heard_ > heartbeat_ * liveness_) reconnect();
+      if (connection_lost()) {
+        reconnect();
+      } else if (now - last_heard_ > heartbeat_ * liveness_) {
+        spdlog::warn("no word from the coordinator at {} for {} ms", options_.endpoint, (heartbeat_ * liveness_).count());
+        reconnect();
+      }
       if (!jobs_.empty() || !unacked_.empty()) last_activity = now;
       if (draining_ && jobs_.empty() && unacked_.empty()) return say_bye();
       if (options_.exit_when_idle && jobs_.empty() && unacked_.empty() && now - last_activity > options_.idle_exit)
@@ -82,23 +91,41 @@ class Client {
 
   void connect() {
     dealer_ = std::make_unique<channel::Dealer>(context_, options_.endpoint,
-                                                options_.curve ? &*options_.curve : nullptr);
+                                                options_.curve ? &*options_.curve : nullptr, /*watch_connection=*/true);
+    register_jobs();
+    last_heard_ = last_heartbeat_ = Clock::now();
+  }
+
+  // READY with the jobs still running and the results not yet acknowledged.
+  void register_jobs() {
     nlohmann::json held = nlohmann::json::array(), unacked = nlohmann::json::array();
     for (const auto& [id, job] : jobs_) held.push_back({{"job_id", id}, {"lease_id", job->lease_id()}});
     for (const auto& [id, m] : unacked_) unacked.push_back(id);
     send(protocol::make_message(msg::kReady, {{"worker_id", worker_id_}, {"build_id", util::build_id()},
                                               {"slots", options_.slots}, {"held", held}, {"unacked", unacked},
                                               {"info", options_.info}}));
-    last_heard_ = last_heartbeat_ = Clock::now();
+    last_ready_ = Clock::now();
   }
 
+  // A disconnect, or a handshake the coordinator refused (libzmq then gives that connection up for good), as the
+  // socket monitor reports them. Logged with the likely cause.
+  bool connection_lost() {
+    while (const auto event = dealer_->next_event()) {
+      if (*event == channel::ConnectionEvent::connected) continue;
+      if (*event == channel::ConnectionEvent::disconnected && dealer_->ever_connected())
+        spdlog::warn("lost the connection to the coordinator at {}", options_.endpoint);
+      else
+        spdlog::warn("cannot connect to the coordinator at {}: {}", options_.endpoint,
+                     channel::refusal_cause(*event, options_.curve.has_value()));
+      return true;
+    }
+    return false;
+  }
+
+  // PROTOCOL.md 3.2: a new socket after a capped, jittered backoff, and READY again.
   void reconnect() {
     const auto wait = backoff_.next();
-    spdlog::warn("no word from the coordinator at {} for {} ms: reconnecting in {} ms{}", options_.endpoint,
-                 (heartbeat_ * liveness_).count(), wait.count(),
-                 // A coordinator that refuses the handshake is silent: say what to check.
-                 options_.curve ? " (if it never answers: is this worker's public key in its --authorized-keys?)"
-                                : " (if it never answers: does it require CURVE? see --curve-server-key)");
+    spdlog::warn("reconnecting to {} in {} ms", options_.endpoint, wait.count());
     dealer_.reset();
     const auto until = Clock::now() + wait;
     while (Clock::now() < until && g_stop_signals == 0) {
@@ -162,7 +189,14 @@ class Client {
     } else if (m.type == msg::kDrain) {
       g_drain = true;
     } else if (m.type == msg::kError) {
-      spdlog::warn("coordinator error: {}", m.body.value("message", ""));
+      const std::string text = m.body.value("message", "");
+      spdlog::warn("coordinator error: {}", text);
+      // The coordinator restarted and does not know this worker: register again, once per heartbeat at most
+      // (the heartbeats already on their way get the same answer).
+      if (text.rfind(kUnknownWorker, 0) == 0 && Clock::now() - last_ready_ >= heartbeat_) {
+        spdlog::info("registering again with {}", options_.endpoint);
+        register_jobs();
+      }
     } else if (m.type != msg::kHeartbeat) {
       spdlog::warn("ignoring an unknown message type {}", m.type);
     }
@@ -242,7 +276,7 @@ class Client {
   std::map<std::string, nlohmann::json> unacked_;
   milliseconds heartbeat_{1000};
   int liveness_ = 5;
-  Clock::time_point last_heard_, last_heartbeat_;
+  Clock::time_point last_heard_, last_heartbeat_, last_ready_;
   Backoff backoff_;
   bool draining_ = false;
 };

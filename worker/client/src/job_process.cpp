@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/runner/runner.hpp"
 #include "sprout/util/error.hpp"
@@ -107,7 +108,12 @@ void JobProcess::read_available() {
 }
 
 void JobProcess::handle_line(const std::string& line) {
-  nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+  nlohmann::json j;
+  try {
+    j = protocol::parse_json(line, {"the runner of job " + job_id_});
+  } catch (const util::InputError&) {
+    return;  // not a line of ours: the outcome says the runner ended without a result
+  }
   if (!j.is_object()) return;
   if (j.contains("progress")) progress_ = j["progress"];
   else if (j.contains("result") || j.contains("error")) final_ = std::move(j);

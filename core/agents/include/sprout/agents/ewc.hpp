@@ -19,7 +19,7 @@ struct EwcConfig {
 
 class Ewc {
  public:
-  Ewc(int num_params, EwcConfig config);
+  Ewc(Eigen::Index num_params, EwcConfig config);
 
   // Accumulates the Fisher estimate from a raw actor gradient of a batch of `batch_size` samples.
   void accumulate_fisher(const nn::Vector& grad, double batch_size);

@@ -44,17 +44,41 @@ class Router {
   std::string endpoint_;
 };
 
+// What happened to a DEALER's connection, from its socket monitor. A refused handshake is silent on the socket
+// itself: libzmq drops the connection for good (no reconnect) and a blocking send would wait forever.
+enum class ConnectionEvent {
+  connected,         // the handshake succeeded
+  disconnected,      // the connection closed (the peer died, or closed it during the handshake)
+  refused_key,       // the coordinator's ZAP handler denied this CURVE key
+  refused_handshake  // the handshake failed: CURVE on one side only, or another protocol error
+};
+
+// The likely cause of a failed connection, for a message: what to check. `curve`: this side uses CURVE.
+std::string refusal_cause(ConnectionEvent event, bool curve);
+
 class Dealer {
  public:
-  // With `curve` the socket is a CURVE client of the coordinator whose public key it holds.
-  Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve = nullptr);
+  // With `curve` the socket is a CURVE client of the coordinator whose public key it holds. `watch_connection`
+  // starts a socket monitor for next_event() (a second socket: benchmarks holding thousands do without).
+  Dealer(zmq::context_t& context, const std::string& endpoint, const ClientCurve* curve = nullptr,
+         bool watch_connection = false);
+  ~Dealer();
+  Dealer(const Dealer&) = delete;
+  Dealer& operator=(const Dealer&) = delete;
   // Waits up to `timeout` for a message; a malformed one throws util::InputError.
   std::optional<protocol::Message> receive(std::chrono::milliseconds timeout);
-  void send(const nlohmann::json& message);
+  // Queues a message without blocking; false when it cannot (no connection to queue it for, or a full queue).
+  bool send(const nlohmann::json& message);
+  // The next event of the connection, if one happened and it is watched (never waits).
+  std::optional<ConnectionEvent> next_event();
+  // Whether a handshake has succeeded on this socket.
+  bool ever_connected() const { return ever_connected_; }
   zmq::socket_t& socket() { return socket_; }
 
  private:
   zmq::socket_t socket_;
+  std::optional<zmq::socket_t> events_;  // the PAIR end of the socket's monitor, when watched
+  bool ever_connected_ = false;
 };
 
 // One request and its reply (for clients): sends `request` and waits up to `timeout` for the reply with the

@@ -27,6 +27,9 @@ void write_key_files(const std::string& prefix, const KeyPair& keys, bool force)
 // A key file: '#' comment lines, then one Z85 key of 40 characters. Throws util::InputError naming the file
 // (missing, unreadable, or no valid key in it).
 std::string read_key_file(const std::string& path);
+// A secret key file, read as above. Throws util::InputError when it is a public key file (named *.pub, or with
+// keygen's "public key" comment); logs a warning when users other than its owner may read it.
+std::string read_secret_key_file(const std::string& path);
 // The public keys of every *.pub file in `dir` (at least one). Throws util::InputError naming the file.
 std::set<std::string> read_authorized_keys(const std::string& dir);
 

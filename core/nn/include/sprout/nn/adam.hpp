@@ -15,7 +15,7 @@ struct AdamConfig {
 
 class Adam {
  public:
-  Adam(int num_params, AdamConfig config);
+  Adam(Eigen::Index num_params, AdamConfig config);
 
   // One step on params with the gradient grad (same size).
   void step(Vector& params, const Vector& grad);

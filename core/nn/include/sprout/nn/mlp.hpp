@@ -33,8 +33,8 @@ struct MlpShape {
 // One named block of the flat parameter vector.
 struct ParamBlock {
   std::string name;  // e.g. "fc0.weight", "fc2.bias"
-  int offset = 0;
-  int size = 0;
+  Eigen::Index offset = 0;
+  Eigen::Index size = 0;
 };
 
 enum class Mode { train, infer };  // BN: batch statistics (and running update) or running statistics
@@ -53,7 +53,7 @@ class Mlp {
 
   const MlpShape& shape() const { return shape_; }
   const std::vector<ParamBlock>& layout() const { return layout_; }
-  int num_params() const { return static_cast<int>(params_.size()); }
+  Eigen::Index num_params() const { return params_.size(); }
 
   // Weights and biases ~ N(0, std), drawn in layout order (so the draw depends on the shape only).
   void init_normal(util::Rng& rng, Scalar std);

@@ -1,8 +1,10 @@
 #pragma once
 // Errors with context: every error that reaches a user names where it happened (file, JSON path),
 // the offending value and what was expected.
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace sprout::util {
 
@@ -32,7 +34,13 @@ class InputError : public Error {
   using Error::Error;
 };
 
-// Formats "file: path: message (got VALUE, expected EXPECTED)" from the parts that are present.
+// Error messages quote input, and input can be any size: what they quote is cut to this many characters.
+inline constexpr std::size_t kMaxQuoted = 200;
+// `text` cut to `limit` characters, the cut marked with "...".
+std::string shorten(std::string_view text, std::size_t limit = kMaxQuoted);
+
+// Formats "file: path: message (got VALUE, expected EXPECTED)" from the parts that are present; the path and the
+// value shortened.
 std::string format_error(const std::string& message, const ErrorContext& context);
 
 }  // namespace sprout::util

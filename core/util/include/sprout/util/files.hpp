@@ -6,12 +6,18 @@
 
 namespace sprout::util {
 
-// The file's bytes. Throws util::InputError naming the file and `what` ("the sweep file") when it cannot be read.
+// The file's bytes. Throws util::InputError naming the file and `what` ("the sweep file") when it cannot be read
+// or is a directory.
 std::string read_text_file(const std::string& path, const std::string& what);
 
+// Throws util::InputError naming `path` unless write_file_atomically could write it: `path` is absent or a regular
+// file (never a directory or a device), in an existing directory this process may write to. Commands call it
+// before any long work whose result goes there.
+void check_output_file(const std::string& path);
+
 // Writes `text` to a temporary file beside `path`, then renames it over `path`. `owner_only` creates it with mode
-// 0600 (secret keys). Throws util::InputError when the file cannot be created (a bad path), util::Error when
-// writing fails (a full disk); the temporary file is removed either way.
+// 0600 (secret keys). Throws util::InputError when check_output_file refuses `path` or the file cannot be created,
+// util::Error when writing fails (a full disk); the temporary file is removed either way.
 void write_file_atomically(const std::string& path, const std::string& text, bool owner_only = false);
 
 // The executable `program` on PATH, or "" when there is none.

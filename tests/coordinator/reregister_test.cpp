@@ -1,0 +1,94 @@
+// A worker against a coordinator that comes and goes, and against hostile peers: real `sprout serve` processes
+// killed with SIGKILL and restarted on the same port and database, a real `sprout-worker connect`, and raw DEALER
+// sockets on the loopback.
+#include <catch2/catch.hpp>
+
+#include <zmq.hpp>
+
+#include "cli_fixture.hpp"
+
+using namespace sprout::cluster_test;
+
+namespace {
+const char* kResults = "SELECT COUNT(*) FROM results";
+const char* kDistinctResults = "SELECT COUNT(DISTINCT job) FROM results";
+
+std::string port_of(const std::string& endpoint) { return endpoint.substr(endpoint.rfind(':') + 1); }
+
+// The one reply to `frame` from the coordinator at `endpoint`, or "" after 5 s.
+std::string ask_raw(const std::string& endpoint, const std::string& frame) {
+  zmq::context_t context(1);
+  zmq::socket_t peer(context, zmq::socket_type::dealer);
+  peer.set(zmq::sockopt::linger, 0);
+  peer.set(zmq::sockopt::rcvtimeo, 5000);
+  peer.connect(endpoint);
+  peer.send(zmq::buffer(frame), zmq::send_flags::none);
+  zmq::message_t reply;
+  return peer.recv(reply, zmq::recv_flags::none) ? reply.to_string() : "";
+}
+}  // namespace
+
+TEST_CASE("coordinator restarts after 0.1 s, 0.5 s, 2 s and 8 s: the worker registers again and the sweep completes",
+          "[cluster][restart]") {
+  Cluster c;
+  c.submit(dummy_sweep("outages", 40, 100));  // 40 jobs of 0.5 s on 2 slots: about 10 s of work
+  c.start_coordinator({}, "*", 30);           // leases outlive every outage
+  REQUIRE_FALSE(c.endpoint().empty());
+  const std::string port = port_of(c.endpoint());
+  c.start_worker("steady", 2);
+  std::int64_t stored = 0;
+  for (const auto downtime : {100ms, 500ms, 2000ms, 8000ms}) {
+    stored += 4;
+    REQUIRE(eventually([&] { return c.count(kResults) >= stored; }, 60s));  // work goes on after each restart
+    c.stop_coordinator_hard();
+    std::this_thread::sleep_for(downtime);
+    c.start_coordinator({}, port, 30);
+    REQUIRE(c.endpoint() == "tcp://127.0.0.1:" + port);
+  }
+  REQUIRE(eventually([&] { return c.finished("outages"); }, 90s));
+  CHECK(c.count(kResults) == 40);
+  CHECK(c.count(kDistinctResults) == 40);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 40);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'failed'") == 0);
+  CHECK(slurp(c.file("worker-steady.log")).find("lost the connection") != std::string::npos);
+}
+
+TEST_CASE("a READY nested 100000 levels deep gets an ERROR naming the limit and the coordinator stays up",
+          "[cluster][input]") {
+  Cluster c;
+  c.submit(dummy_sweep("deep", 4, 0));
+  c.start_coordinator();
+  REQUIRE_FALSE(c.endpoint().empty());
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string ready = R"({"v":1,"type":"READY","worker_id":"deep","build_id":"b","slots":1,"held":[],)"
+                            R"("unacked":[],"info":{"x":)" + deep + "}}";
+  const std::string reply = ask_raw(c.endpoint(), ready);
+  CHECK_THAT(reply, Catch::Contains("ERROR") && Catch::Contains("nested deeper than 100 levels"));
+  CHECK(reply.size() < 1000);
+  const std::string twice = R"({"v":1,"type":"STATUS","request_id":"a","request_id":"b"})";
+  CHECK_THAT(ask_raw(c.endpoint(), twice), Catch::Contains("duplicate key \\\"request_id\\\""));
+  c.start_worker("w");
+  REQUIRE(eventually([&] { return c.finished("deep"); }, 30s));
+  CHECK(c.count(kResults) == 4);
+  CHECK(c.coordinator().wait_exit(0ms) == -1);  // still running
+}
+
+TEST_CASE("tcp://localhost:PORT works for serve, workers and clients", "[cluster]") {
+  Cluster c;
+  c.submit(dummy_sweep("local", 3, 0));
+  // A port the OS picks, then the same one by name.
+  c.start_coordinator();
+  const std::string port = port_of(c.endpoint());
+  c.stop_coordinator_hard();
+  Process serve({SPROUT_CLI_EXE, "serve", "--db", c.db(), "--bind", "tcp://localhost:" + port, "--heartbeat-ms", "200"},
+                c.file("serve-localhost.log"));
+  REQUIRE(eventually([&] { return serve.log().find("serving") != std::string::npos; }, 10s));
+  INFO(serve.log());
+  const std::string endpoint = "tcp://localhost:" + port;
+  Process worker({SPROUT_WORKER_EXE, "connect", endpoint, "--id", "local"}, c.file("worker-local.log"));
+  REQUIRE(eventually([&] { return c.finished("local"); }, 30s));
+  CHECK(c.count(kResults) == 3);
+  const Output status = cli(c, {"status", "-c", endpoint});
+  CHECK(status.code == 0);
+  CHECK_THAT(status.out, Catch::Contains("local"));
+}
