@@ -159,7 +159,7 @@ TEST_CASE("a public key given as --curve-secret is refused, a secret key others 
   for (const std::string& command : {"status", "serve"}) {
     std::vector<std::string> args = {command, "--curve-secret", keys.dir + "/worker.pub"};
     if (command == "status") args.insert(args.end(), {"-c", "tcp://127.0.0.1:1", "--curve-server-key", keys.dir + "/coordinator.pub"});
-    else args.insert(args.end(), {"--db", c.db(), "--authorized-keys", c.file("authorized")});
+    else args.insert(args.end(), {"--db", c.file("missing/sweep.db"), "--authorized-keys", c.file("authorized")});
     const Output o = cli(c, args);
     INFO(command << ": " << o.err);
     CHECK(o.code == 2);

@@ -93,7 +93,8 @@ std::string refusal_cause(ConnectionEvent event, bool curve) {
       return curve ? "the coordinator refused this CURVE key: is its public key in the coordinator's --authorized-keys?"
                    : "the coordinator refused the connection: it may require CURVE (--curve-server-key and --curve-secret)";
     case ConnectionEvent::refused_handshake:
-      return curve ? "the CURVE handshake failed: the coordinator may not use CURVE"
+      return curve ? "the CURVE handshake failed: is --curve-server-key the coordinator's public key, and does it use "
+                     "CURVE?"
                    : "the handshake failed: the coordinator may require CURVE (--curve-server-key and --curve-secret)";
     case ConnectionEvent::disconnected:
       return curve ? "the coordinator closed the connection during the CURVE handshake: is --curve-server-key its "
