@@ -6,6 +6,7 @@
 #include <zmq.hpp>
 
 #include "cli_fixture.hpp"
+#include "sprout/protocol/messages.hpp"
 
 using namespace sprout::cluster_test;
 
@@ -51,6 +52,41 @@ TEST_CASE("coordinator restarts after 0.1 s, 0.5 s, 2 s and 8 s: the worker regi
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 40);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'failed'") == 0);
   CHECK(slurp(c.file("worker-steady.log")).find("lost the connection") != std::string::npos);
+}
+
+TEST_CASE("a worker answered ERROR unknown worker sends READY again on the same connection", "[cluster][restart]") {
+  namespace protocol = sprout::protocol;
+  Cluster c;
+  // A coordinator that forgot the worker right after welcoming it: every heartbeat gets the restart's answer.
+  zmq::context_t context(1);
+  zmq::socket_t router(context, zmq::socket_type::router);
+  router.set(zmq::sockopt::linger, 0);
+  router.bind("tcp://127.0.0.1:*");
+  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", router.get(zmq::sockopt::last_endpoint), "--id",
+                  "forgotten"},
+                 c.file("worker-forgotten.log"));
+  int readies = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (readies < 2 && std::chrono::steady_clock::now() < deadline) {
+    zmq::pollitem_t item{router.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq::poll(&item, 1, 100ms) == 0) continue;
+    zmq::message_t peer, frame;
+    (void)router.recv(peer, zmq::recv_flags::none);
+    (void)router.recv(frame, zmq::recv_flags::none);
+    const protocol::Message m = protocol::decode(frame.to_string_view());
+    nlohmann::json reply;
+    if (m.type == protocol::msg::kReady && ++readies == 1)
+      reply = protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", 200}, {"liveness", 5}, {"lease_s", 30},
+                                                               {"keep", nlohmann::json::array()},
+                                                               {"drop", nlohmann::json::array()}});
+    else if (m.type == protocol::msg::kHeartbeat)
+      reply = protocol::make_message(protocol::msg::kError, {{"message", "unknown worker: send READY first"}});
+    if (reply.is_null()) continue;
+    router.send(peer, zmq::send_flags::sndmore);
+    router.send(zmq::buffer(protocol::encode(reply)), zmq::send_flags::none);
+  }
+  CHECK(readies == 2);
+  CHECK_THAT(worker.log(), Catch::Contains("registering again"));
 }
 
 TEST_CASE("a READY nested 100000 levels deep gets an ERROR naming the limit and the coordinator stays up",
