@@ -88,8 +88,15 @@ class Process {
 // Polls `condition` until true or the timeout; returns the final value.
 inline bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  auto holds = [&] {
+    try {
+      return condition();
+    } catch (const std::exception&) {  // e.g. a database another process is still creating: not yet
+      return false;
+    }
+  };
   for (;;) {
-    if (condition()) return true;
+    if (holds()) return true;
     if (std::chrono::steady_clock::now() > deadline) return false;
     std::this_thread::sleep_for(50ms);
   }
