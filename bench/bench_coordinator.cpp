@@ -99,7 +99,7 @@ void make_db(const std::string& path, int jobs, int leased = 0) {
   store::Store s = store::Store::open(path);
   (void)s.add_sweep("bench", "", 0, "{}", dummy_jobs(jobs, 0), broker::unix_now());
   for (int i = 0; i < leased; ++i)
-    if (!s.lease_next("gone-worker-" + std::to_string(i % 50), broker::unix_now(), 60.0)) die("lease_next");
+    if (!s.lease_next("gone-worker-" + std::to_string(i % 50), "L", broker::unix_now(), 60.0)) die("lease_next");
 }
 
 // A minimal valid RESULT body of a dummy job: 1 learning episode, 1 test.

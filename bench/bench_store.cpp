@@ -130,7 +130,7 @@ Restart restart(const std::string& path) {
     constexpr int kLeases = 2000;
     t0 = Clock::now();
     for (int i = 0; i < kLeases; ++i)
-      if (!s.lease_next("w" + std::to_string(i % 50), 1.0, 60.0)) std::abort();
+      if (!s.lease_next("w" + std::to_string(i % 50), "L", 1.0, 60.0)) std::abort();
     out.lease_next_us = seconds_since(t0) / kLeases * 1e6;
   }
   const auto t0 = Clock::now();

@@ -4,6 +4,14 @@
 #include <string>
 
 namespace sprout::cli {
+namespace {
+// A string entry of a worker's free-form info, or `fallback` (info comes from the worker: any JSON at all).
+std::string info_text(const nlohmann::json& info, const char* key, const std::string& fallback) {
+  if (!info.is_object()) return fallback;
+  const auto it = info.find(key);
+  return it != info.end() && it->is_string() ? it->get<std::string>() : fallback;
+}
+}  // namespace
 
 void print_status(const nlohmann::json& status) {
   std::printf("%-28s %7s %8s %8s %7s %7s %9s %10s\n", "sweep", "total", "pending", "running", "done", "failed",
@@ -17,8 +25,9 @@ void print_status(const nlohmann::json& status) {
     std::printf("\n%-36s %6s %5s %-20s %s\n", "worker", "slots", "jobs", "slurm job", "last seen");
     for (const auto& w : status["workers"]) {
       const auto& info = w["info"];
-      std::string slurm = info.value("SLURM_JOB_ID", "-");
-      if (info.contains("SLURM_ARRAY_TASK_ID")) slurm = info.value("SLURM_ARRAY_JOB_ID", slurm) + "_" + info.value("SLURM_ARRAY_TASK_ID", "");
+      std::string slurm = info_text(info, "SLURM_JOB_ID", "-");
+      const std::string task = info_text(info, "SLURM_ARRAY_TASK_ID", "");
+      if (!task.empty()) slurm = info_text(info, "SLURM_ARRAY_JOB_ID", slurm) + "_" + task;
       std::printf("%-36s %6d %5d %-20s %.1fs ago\n", w["worker_id"].get<std::string>().c_str(), w["slots"].get<int>(),
                   w["jobs"].get<int>(), slurm.c_str(), w["last_seen_s"].get<double>());
     }

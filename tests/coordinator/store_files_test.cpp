@@ -33,7 +33,7 @@ TEST_CASE("a read-only reader sees committed data while the writer holds a write
   CHECK(reader.progress("x")->pending == 2);
   // Writes through a read-only store are refused before reaching SQLite.
   CHECK_THROWS_AS(reader.add_sweep("y", "", 0, "", {}, 0.0), store::StoreError);
-  CHECK_THROWS_AS(reader.lease_next("w", 0.0, 1.0), store::StoreError);
+  CHECK_THROWS_AS(reader.lease_next("w", "L", 0.0, 1.0), store::StoreError);
   CHECK_THROWS_AS(reader.database().exec("DELETE FROM jobs"), store::StoreError);  // and SQLite refuses too
 }
 
@@ -76,7 +76,7 @@ TEST_CASE("merge copies what this database lacks, each job and result once", "[s
     (void)b.add_sweep("fig6", "", 0, "", make_jobs("ewc", 1), 0.0);
     REQUIRE(b.record_result(make_result("base-s1", 10, 1, 100.0), 2.0) == store::RecordOutcome::recorded);
     REQUIRE(b.record_result(make_result("base-s2", 12, 1, 0.0), 2.0) == store::RecordOutcome::recorded);
-    REQUIRE(b.lease_next("wb", 3.0, 10.0));  // ewc-s0 leased in B
+    REQUIRE(b.lease_next("wb", "L", 3.0, 10.0));  // ewc-s0 leased in B
   }
   const auto report = a.merge(dir.file("b.db"), 10.0);
   CHECK(report.sweeps == 1);        // fig6
@@ -119,7 +119,7 @@ TEST_CASE("the views answer the common questions", "[store]") {
   other_build.build_id = "another build";
   REQUIRE(s.record_result(other_build, 1.0) == store::RecordOutcome::recorded);
   REQUIRE(s.record_result(make_result("ewc-s1", 4, 1, 0.0), 1.0) == store::RecordOutcome::recorded);
-  REQUIRE(s.lease_next("w1", 2.0, 30.0));  // base-s2
+  REQUIRE(s.lease_next("w1", "L", 2.0, 30.0));  // base-s2
   s.upsert_worker("w1", "{}", 1, 2.0);
 
   SECTION("sweep_progress") {

@@ -165,7 +165,7 @@ TEST_CASE("lease_next follows sweep priority, then creation order", "[store]") {
   // A job of the low sweep also in a higher one runs at the higher priority.
   (void)s.add_sweep("mid", "", 3, "", {make_job("low", 1)}, 3.0);
   std::vector<std::string> order;
-  while (auto lease = s.lease_next("w1", 100.0, 60.0)) {
+  while (auto lease = s.lease_next("w1", "L", 100.0, 60.0)) {
     CHECK(lease->expiry == 160.0);
     CHECK(lease->attempts == 0);
     CHECK_FALSE(lease->spec.empty());
@@ -194,10 +194,12 @@ TEST_CASE("expired leases are re-queued with an attempt charged, then fail at th
   (void)s.add_sweep("x", "", 0, "", {make_job("c", 0)}, 0.0);
   const int max_attempts = 2;
 
-  auto l1 = s.lease_next("w1", 0.0, 10.0);
+  auto l1 = s.lease_next("w1", "L1", 0.0, 10.0);
   REQUIRE(l1);
-  CHECK(s.renew_lease("c-s0", "w1", 20.0));
-  CHECK_FALSE(s.renew_lease("c-s0", "w2", 30.0));
+  CHECK(l1->lease_id == "L1");
+  CHECK(s.renew_lease({"c-s0", "w1", "L1"}, 20.0));
+  CHECK_FALSE(s.renew_lease({"c-s0", "w2", "L1"}, 30.0));   // not w2's
+  CHECK_FALSE(s.renew_lease({"c-s0", "w1", "L0"}, 30.0));   // not that lease
   CHECK(s.expire_leases(15.0, max_attempts).requeued.empty());  // renewed to 20
 
   auto e1 = s.expire_leases(25.0, max_attempts);
@@ -205,10 +207,11 @@ TEST_CASE("expired leases are re-queued with an attempt charged, then fail at th
   CHECK(e1.failed.empty());
   CHECK(s.job("c-s0")->state == JobState::pending);
   CHECK(s.job("c-s0")->attempts == 1);
-  CHECK_FALSE(s.job("c-s0")->lease_owner);
-  CHECK_FALSE(s.renew_lease("c-s0", "w1", 40.0));  // no longer its lease
+  CHECK(s.job("c-s0")->lease_owner == "w1");  // the last lease, for a reclaim
+  CHECK_FALSE(s.job("c-s0")->lease_expiry);
+  CHECK_FALSE(s.renew_lease({"c-s0", "w1", "L1"}, 40.0));  // no longer a lease
 
-  auto l2 = s.lease_next("w2", 30.0, 10.0);
+  auto l2 = s.lease_next("w2", "L2", 30.0, 10.0);
   REQUIRE(l2);
   CHECK(l2->attempts == 1);
   auto e2 = s.expire_leases(50.0, max_attempts);
@@ -218,43 +221,53 @@ TEST_CASE("expired leases are re-queued with an attempt charged, then fail at th
   CHECK(row->attempts == 2);
   CHECK(row->last_error_class == "lease_expired");
   CHECK(row->last_error->find("w2") != std::string::npos);
-  CHECK_FALSE(s.lease_next("w3", 60.0, 10.0));
+  CHECK_FALSE(s.lease_next("w3", "L", 60.0, 10.0));
 }
 
 TEST_CASE("hand back re-queues without an attempt - grace and reclaim keep a restarted coordinator's leases",
           "[store]") {
   Store s = Store::open(":memory:");
-  (void)s.add_sweep("x", "", 0, "", make_jobs("c", 3), 0.0);
-  auto a = s.lease_next("w1", 0.0, 10.0);
-  auto b = s.lease_next("w1", 0.0, 10.0);
-  auto c = s.lease_next("w2", 0.0, 10.0);
-  REQUIRE((a && b && c));
+  (void)s.add_sweep("x", "", 0, "", make_jobs("c", 4), 0.0);
+  auto a = s.lease_next("w1", "La", 0.0, 10.0);
+  auto b = s.lease_next("w1", "Lb", 0.0, 10.0);
+  auto c = s.lease_next("w2", "Lc", 0.0, 10.0);
+  auto d = s.lease_next("w1", "Ld", 0.0, 10.0);
+  REQUIRE((a && b && c && d));
   CHECK_FALSE(s.hand_back(a->job_id, "w2", 1.0));  // not w2's
   CHECK(s.hand_back(a->job_id, "w1", 1.0));
   CHECK(s.job(a->job_id)->state == JobState::pending);
   CHECK(s.job(a->job_id)->attempts == 0);
   CHECK_FALSE(s.hand_back(a->job_id, "w1", 1.0));  // already back
+  CHECK(s.leases_of("w1").size() == 2);
 
   // The coordinator was down past the expiry: grace first, so that nothing expires (or counts) yet.
-  CHECK(s.grace_all_leases(100.0 + 30.0) == 2);
+  CHECK(s.grace_all_leases(100.0 + 30.0) == 3);
   CHECK(s.expire_leases(100.0, 3).requeued.empty());
   CHECK(s.job(b->job_id)->lease_expiry == 130.0);
-  // w1 re-registers holding b, and also the handed-back a (pending): it keeps both. w2 cannot take b.
-  CHECK(s.reclaim_lease(b->job_id, "w1", 160.0));
-  CHECK(s.reclaim_lease(a->job_id, "w1", 160.0));
-  CHECK_FALSE(s.reclaim_lease(b->job_id, "w2", 160.0));
-  CHECK(s.job(a->job_id)->state == JobState::leased);
-  CHECK(s.hand_back_all("w1", 101.0) == 2);
-  auto e = s.expire_leases(131.0, 3);
-  CHECK(e.requeued == std::vector<std::string>{c->job_id});
-  CHECK(s.job(a->job_id)->attempts == 0);
-  CHECK(s.job(c->job_id)->attempts == 1);
+  // w1 re-registers holding b: it keeps it under its lease id only. The handed-back a is nobody's lease now.
+  CHECK_FALSE(s.reclaim_lease({b->job_id, "w1", "La"}, 160.0));
+  CHECK_FALSE(s.reclaim_lease({b->job_id, "w2", "Lb"}, 160.0));
+  CHECK(s.reclaim_lease({b->job_id, "w1", "Lb"}, 160.0));
+  CHECK_FALSE(s.reclaim_lease({a->job_id, "w1", "La"}, 160.0));
+  CHECK(s.job(a->job_id)->state == JobState::pending);
+  // d expires (charged) while w1 is away; back with it before anyone else took it, w1 keeps it.
+  auto expired = s.expire_leases(140.0, 3).requeued;
+  std::sort(expired.begin(), expired.end());
+  CHECK(expired == std::vector<std::string>{c->job_id, d->job_id});
+  CHECK(s.reclaim_lease({d->job_id, "w1", "Ld"}, 170.0));
+  CHECK(s.job(d->job_id)->state == JobState::leased);
+  CHECK(s.job(d->job_id)->attempts == 1);
+  // c expired too, and another worker took it: w2's old lease is gone for good.
+  REQUIRE(s.lease_next("w3", "Lc2", 141.0, 10.0));
+  CHECK_FALSE(s.reclaim_lease({c->job_id, "w2", "Lc"}, 170.0));
+  CHECK(s.hand_back_all("w1", 141.0) == 2);
+  CHECK(s.job(b->job_id)->attempts == 0);
 }
 
 TEST_CASE("a result is stored exactly once with its curves, transfers and actors", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("x", "", 0, "", make_jobs("c", 2), 0.0);
-  auto lease = s.lease_next("w1", 0.0, 10.0);
+  auto lease = s.lease_next("w1", "L", 0.0, 10.0);
   REQUIRE(lease);
   const auto r = make_result(lease->job_id, 20, 2);
   // The lease expired and moved on: the first complete result still counts, whatever lease it carries.
@@ -284,7 +297,7 @@ TEST_CASE("a result is stored exactly once with its curves, transfers and actors
   CHECK(q->column_blob(1).size() == 3 * sizeof(double));
   CHECK(q->column_int(2) == 19);
   // The job stays done: no failure or lease can touch it.
-  CHECK(s.record_failure(lease->job_id, "crash", "late", 3, 70.0) == store::FailureOutcome::ignored);
+  CHECK(s.record_failure({lease->job_id, "w1", "L"}, "crash", "late", 3, 70.0) == store::FailureOutcome::ignored);
   CHECK(s.job(lease->job_id)->state == JobState::done);
 }
 
@@ -330,18 +343,22 @@ TEST_CASE("curve rows do not depend on the order of the result's rows - a bad re
 TEST_CASE("failures retry up to the maximum, then fail with the last error", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("x", "", 0, "", make_jobs("c", 1), 0.0);
-  REQUIRE(s.lease_next("w", 0.0, 10.0));
-  CHECK(s.record_failure("c-s0", "runtime_error", "first", 2, 1.0) == store::FailureOutcome::requeued);
+  REQUIRE(s.lease_next("w", "L1", 0.0, 10.0));
+  CHECK(s.record_failure({"c-s0", "w", "L1"}, "runtime", "first", 2, 1.0) == store::FailureOutcome::requeued);
   CHECK(s.job("c-s0")->state == JobState::pending);
-  REQUIRE(s.lease_next("w", 2.0, 10.0));
-  CHECK(s.record_failure("c-s0", "ode_error", "second", 2, 3.0) == store::FailureOutcome::failed);
+  CHECK(s.record_failure({"c-s0", "w", "L1"}, "runtime", "late", 2, 1.5) == store::FailureOutcome::ignored);
+  REQUIRE(s.lease_next("w", "L2", 2.0, 10.0));
+  CHECK(s.record_failure({"c-s0", "w", "L1"}, "runtime", "stale", 2, 2.5) == store::FailureOutcome::ignored);
+  CHECK(s.record_failure({"c-s0", "v", "L2"}, "runtime", "forged", 2, 2.5) == store::FailureOutcome::ignored);
+  CHECK(s.job("c-s0")->attempts == 1);
+  CHECK(s.record_failure({"c-s0", "w", "L2"}, "crash", "second", 2, 3.0) == store::FailureOutcome::failed);
   auto row = s.job("c-s0");
   CHECK(row->state == JobState::failed);
   CHECK(row->attempts == 2);
-  CHECK(row->last_error_class == "ode_error");
+  CHECK(row->last_error_class == "crash");
   CHECK(row->last_error == "second");
-  CHECK(s.record_failure("c-s0", "x", "y", 2, 4.0) == store::FailureOutcome::ignored);
-  CHECK(s.record_failure("nope", "x", "y", 2, 4.0) == store::FailureOutcome::unknown_job);
+  CHECK(s.record_failure({"c-s0", "w", "L2"}, "x", "y", 2, 4.0) == store::FailureOutcome::ignored);
+  CHECK(s.record_failure({"nope", "w", "L2"}, "x", "y", 2, 4.0) == store::FailureOutcome::unknown_job);
   CHECK(s.progress("x")->failed == 1);
 }
 
@@ -350,8 +367,8 @@ TEST_CASE("cancel spares jobs of other active sweeps - retry re-queues failed, c
   Store s = Store::open(":memory:");
   (void)s.add_sweep("a", "", 0, "", make_jobs("c", 4), 0.0);  // c-s0..c-s3
   (void)s.add_sweep("b", "", 0, "", {make_job("c", 0)}, 0.0);  // shares c-s0
-  auto l = s.lease_next("w", 1.0, 10.0);  // c-s0
-  auto l2 = s.lease_next("w", 1.0, 10.0);  // c-s1
+  auto l = s.lease_next("w", "L", 1.0, 10.0);  // c-s0
+  auto l2 = s.lease_next("w", "L", 1.0, 10.0);  // c-s1
   REQUIRE((l && l2));
   REQUIRE(l2->job_id == "c-s1");
   auto r = make_result("c-s2", 3);
@@ -386,7 +403,7 @@ TEST_CASE("cancel spares jobs of other active sweeps - retry re-queues failed, c
 TEST_CASE("retry of failed jobs resets attempts and errors - re-adding a cancelled sweep resumes it", "[store]") {
   Store s = Store::open(":memory:");
   (void)s.add_sweep("a", "", 0, "", make_jobs("c", 2), 0.0);
-  REQUIRE(s.lease_next("w", 0.0, 1.0));
+  REQUIRE(s.lease_next("w", "L", 0.0, 1.0));
   CHECK(s.expire_leases(5.0, 1).failed.size() == 1);
   CHECK(s.retry_sweep("a", false, 6.0) == 1);
   auto row = s.job("c-s0");
@@ -395,10 +412,10 @@ TEST_CASE("retry of failed jobs resets attempts and errors - re-adding a cancell
   CHECK_FALSE(row->last_error);
 
   REQUIRE(s.cancel_sweep("a", 7.0)->size() == 2);
-  CHECK_FALSE(s.lease_next("w", 8.0, 1.0));
+  CHECK_FALSE(s.lease_next("w", "L", 8.0, 1.0));
   auto again = s.add_sweep("a", "", 0, "", make_jobs("c", 2), 9.0);
   CHECK(again.requeued == 2);
-  CHECK(s.lease_next("w", 10.0, 1.0));
+  CHECK(s.lease_next("w", "L", 10.0, 1.0));
 }
 
 TEST_CASE("workers are registered, heartbeat and change state", "[store]") {
@@ -419,7 +436,7 @@ TEST_CASE("store operations inside an outer transaction are savepoints: one comm
   (void)s.add_sweep("nested", "", 0, "", make_jobs("cfg", 3), 0.0);
   {
     store::Transaction outer(s.database());
-    REQUIRE(s.lease_next("w1", 1.0, 30.0));  // a nested transaction, committed as a savepoint
+    REQUIRE(s.lease_next("w1", "L", 1.0, 30.0));  // a nested transaction, committed as a savepoint
     // A nested transaction that is not committed rolls back only its own changes.
     {
       store::Transaction inner(s.database());
@@ -436,7 +453,7 @@ TEST_CASE("store operations inside an outer transaction are savepoints: one comm
   // An outer transaction that is not committed undoes its savepoints too.
   {
     store::Transaction outer(s.database());
-    REQUIRE(s.lease_next("w2", 2.0, 30.0));
+    REQUIRE(s.lease_next("w2", "L", 2.0, 30.0));
   }
   CHECK(count(s, "SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 1);
 }

@@ -3,6 +3,9 @@
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 
+#include <cstdio>
+#include <random>
+
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/util/error.hpp"
@@ -11,7 +14,34 @@ namespace sprout::broker {
 namespace {
 namespace msg = protocol::msg;
 using Clock = std::chrono::steady_clock;
+
+// PROTOCOL.md 3.2: a worker's reconnect delay doubles up to 10 s, times a jitter factor of up to 1.5.
+constexpr double kLongestReconnectBackoffS = 15.0;
+// An ERROR reply, a log line and a stored error message quote at most this much of what a peer sent.
+constexpr std::size_t kMaxQuotedBytes = 512;
+constexpr std::size_t kMaxStoredErrorBytes = 4096;
+// workers.last_seen is written this often (liveness itself is kept in memory).
+constexpr auto kLastSeenStoreInterval = std::chrono::seconds(10);
+
+std::string bounded(std::string_view text, std::size_t limit = kMaxQuotedBytes) {
+  if (text.size() <= limit) return std::string(text);
+  return std::string(text.substr(0, limit)) + "... (" + std::to_string(text.size()) + " bytes)";
+}
+
+bool is_error_class(const std::string& c) { return c == "input" || c == "runtime" || c == "crash" || c == "signal"; }
+
+std::string random_lease_prefix() {
+  std::random_device rd;
+  const std::uint64_t r = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r));
+  return hex;
+}
 }  // namespace
+
+double restart_grace_s(const BrokerOptions& o) {
+  return o.liveness * o.heartbeat_ms / 1000.0 + kLongestReconnectBackoffS;
+}
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -69,11 +99,12 @@ Broker::Broker(store::Store& store, BrokerOptions options)
     : store_(store),
       options_(std::move(options)),
       zap_(start_zap(context_, options_)),
-      router_(bind_router(context_, options_)) {
-  const double grace = options_.liveness * options_.heartbeat_ms / 1000.0;
+      router_(bind_router(context_, options_)),
+      lease_prefix_(random_lease_prefix()) {
+  const double grace = restart_grace_s(options_);
   const auto extended = store_.grace_all_leases(unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);
-  started_ = last_periodic_ = Clock::now();
+  started_ = last_periodic_ = last_seen_stored_ = Clock::now();
   spdlog::info("serving on {}", router_.endpoint());
 }
 
@@ -137,7 +168,17 @@ void Broker::flush() {
   outbox_.clear();
 }
 
+void Broker::touch(const std::string& peer) {
+  const auto at = worker_at_peer_.find(peer);
+  if (at == worker_at_peer_.end()) return;
+  Worker& w = workers_.at(at->second);
+  w.last_seen = Clock::now();
+  w.last_seen_unix = unix_now();
+  w.last_seen_stored = false;
+}
+
 void Broker::handle(const channel::Incoming& in) {
+  touch(in.peer);
   if (in.multipart) {
     urgent_ = true;
     return reply_error(in.peer, "a message is one frame");
@@ -146,7 +187,7 @@ void Broker::handle(const channel::Incoming& in) {
   try {
     m = protocol::decode(in.frame);
   } catch (const std::exception& e) {
-    spdlog::warn("malformed message: {}", e.what());
+    spdlog::warn("malformed message: {}", bounded(e.what()));
     urgent_ = true;
     return reply_error(in.peer, e.what());
   }
@@ -156,151 +197,308 @@ void Broker::handle(const channel::Incoming& in) {
     else if (m.type == msg::kHeartbeat) on_heartbeat(in.peer, m);
     else if (m.type == msg::kResult) on_result(in.peer, m);
     else if (m.type == msg::kFailed) on_failed(in.peer, m);
-    else if (m.type == msg::kHandback) on_handback(m);
-    else if (m.type == msg::kBye) on_bye(m);
+    else if (m.type == msg::kHandback) on_handback(in.peer, m);
+    else if (m.type == msg::kBye) on_bye(in.peer, m);
     else on_client(in.peer, m);
   } catch (const std::exception& e) {
     // A bad message (InputError, or a JSON type error from a field deep inside it); store failures propagate.
     if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
-    spdlog::warn("rejected {} message: {}", m.type, e.what());
+    spdlog::warn("rejected {} message: {}", bounded(m.type, 64), bounded(e.what()));
     const auto id = m.body.find("job_id");
     reply_error(in.peer, e.what(), id != m.body.end() && id->is_string() ? id->get<std::string>() : "");
   }
 }
 
-Broker::Worker* Broker::worker_of(const protocol::Message& m) {
+Broker::Worker* Broker::sender(const std::string& peer, const protocol::Message& m) {
   const auto it = workers_.find(m.string_field("worker_id"));
-  return it == workers_.end() ? nullptr : &it->second;
+  return it == workers_.end() || it->second.peer != peer ? nullptr : &it->second;
 }
 
 void Broker::reply_error(const std::string& peer, const std::string& message, const std::string& job_id) {
-  nlohmann::json e = {{"message", message}};
-  if (!job_id.empty()) e["job_id"] = job_id;
+  nlohmann::json e = {{"message", bounded(message)}};
+  if (!job_id.empty()) e["job_id"] = bounded(job_id, 64);
   send(peer, protocol::make_message(msg::kError, e));
 }
 
-void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
-  const std::string worker_id = m.string_field("worker_id");
-  const int slots = static_cast<int>(m.int_field("slots"));
-  if (slots < 1) throw util::InputError("bad READY", {"message", "/slots", std::to_string(slots), "at least 1"});
+void Broker::ack(const std::string& peer, const std::string& job_id, const char* outcome) {
+  send(peer, protocol::make_message(msg::kAck, {{"job_id", bounded(job_id, 64)}, {"outcome", outcome}}));
+}
+
+namespace {
+// A READY, checked whole before anything changes: a rejected READY registers nothing and gets no lease.
+struct Ready {
+  std::string worker_id;
+  int slots = 1;
+  std::vector<store::LeaseKey> held;
+  std::set<std::string> unacked;
+  nlohmann::json info = nlohmann::json::object();
+};
+
+constexpr std::size_t kMaxUnacked = 65536;
+
+[[noreturn]] void bad_ready(const char* path, const std::string& value, const std::string& expected) {
+  throw util::InputError("bad READY", {"message", path, bounded(value, 80), expected});
+}
+
+Ready parse_ready(const protocol::Message& m, int max_slots) {
+  Ready r;
+  r.worker_id = m.string_field("worker_id");
+  if (r.worker_id.empty() || r.worker_id.size() > 256) bad_ready("/worker_id", r.worker_id, "1 to 256 characters");
+  const std::int64_t slots = m.int_field("slots");
+  if (slots < 1 || slots > max_slots)
+    bad_ready("/slots", std::to_string(slots), "1 to " + std::to_string(max_slots));
+  r.slots = static_cast<int>(slots);
+  const auto& held = m.array_field("held");
+  if (held.size() > static_cast<std::size_t>(max_slots))
+    bad_ready("/held", std::to_string(held.size()) + " entries", "at most " + std::to_string(max_slots));
+  for (const auto& h : held) {
+    if (!h.is_object() || !h.contains("job_id") || !h["job_id"].is_string() || !h.contains("lease_id") ||
+        !h["lease_id"].is_string())
+      bad_ready("/held", h.is_object() ? "an object without string job_id and lease_id" : h.type_name(),
+                "objects {job_id, lease_id} of strings");
+    r.held.push_back({h["job_id"].get<std::string>(), r.worker_id, h["lease_id"].get<std::string>()});
+  }
+  if (m.body.contains("unacked")) {
+    if (m.array_field("unacked").size() > kMaxUnacked)
+      bad_ready("/unacked", std::to_string(m.array_field("unacked").size()) + " entries",
+                "at most " + std::to_string(kMaxUnacked));
+    const auto ids = m.string_array_field("unacked");
+    r.unacked.insert(ids.begin(), ids.end());
+  }
+  if (m.body.contains("info")) r.info = m.object_field("info");
+  return r;
+}
+}  // namespace
+
+Broker::Worker& Broker::register_worker(const std::string& peer, const std::string& worker_id, int slots,
+                                        nlohmann::json info) {
+  const auto old = workers_.find(worker_id);
+  if (old != workers_.end()) unregister(old);  // a reconnect or a restart under the same id: READY says what it holds
   Worker& w = workers_[worker_id];
   w.peer = peer;
   w.slots = slots;
-  w.info = m.body.value("info", nlohmann::json::object());
+  w.info = std::move(info);
   w.last_seen = Clock::now();
-  w.accepting = true;
-  w.jobs.clear();
-  const double now = unix_now();
-  nlohmann::json keep = nlohmann::json::array(), drop = nlohmann::json::array();
-  for (const auto& held : m.array_field("held"))  // validate before changing anything
-    if (!held.is_object() || !held.contains("job_id") || !held["job_id"].is_string())
-      throw util::InputError("bad READY", {"message", "/held", held.dump().substr(0, 80), "objects with a string job_id"});
-  for (const auto& held : m.array_field("held")) {
-    const std::string job = held["job_id"].get<std::string>();
-    if (store_.reclaim_lease(job, worker_id, now + options_.lease_s)) {
-      keep.push_back(job);
-      w.jobs.insert(job);
-      job_owner_[job] = worker_id;
-    } else {
-      drop.push_back(job);
+  w.last_seen_unix = unix_now();
+  worker_at_peer_[peer] = worker_id;
+  return w;
+}
+
+void Broker::unregister(std::map<std::string, Worker>::iterator it) {
+  for (const auto& id : it->second.jobs) {
+    const auto held = leases_.find(id);
+    if (held == leases_.end()) continue;
+    (void)store_renewal(id, held->second);  // its leases run on to their last renewal: the worker may come back
+    leases_.erase(held);
+  }
+  const auto at = worker_at_peer_.find(it->second.peer);
+  if (at != worker_at_peer_.end() && at->second == it->first) worker_at_peer_.erase(at);
+  workers_.erase(it);
+}
+
+// The worker's leases that its READY neither holds nor has an unacknowledged RESULT or FAILED for (a worker
+// restarted under the same id, or a LEASE lost with a connection) go back to the queue at once, uncharged.
+void Broker::hand_back_unclaimed(const std::string& worker_id, const std::set<std::string>& kept,
+                                 const std::set<std::string>& unacked) {
+  for (const auto& lease : store_.leases_of(worker_id)) {
+    if (kept.count(lease.job_id) || unacked.count(lease.job_id)) continue;
+    if (store_.hand_back(lease.job_id, worker_id, unix_now())) {
+      spdlog::info("job {}: its worker {} re-registered without it: handed back", lease.job_id, worker_id);
+      forget_job(lease.job_id);
     }
   }
-  store_.upsert_worker(worker_id, w.info.dump(), slots, now);
+}
+
+void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
+  const Ready r = parse_ready(m, options_.max_slots);
+  Worker& w = register_worker(peer, r.worker_id, r.slots, r.info);
+  const double now = unix_now();
+  nlohmann::json keep = nlohmann::json::array(), drop = nlohmann::json::array();
+  std::set<std::string> kept;
+  for (const auto& held : r.held) {
+    if (store_.reclaim_lease(held, now + options_.lease_s)) {
+      keep.push_back(held.job_id);
+      kept.insert(held.job_id);
+      w.jobs.insert(held.job_id);
+      hold(held.job_id, r.worker_id, held.lease_id, now + options_.lease_s);
+    } else {
+      drop.push_back(held.job_id);
+    }
+  }
+  hand_back_unclaimed(r.worker_id, kept, r.unacked);
+  store_.upsert_worker(r.worker_id, w.info.dump(), r.slots, now);
   dispatch_due_ = true;
-  spdlog::info("worker {} ready: {} slot(s), kept {} job(s), dropped {}", worker_id, slots, keep.size(), drop.size());
+  spdlog::info("worker {} ready: {} slot(s), kept {} job(s), dropped {}", r.worker_id, r.slots, keep.size(), drop.size());
   send(peer, protocol::make_message(msg::kWelcome, {{"heartbeat_ms", options_.heartbeat_ms},
-                                                            {"liveness", options_.liveness},
-                                                            {"lease_s", options_.lease_s},
-                                                            {"keep", keep},
-                                                            {"drop", drop}}));
+                                                    {"liveness", options_.liveness},
+                                                    {"lease_s", options_.lease_s},
+                                                    {"grace_s", restart_grace_s(options_)},
+                                                    {"max_attempts", options_.max_attempts},
+                                                    {"keep", keep},
+                                                    {"drop", drop}}));
 }
 
 void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
-  Worker* w = worker_of(m);
+  Worker* w = sender(peer, m);
   if (!w) return reply_error(peer, "unknown worker: send READY first");
-  w->peer = peer;
-  w->last_seen = Clock::now();
+  std::vector<store::LeaseKey> listed;
+  if (m.array_field("jobs").size() > static_cast<std::size_t>(w->slots))
+    throw util::InputError("bad HEARTBEAT", {"message", "/jobs", std::to_string(m.array_field("jobs").size()) + " jobs",
+                                             "at most its " + std::to_string(w->slots) + " slot(s)"});
+  for (const auto& job : m.array_field("jobs")) {  // check them all before renewing any
+    if (!job.is_object() || !job.contains("job_id") || !job["job_id"].is_string())
+      throw util::InputError("bad HEARTBEAT", {"message", "/jobs", job.type_name(), "objects with a string job_id"});
+    const auto lease = job.find("lease_id");
+    listed.push_back({job["job_id"].get<std::string>(), m.string_field("worker_id"),
+                      lease != job.end() && lease->is_string() ? lease->get<std::string>() : ""});
+  }
   const double expiry = unix_now() + options_.lease_s;
   std::vector<std::string> lost;
-  for (const auto& job : m.array_field("jobs")) {
-    const std::string id = job.value("job_id", "");
-    if (store_.renew_lease(id, m.string_field("worker_id"), expiry)) {
-      w->progress[id] = job;
+  for (std::size_t i = 0; i < listed.size(); ++i) {
+    const auto& lease = listed[i];
+    const auto held = leases_.find(lease.job_id);
+    if (held != leases_.end() && held->second.worker_id == lease.worker_id && held->second.lease_id == lease.lease_id) {
+      held->second.expiry = expiry;
+      w->progress[lease.job_id] = m.body["jobs"][i];
     } else {
-      lost.push_back(id);  // done elsewhere, cancelled or re-leased: stop it
-      w->jobs.erase(id);
-      dispatch_due_ = true;
+      lost.push_back(lease.job_id);  // done elsewhere, cancelled, re-leased or another lease id: stop it
     }
   }
-  (void)store_.heartbeat_worker(m.string_field("worker_id"), unix_now());
   if (!lost.empty()) send(peer, protocol::make_message(msg::kCancel, {{"job_ids", lost}}));
   send(peer, protocol::make_message(msg::kHeartbeat));
 }
 
 void Broker::forget_job(const std::string& job_id) {
   dispatch_due_ = true;  // a slot may be free, or the job pending again
-  const auto it = job_owner_.find(job_id);
-  if (it == job_owner_.end()) return;
-  const auto w = workers_.find(it->second);
+  const auto it = leases_.find(job_id);
+  if (it == leases_.end()) return;
+  const auto w = workers_.find(it->second.worker_id);
   if (w != workers_.end()) {
     w->second.jobs.erase(job_id);
     w->second.progress.erase(job_id);
   }
-  job_owner_.erase(it);
+  leases_.erase(it);
 }
+
+namespace {
+// The result of a RESULT message, checked against its job: it names the job, and carries the spec that hashes
+// to that job id (so a valid result of another job cannot be stored under this one). Throws util::InputError.
+protocol::JobResult checked_result(const protocol::Message& m, const std::string& job_id) {
+  protocol::JobResult result = protocol::parse_job_result(m.object_field("result"), "RESULT of " + bounded(job_id, 64));
+  if (result.job_id != job_id)
+    throw util::InputError("result for another job", {"message", "/result/job_id", bounded(result.job_id, 64), job_id});
+  if (!result.spec)
+    throw util::InputError("a result without its spec", {"message", "/result/spec", "nothing", "the job's spec"});
+  const std::string spec_id = protocol::job_id(*result.spec);
+  if (spec_id != job_id)
+    throw util::InputError("the result's spec is another job's", {"message", "/result/spec", spec_id, job_id});
+  return result;
+}
+}  // namespace
 
 void Broker::on_result(const std::string& peer, const protocol::Message& m) {
   const std::string job_id = m.string_field("job_id");
-  if (Worker* w = worker_of(m)) w->last_seen = Clock::now();
-  std::string outcome = "rejected";
+  const char* outcome = "rejected";
   try {
-    const protocol::JobResult result = protocol::parse_job_result(m.object_field("result"), "RESULT of " + job_id);
-    if (result.job_id != job_id)
-      throw util::InputError("result for another job", {"message", "/result/job_id", result.job_id, job_id});
-    switch (store_.record_result(result, unix_now())) {
-      case store::RecordOutcome::recorded: outcome = "recorded"; ++completed_since_start_; break;
+    switch (store_.record_result(checked_result(m, job_id), unix_now())) {
+      case store::RecordOutcome::recorded:
+        outcome = "recorded";
+        ++completed_since_start_;
+        forget_job(job_id);
+        break;
       case store::RecordOutcome::duplicate: outcome = "duplicate"; break;
-      case store::RecordOutcome::unknown_job: outcome = "rejected"; break;
+      case store::RecordOutcome::unknown_job: break;
     }
-  } catch (const util::InputError& e) {
-    spdlog::warn("rejected result of job {}: {}", job_id, e.what());
+  } catch (const std::exception& e) {
+    if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
+    spdlog::warn("rejected result of job {}: {}", bounded(job_id, 64), bounded(e.what()));
   }
-  forget_job(job_id);
-  send(peer, protocol::make_message(msg::kAck, {{"job_id", job_id}, {"outcome", outcome}}));
+  ack(peer, job_id, outcome);
 }
 
 void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
-  const std::string job_id = m.string_field("job_id");
-  const auto outcome = store_.record_failure(job_id, m.string_field("error_class"), m.string_field("message"),
-                                             options_.max_attempts, unix_now());
-  spdlog::warn("job {} failed on {}: {}", job_id, m.string_field("worker_id"), m.string_field("message"));
-  forget_job(job_id);
-  send(peer, protocol::make_message(
-                         msg::kAck, {{"job_id", job_id},
-                                     {"outcome", outcome == store::FailureOutcome::unknown_job ? "rejected" : "recorded"}}));
-}
-
-void Broker::on_handback(const protocol::Message& m) {
-  const std::string worker_id = m.string_field("worker_id");
-  for (const auto& id : m.string_array_field("job_ids")) {
-    (void)store_.hand_back(id, worker_id, unix_now());
-    forget_job(id);
+  const std::string& job_id = m.string_field("job_id");
+  const store::LeaseKey lease{job_id, m.string_field("worker_id"), m.string_field("lease_id")};
+  const std::string& error_class = m.string_field("error_class");
+  if (!is_error_class(error_class))
+    throw util::InputError("bad FAILED", {"message", "/error_class", bounded(error_class, 64),
+                                          "input, runtime, crash or signal"});
+  const std::string message = bounded(m.string_field("message"), kMaxStoredErrorBytes);
+  if (!sender(peer, m)) return ack(peer, job_id, "ignored");
+  switch (store_.record_failure(lease, error_class, message, options_.max_attempts, unix_now())) {
+    case store::FailureOutcome::requeued:
+    case store::FailureOutcome::failed:
+      spdlog::warn("job {} failed on {}: {}", job_id, lease.worker_id, bounded(message));
+      forget_job(job_id);
+      return ack(peer, job_id, "recorded");
+    case store::FailureOutcome::ignored: return ack(peer, job_id, "ignored");
+    case store::FailureOutcome::unknown_job: return ack(peer, job_id, "rejected");
   }
-  if (Worker* w = worker_of(m)) w->accepting = false;
 }
 
-void Broker::on_bye(const protocol::Message& m) {
+void Broker::on_handback(const std::string& peer, const protocol::Message& m) {
+  if (m.array_field("job_ids").size() > static_cast<std::size_t>(options_.max_slots))
+    throw util::InputError("bad HANDBACK", {"message", "/job_ids", std::to_string(m.array_field("job_ids").size()) + " ids",
+                                            "at most " + std::to_string(options_.max_slots)});
+  const auto ids = m.string_array_field("job_ids");
+  Worker* w = sender(peer, m);
+  for (const auto& id : ids) {
+    if (w && store_.hand_back(id, m.string_field("worker_id"), unix_now())) forget_job(id);
+    else ack(peer, id, "ignored");  // not its job: it stays with its holder
+  }
+  if (w) w->accepting = false;
+}
+
+void Broker::on_bye(const std::string& peer, const protocol::Message& m) {
+  if (!sender(peer, m)) return reply_error(peer, "unknown worker: nothing to leave");
   const std::string worker_id = m.string_field("worker_id");
   store_.hand_back_all(worker_id, unix_now());
-  if (Worker* w = worker_of(m))
-    for (const auto& id : std::set<std::string>(w->jobs)) forget_job(id);
+  const auto it = workers_.find(worker_id);
+  for (const auto& id : std::set<std::string>(it->second.jobs)) forget_job(id);
   (void)store_.set_worker_state(worker_id, "gone");
-  workers_.erase(worker_id);
+  unregister(workers_.find(worker_id));
   spdlog::info("worker {} left", worker_id);
 }
 
+void Broker::store_last_seen() {
+  last_seen_stored_ = Clock::now();
+  for (auto& [id, w] : workers_) {
+    if (w.last_seen_stored) continue;
+    (void)store_.heartbeat_worker(id, w.last_seen_unix);
+    w.last_seen_stored = true;
+  }
+}
+
+void Broker::hold(const std::string& job_id, const std::string& worker_id, const std::string& lease_id,
+                  double expiry) {
+  leases_[job_id] = {worker_id, lease_id, expiry, expiry};
+}
+
+bool Broker::store_renewal(const std::string& job_id, Held& held) {
+  if (held.expiry <= held.stored_expiry) return true;
+  if (!store_.renew_lease({job_id, held.worker_id, held.lease_id}, held.expiry)) return false;
+  held.stored_expiry = held.expiry;
+  return true;
+}
+
+void Broker::store_renewals(double before) {
+  std::vector<std::string> gone;
+  for (auto& [job_id, held] : leases_)
+    if (held.stored_expiry < before && !store_renewal(job_id, held)) gone.push_back(job_id);
+  for (const auto& job_id : gone) {
+    // The store no longer has this lease (another process cancelled or retried its sweep with --db): stop it.
+    const auto w = workers_.find(leases_.at(job_id).worker_id);
+    if (w != workers_.end()) send(w->second.peer, protocol::make_message(msg::kCancel, {{"job_ids", {job_id}}}));
+    forget_job(job_id);
+  }
+}
+
+std::string Broker::new_lease_id() { return lease_prefix_ + "-" + std::to_string(++next_lease_); }
+
 void Broker::periodic() {
   last_periodic_ = Clock::now();
+  // Before the expiry pass, every renewal that would otherwise lapse before the next pass is written.
+  store_renewals(unix_now() + options_.heartbeat_ms / 1000.0);
   const auto expired = store_.expire_leases(unix_now(), options_.max_attempts);
   for (const auto& id : expired.requeued) {
     spdlog::warn("lease of job {} expired: re-queued", id);
@@ -310,17 +508,18 @@ void Broker::periodic() {
     spdlog::warn("lease of job {} expired for the last time: failed", id);
     forget_job(id);
   }
+  if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
   const auto silence = std::chrono::milliseconds(options_.heartbeat_ms * options_.liveness);
   for (auto it = workers_.begin(); it != workers_.end();) {
+    const auto next = std::next(it);
     if (Clock::now() - it->second.last_seen > silence) {
       // Its leases run on until they expire: the worker may come back and keep them.
       spdlog::warn("worker {} lost (silent for {} ms)", it->first, silence.count());
+      (void)store_.heartbeat_worker(it->first, it->second.last_seen_unix);
       (void)store_.set_worker_state(it->first, "lost");
-      for (const auto& id : it->second.jobs) job_owner_.erase(id);
-      it = workers_.erase(it);
-    } else {
-      ++it;
+      unregister(it);
     }
+    it = next;
   }
   dispatch_due_ = true;  // expired leases are pending again; a periodic pass also catches anything else
 }
@@ -329,12 +528,12 @@ void Broker::dispatch() {
   dispatch_due_ = false;
   for (auto& [worker_id, w] : workers_) {
     while (w.accepting && static_cast<int>(w.jobs.size()) < w.slots) {
-      const auto lease = store_.lease_next(worker_id, unix_now(), options_.lease_s);
+      const auto lease = store_.lease_next(worker_id, new_lease_id(), unix_now(), options_.lease_s);
       if (!lease) return;  // nothing pending for anyone
       w.jobs.insert(lease->job_id);
-      job_owner_[lease->job_id] = worker_id;
+      hold(lease->job_id, worker_id, lease->lease_id, lease->expiry);
       send(w.peer, protocol::make_message(msg::kLease, {{"job_id", lease->job_id},
-                                                                {"lease_id", std::to_string(++next_lease_)},
+                                                                {"lease_id", lease->lease_id},
                                                                 {"expires_in_s", options_.lease_s},
                                                                 {"spec", nlohmann::json::parse(lease->spec)}}));
     }
@@ -342,6 +541,11 @@ void Broker::dispatch() {
 }
 
 void Broker::on_client(const std::string& peer, const protocol::Message& m) {
+  const bool client_type = m.type == msg::kSubmit || m.type == msg::kStatus || m.type == msg::kCancelSweep ||
+                           m.type == msg::kRetrySweep || m.type == msg::kDrainWorker;
+  if (!client_type)
+    throw util::InputError("unknown message type " + bounded(m.type, 64),
+                           {"message", "/type", bounded(m.type, 64), "a type of PROTOCOL.md section 3"});
   const std::string request_id = m.string_field("request_id");
   dispatch_due_ = true;  // a submit or a retry may have made jobs pending
   nlohmann::json reply;
@@ -359,9 +563,9 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     const auto cancelled = store_.cancel_sweep(m.string_field("sweep"), unix_now());
     if (!cancelled) throw util::InputError("unknown sweep", {"message", "/sweep", m.string_field("sweep"), "a submitted sweep"});
     for (const auto& id : *cancelled) {
-      const auto owner = job_owner_.find(id);
-      if (owner != job_owner_.end() && workers_.count(owner->second))
-        send(workers_[owner->second].peer, protocol::make_message(msg::kCancel, {{"job_ids", {id}}}));
+      const auto held = leases_.find(id);
+      if (held != leases_.end() && workers_.count(held->second.worker_id))
+        send(workers_[held->second.worker_id].peer, protocol::make_message(msg::kCancel, {{"job_ids", {id}}}));
       forget_job(id);
     }
     reply = protocol::make_message(msg::kDone, {{"changed", cancelled->size()}});
@@ -376,8 +580,6 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
       send(it->second.peer, protocol::make_message(msg::kDrain));
     }
     reply = protocol::make_message(msg::kDone, {{"changed", it == workers_.end() ? 0 : 1}});
-  } else {
-    throw util::InputError("unknown message type", {"message", "/type", m.type, "a type of PROTOCOL.md section 3"});
   }
   reply["request_id"] = request_id;
   send(peer, reply);

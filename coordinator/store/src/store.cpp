@@ -182,7 +182,7 @@ std::optional<std::vector<std::string>> Store::cancel_sweep(const std::string& n
   }
   {
     Query q = db_->query(
-        std::string("UPDATE jobs SET state = 'cancelled', lease_owner = NULL, lease_expiry = NULL, updated = ?2 ") +
+        std::string("UPDATE jobs SET state = 'cancelled', lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, updated = ?2 ") +
         std::string(kOrphans));
     q->bind(1, name);
     q->bind(2, now);

@@ -133,7 +133,7 @@ MergeReport Store::merge(const std::string& from_path, UnixSeconds now) {
       "FROM temp.merge_map m JOIN other.actors a ON a.job = m.other_key");
   run_counted(*db_,
       "UPDATE main.jobs SET state = (SELECT CASE r.status WHEN 'diverged' THEN 'diverged' ELSE 'done' END "
-      "FROM main.results r WHERE r.job = jobs.key), lease_owner = NULL, lease_expiry = NULL, updated = ?1 "
+      "FROM main.results r WHERE r.job = jobs.key), lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, updated = ?1 "
       "WHERE key IN (SELECT main_key FROM temp.merge_map)",
       now);
   db_->exec("DROP TABLE temp.merge_map");

@@ -3,21 +3,31 @@
 #include "store_internal.hpp"
 
 namespace sprout::store {
+namespace {
+void bind_lease(Statement& s, const LeaseKey& lease) {
+  s.bind(1, lease.job_id);
+  s.bind(2, lease.worker_id);
+  s.bind(3, lease.lease_id);
+}
+}  // namespace
 
-std::optional<Lease> Store::lease_next(const std::string& worker_id, UnixSeconds now, double lease_seconds) {
+std::optional<Lease> Store::lease_next(const std::string& worker_id, const std::string& lease_id, UnixSeconds now,
+                                      double lease_seconds) {
   require_writable("lease a job");
   Transaction tx(*db_);
   Lease lease;
+  lease.lease_id = lease_id;
   lease.expiry = now + lease_seconds;
   {
     // The subquery walks the partial index jobs_queue (priority DESC, key) WHERE state = 'pending'.
     Query q = db_->query(
-        "UPDATE jobs SET state = 'leased', lease_owner = ?1, lease_expiry = ?2, updated = ?3 "
+        "UPDATE jobs SET state = 'leased', lease_owner = ?1, lease_expiry = ?2, updated = ?3, lease_id = ?4 "
         "WHERE key = (SELECT key FROM jobs WHERE state = 'pending' ORDER BY priority DESC, key LIMIT 1) "
         "RETURNING id, spec, attempts");
     q->bind(1, worker_id);
     q->bind(2, lease.expiry);
     q->bind(3, now);
+    q->bind(4, lease_id);
     if (!q->step()) return std::nullopt;
     lease.job_id = q->column_text(0);
     lease.spec = q->column_text(1);
@@ -29,27 +39,34 @@ std::optional<Lease> Store::lease_next(const std::string& worker_id, UnixSeconds
   return lease;
 }
 
-bool Store::renew_lease(const std::string& job_id, const std::string& worker_id, UnixSeconds expiry) {
+bool Store::renew_lease(const LeaseKey& lease, UnixSeconds expiry) {
   require_writable("renew a lease");
   Query q = db_->query(
-      "UPDATE jobs SET lease_expiry = ?3 WHERE id = ?1 AND state = 'leased' AND lease_owner = ?2");
-  q->bind(1, job_id);
-  q->bind(2, worker_id);
-  q->bind(3, expiry);
+      "UPDATE jobs SET lease_expiry = ?4 WHERE id = ?1 AND state = 'leased' AND lease_owner = ?2 AND lease_id = ?3");
+  bind_lease(*q, lease);
+  q->bind(4, expiry);
   q->run();
   return db_->changes() == 1;
 }
 
-bool Store::reclaim_lease(const std::string& job_id, const std::string& worker_id, UnixSeconds expiry) {
+bool Store::reclaim_lease(const LeaseKey& lease, UnixSeconds expiry) {
   require_writable("reclaim a lease");
+  // A pending job keeps the owner and id of its last lease (expire_leases) until it is leased again.
   Query q = db_->query(
-      "UPDATE jobs SET state = 'leased', lease_owner = ?2, lease_expiry = ?3 WHERE id = ?1 "
-      "AND (state = 'pending' OR (state = 'leased' AND lease_owner = ?2))");
-  q->bind(1, job_id);
-  q->bind(2, worker_id);
-  q->bind(3, expiry);
+      "UPDATE jobs SET state = 'leased', lease_expiry = ?4 WHERE id = ?1 "
+      "AND state IN ('pending', 'leased') AND lease_owner = ?2 AND lease_id = ?3");
+  bind_lease(*q, lease);
+  q->bind(4, expiry);
   q->run();
   return db_->changes() == 1;
+}
+
+std::vector<LeaseKey> Store::leases_of(const std::string& worker_id) const {
+  Query q = db_->query("SELECT id, lease_id FROM jobs WHERE state = 'leased' AND lease_owner = ?1 ORDER BY key");
+  q->bind(1, worker_id);
+  std::vector<LeaseKey> out;
+  while (q->step()) out.push_back({q->column_text(0), worker_id, q->column_text(1)});
+  return out;
 }
 
 ExpiryReport Store::expire_leases(UnixSeconds now, int max_attempts) {
@@ -64,7 +81,7 @@ ExpiryReport Store::expire_leases(UnixSeconds now, int max_attempts) {
         "last_error_class = 'lease_expired', "
         "last_error = 'the lease of worker ' || COALESCE(lease_owner, '?') || ' expired (attempt ' || "
         "             (attempts + 1) || ' of ' || ?2 || ')', "
-        "lease_owner = NULL, lease_expiry = NULL, updated = ?1 "
+        "lease_expiry = NULL, updated = ?1 "  // owner and lease id stay: the worker may reclaim it (READY held)
         "WHERE state = 'leased' AND lease_expiry < ?1 RETURNING id, state");
     q->bind(1, now);
     q->bind(2, max_attempts);
@@ -77,7 +94,7 @@ ExpiryReport Store::expire_leases(UnixSeconds now, int max_attempts) {
 bool Store::hand_back(const std::string& job_id, const std::string& worker_id, UnixSeconds now) {
   require_writable("hand a job back");
   Query q = db_->query(
-      "UPDATE jobs SET state = 'pending', lease_owner = NULL, lease_expiry = NULL, updated = ?3 "
+      "UPDATE jobs SET state = 'pending', lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, updated = ?3 "
       "WHERE id = ?1 AND state = 'leased' AND lease_owner = ?2");
   q->bind(1, job_id);
   q->bind(2, worker_id);
@@ -89,7 +106,7 @@ bool Store::hand_back(const std::string& job_id, const std::string& worker_id, U
 std::int64_t Store::hand_back_all(const std::string& worker_id, UnixSeconds now) {
   require_writable("hand jobs back");
   Query q = db_->query(
-      "UPDATE jobs SET state = 'pending', lease_owner = NULL, lease_expiry = NULL, updated = ?2 "
+      "UPDATE jobs SET state = 'pending', lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, updated = ?2 "
       "WHERE state = 'leased' AND lease_owner = ?1");
   q->bind(1, worker_id);
   q->bind(2, now);
@@ -105,26 +122,24 @@ std::int64_t Store::grace_all_leases(UnixSeconds until) {
   return db_->changes();
 }
 
-FailureOutcome Store::record_failure(const std::string& job_id, const std::string& error_class,
+FailureOutcome Store::record_failure(const LeaseKey& lease, const std::string& error_class,
                                      const std::string& message, int max_attempts, UnixSeconds now) {
   require_writable("record a failure");
   Transaction tx(*db_);
-  std::string state;
   {
-    Query q = db_->query("SELECT state FROM jobs WHERE id = ?1");
-    q->bind(1, job_id);
+    Query q = db_->query("SELECT state = 'leased' AND lease_owner IS ?2 AND lease_id IS ?3 FROM jobs WHERE id = ?1");
+    bind_lease(*q, lease);
     if (!q->step()) return FailureOutcome::unknown_job;
-    state = q->column_text(0);
+    if (q->column_int(0) == 0) return FailureOutcome::ignored;  // not that worker's current lease
   }
-  if (state != "pending" && state != "leased") return FailureOutcome::ignored;
   FailureOutcome outcome = FailureOutcome::requeued;
   {
     Query q = db_->query(
         "UPDATE jobs SET attempts = attempts + 1, "
         "state = CASE WHEN attempts + 1 >= ?2 THEN 'failed' ELSE 'pending' END, "
-        "last_error_class = ?3, last_error = ?4, lease_owner = NULL, lease_expiry = NULL, updated = ?5 "
-        "WHERE id = ?1 RETURNING state");
-    q->bind(1, job_id);
+        "last_error_class = ?3, last_error = ?4, lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, "
+        "updated = ?5 WHERE id = ?1 RETURNING state");
+    q->bind(1, lease.job_id);
     q->bind(2, max_attempts);
     q->bind(3, error_class);
     q->bind(4, message);

@@ -147,7 +147,7 @@ RecordOutcome Store::record_result(const JobResult& r, UnixSeconds now) {
   insert_actor(*db_, key, "best", r.best_actor);
   {
     Query q = db_->query(
-        "UPDATE jobs SET state = ?2, lease_owner = NULL, lease_expiry = NULL, updated = ?3 WHERE key = ?1");
+        "UPDATE jobs SET state = ?2, lease_owner = NULL, lease_expiry = NULL, lease_id = NULL, updated = ?3 WHERE key = ?1");
     q->bind(1, key);
     q->bind(2, diverged ? "diverged" : "done");
     q->bind(3, now);

@@ -23,8 +23,10 @@ Router::Router(zmq::context_t& context, const std::string& endpoint, const Serve
     socket_.set(zmq::sockopt::zap_domain, "sprout");
   }
   socket_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(protocol::kMaxMessageBytes));
-  socket_.set(zmq::sockopt::sndhwm, 100000);
-  socket_.set(zmq::sockopt::rcvhwm, 100000);
+  // Per peer: a peer that sends without reading gets at most this many replies queued (later ones are dropped),
+  // so it cannot grow the coordinator's memory; a worker or client has a few messages in flight at most.
+  socket_.set(zmq::sockopt::sndhwm, kPeerQueueMessages);
+  socket_.set(zmq::sockopt::rcvhwm, kPeerQueueMessages);
   socket_.bind(endpoint);
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }

@@ -4,6 +4,27 @@
 
 namespace sprout::protocol {
 namespace {
+// Whether the JSON text nests arrays and objects deeper than `limit`, by one pass over its bytes (before
+// parsing: a deeply nested value would exhaust the stack of whatever walks it recursively, dump() included).
+bool nested_deeper_than(std::string_view text, int limit) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return true;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return false;
+}
+
 [[noreturn]] void bad_field(const Message& m, const char* name, const char* expected) {
   const auto it = m.body.find(name);
   throw util::InputError("bad field in " + m.type + " message",
@@ -55,12 +76,15 @@ std::string encode(const nlohmann::json& message) { return message.dump(); }
 Message decode(std::string_view frame) {
   if (frame.size() > kMaxMessageBytes)
     throw util::InputError("message too large", {"message", "", std::to_string(frame.size()) + " bytes", "at most 64 MiB"});
+  if (nested_deeper_than(frame, kMaxMessageDepth))
+    throw util::InputError("message nested too deeply", {"message", "", "", "at most " + std::to_string(kMaxMessageDepth) +
+                                                                            " levels of arrays and objects"});
   nlohmann::json j = nlohmann::json::parse(frame.begin(), frame.end(), nullptr, false);
   if (j.is_discarded()) throw util::InputError("message is not JSON", {"message", "", "", "one JSON object"});
   if (!j.is_object()) throw util::InputError("message is not a JSON object", {"message", "", j.type_name(), "an object"});
   const auto v = j.find("v");
   if (v == j.end() || !v->is_number_integer() || v->get<std::int64_t>() != kProtocolVersion)
-    throw util::InputError("wrong protocol version", {"message", "/v", v == j.end() ? "nothing" : v->dump(),
+    throw util::InputError("wrong protocol version", {"message", "/v", v == j.end() ? "nothing" : v->dump().substr(0, 80),
                                                        std::to_string(kProtocolVersion)});
   const auto t = j.find("type");
   if (t == j.end() || !t->is_string()) throw util::InputError("message without a type", {"message", "/type", "", "a string"});

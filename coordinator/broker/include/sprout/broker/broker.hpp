@@ -5,6 +5,9 @@
 // Single-threaded: one poll loop. Each step handles the burst of waiting messages (and the periodic work) in one
 // store transaction and sends the replies after it commits: every state change is durable before it is
 // acknowledged, at one commit per burst instead of one per store operation.
+// Ownership: a FAILED, HANDBACK, HEARTBEAT or BYE changes something only when it comes from the connection the
+// worker registered on (its last READY) and names the worker's current lease; a RESULT is recorded from anyone
+// when its spec hashes to its job id (first complete result wins).
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -12,6 +15,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -30,6 +34,7 @@ struct BrokerOptions {
   int liveness = 5;
   double lease_s = 30.0;
   int max_attempts = 3;
+  int max_slots = 1024;  // a READY asking for more is rejected: one peer cannot take the whole queue
   bool insecure = false;  // allow a non-loopback bind without CURVE
   std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
 };
@@ -45,9 +50,13 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only = "");
 // Wall-clock now as Unix seconds.
 double unix_now();
 
+// The longest a worker may take to re-register after a restart (PROTOCOL.md 3.2): its liveness window to notice,
+// then its longest reconnect backoff (10 s times a jitter of up to 1.5).
+double restart_grace_s(const BrokerOptions& options);
+
 class Broker {
  public:
-  // Binds the ROUTER; extends every running lease by one liveness window (restart grace). Throws
+  // Binds the ROUTER; extends every running lease by restart_grace_s (restart grace). Throws
   // util::InputError for a non-loopback endpoint without `insecure`.
   Broker(store::Store& store, BrokerOptions options);
 
@@ -59,13 +68,23 @@ class Broker {
 
  private:
   struct Worker {
-    std::string peer;
+    std::string peer;  // the connection of its last READY: its other messages must come from there
     int slots = 1;
     std::set<std::string> jobs;
     nlohmann::json info;
     nlohmann::json progress = nlohmann::json::object();  // job id -> last progress
     std::chrono::steady_clock::time_point last_seen;
+    double last_seen_unix = 0;  // what workers.last_seen gets at the next flush
+    bool last_seen_stored = true;
     bool accepting = true;  // false after HANDBACK or DRAIN until the next READY
+  };
+
+  // A lease this process granted or kept. Heartbeats renew it here; its expiry is written to the store only when
+  // the stored one is about to pass (and when its worker is lost), so a lease costs one write per lease_s instead
+  // of one per heartbeat.
+  struct Held {
+    std::string worker_id, lease_id;
+    double expiry = 0, stored_expiry = 0;
   };
 
   void handle(const channel::Incoming& in);
@@ -73,8 +92,8 @@ class Broker {
   void on_heartbeat(const std::string& peer, const protocol::Message& m);
   void on_result(const std::string& peer, const protocol::Message& m);
   void on_failed(const std::string& peer, const protocol::Message& m);
-  void on_handback(const protocol::Message& m);
-  void on_bye(const protocol::Message& m);
+  void on_handback(const std::string& peer, const protocol::Message& m);
+  void on_bye(const std::string& peer, const protocol::Message& m);
   void on_client(const std::string& peer, const protocol::Message& m);
   nlohmann::json status_reply(const protocol::Message& m);
   void periodic();
@@ -84,22 +103,38 @@ class Broker {
   void flush();
   void forget_job(const std::string& job_id);
   void reply_error(const std::string& peer, const std::string& message, const std::string& job_id = "");
-  Worker* worker_of(const protocol::Message& m);
+  void ack(const std::string& peer, const std::string& job_id, const char* outcome);
+  // Any frame from a registered worker's connection is a sign of life, even one that is then rejected.
+  void touch(const std::string& peer);
+  // The worker the message names, when it comes from that worker's connection; nullptr otherwise.
+  Worker* sender(const std::string& peer, const protocol::Message& m);
+  Worker& register_worker(const std::string& peer, const std::string& worker_id, int slots, nlohmann::json info);
+  void unregister(std::map<std::string, Worker>::iterator it);
+  void hand_back_unclaimed(const std::string& worker_id, const std::set<std::string>& kept,
+                           const std::set<std::string>& unacked);
+  void store_last_seen();
+  void store_renewals(double before);
+  bool store_renewal(const std::string& job_id, Held& held);  // false: the store no longer has that lease
+  void hold(const std::string& job_id, const std::string& worker_id, const std::string& lease_id, double expiry);
+  std::string new_lease_id();
 
   store::Store& store_;
   BrokerOptions options_;
   zmq::context_t context_{1};
   std::unique_ptr<channel::ZapHandler> zap_;  // before router_: it must serve before the socket accepts anyone
   channel::Router router_;
-  std::map<std::string, Worker> workers_;             // by worker_id
-  std::map<std::string, std::string> job_owner_;      // job id -> worker_id (leases this process granted)
-  std::chrono::steady_clock::time_point last_periodic_;
+  std::map<std::string, Worker> workers_;                       // by worker_id
+  std::unordered_map<std::string, std::string> worker_at_peer_;  // connection -> worker_id
+  // The leases this process granted or kept, by job id (Held, above).
+  std::map<std::string, Held> leases_;
+  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_;
+  std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;
   std::chrono::steady_clock::time_point started_;
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
-  bool dispatch_due_ = true;
-  bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting  // something may let a lease go out: a free slot, a pending job, a new worker
+  bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker
+  bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting
 };
 
 }  // namespace sprout::broker

@@ -45,9 +45,16 @@ struct AddSweepReport {
 // A job handed to a worker.
 struct Lease {
   std::string job_id;
+  std::string lease_id;     // the id of this grant (the broker's, unique across its processes)
   std::string spec;         // canonical spec text
   UnixSeconds expiry = 0;
   int attempts = 0;         // attempts charged before this lease
+};
+
+// A lease as a worker names it: only the worker that holds the job's current lease, under that lease's id,
+// may renew it, reclaim it or report its failure.
+struct LeaseKey {
+  std::string job_id, worker_id, lease_id;
 };
 
 struct ExpiryReport {
@@ -64,7 +71,7 @@ enum class RecordOutcome {
 enum class FailureOutcome {
   requeued,     // attempts + 1 < max: pending again
   failed,       // attempts reached the maximum: failed
-  ignored,      // the job is done, diverged, failed or cancelled: only nothing changed
+  ignored,      // not that worker's current lease (done, cancelled, pending, re-leased or another lease id): nothing changed
   unknown_job,
 };
 
@@ -118,16 +125,18 @@ class Store {
   AddSweepReport add_sweep(const std::string& name, const std::string& description, std::int64_t priority,
                            const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now);
   // Leases the next pending job (highest priority of its active sweeps first, then creation order) to
-  // `worker_id` until now + lease_seconds. nullopt when nothing is pending.
-  [[nodiscard]] std::optional<Lease> lease_next(const std::string& worker_id, UnixSeconds now,
-                                                double lease_seconds);
-  // Moves the expiry of a lease `worker_id` holds. False (nothing changed) when the job is not leased to it.
-  [[nodiscard]] bool renew_lease(const std::string& job_id, const std::string& worker_id, UnixSeconds expiry);
-  // Like renew_lease, and also takes a pending job (a worker that re-registers still holding a job whose lease
-  // expired meanwhile keeps it, no attempt charged). False when leased to another worker or not pending.
-  [[nodiscard]] bool reclaim_lease(const std::string& job_id, const std::string& worker_id, UnixSeconds expiry);
-  // Every lease that expired before `now`: attempts + 1, then pending again, or failed (last error "lease
-  // expired") once attempts reach max_attempts.
+  // `worker_id` under `lease_id` until now + lease_seconds. nullopt when nothing is pending.
+  [[nodiscard]] std::optional<Lease> lease_next(const std::string& worker_id, const std::string& lease_id,
+                                                UnixSeconds now, double lease_seconds);
+  // Moves the expiry of the lease. False (nothing changed) unless the job is leased to that worker under that id.
+  [[nodiscard]] bool renew_lease(const LeaseKey& lease, UnixSeconds expiry);
+  // Like renew_lease, and also takes back a pending job whose last lease it was (a worker that re-registers still
+  // running a job whose lease expired meanwhile keeps it; the expiry's attempt stays charged). False otherwise.
+  [[nodiscard]] bool reclaim_lease(const LeaseKey& lease, UnixSeconds expiry);
+  // The jobs leased to `worker_id`, in creation order.
+  std::vector<LeaseKey> leases_of(const std::string& worker_id) const;
+  // Every lease that expired before `now`: attempts + 1, then pending again (keeping the owner and id of that
+  // lease for reclaim_lease), or failed (last error "lease expired") once attempts reach max_attempts.
   ExpiryReport expire_leases(UnixSeconds now, int max_attempts);
   // The worker gives a leased job back (SIGTERM, drain, cancel): pending again, no attempt charged. False when
   // the job is not leased to that worker.
@@ -144,9 +153,9 @@ class Store {
   // duplicate and changes nothing. Throws StoreError on a SQLite failure only (then nothing is stored).
   RecordOutcome record_result(const protocol::JobResult& result, UnixSeconds now);
   // A run failed (FAILED message, runner crash): attempts + 1, last error set; pending again, or failed when
-  // attempts reach max_attempts. Only for pending or leased jobs.
-  FailureOutcome record_failure(const std::string& job_id, const std::string& error_class,
-                                const std::string& message, int max_attempts, UnixSeconds now);
+  // attempts reach max_attempts. Only for the current lease (else `ignored`: nothing changes).
+  FailureOutcome record_failure(const LeaseKey& lease, const std::string& error_class, const std::string& message,
+                                int max_attempts, UnixSeconds now);
 
   // --- sweep control ------------------------------------------------------------------------------------------
   // Marks the sweep cancelled; its pending and leased jobs that belong to no other active sweep become

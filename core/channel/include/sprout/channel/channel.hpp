@@ -26,6 +26,9 @@ struct Incoming {
   bool multipart = false;
 };
 
+// The router's high-water mark per peer and direction (ZeroMQ's SNDHWM and RCVHWM, in messages).
+inline constexpr int kPeerQueueMessages = 1000;
+
 class Router {
  public:
   // Binds to endpoint (e.g. "tcp://127.0.0.1:5555", "tcp://127.0.0.1:*" for an OS-chosen port). With `curve`

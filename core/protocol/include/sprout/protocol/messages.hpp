@@ -13,6 +13,7 @@ namespace sprout::protocol {
 
 inline constexpr int kProtocolVersion = 1;
 inline constexpr std::size_t kMaxMessageBytes = 64u << 20;
+inline constexpr int kMaxMessageDepth = 64;  // nesting of arrays and objects; a job result needs about 5
 
 namespace msg {
 // Worker -> coordinator.

@@ -1,0 +1,303 @@
+// The broker against stale and forged messages (issue 11): only the current lease holder, on its own
+// connection and under its lease id, changes a lease; a rejected READY registers nothing; a result is stored once
+// and only under the job its spec hashes to.
+#include <catch2/catch.hpp>
+
+#include "broker_fixture.hpp"
+
+using namespace sprout;
+using namespace sprout::broker_test;
+
+namespace {
+// Registers `id` on `peer` and returns its first LEASE.
+protocol::Message lease_to(Rig& rig, Peer& peer, const std::string& id, int slots = 1) {
+  peer.send(ready(id, slots));
+  auto lease = rig.await(peer, msg::kLease);
+  REQUIRE(lease);
+  return *lease;
+}
+
+bool received(const std::vector<protocol::Message>& ms, std::string_view type) {
+  for (const auto& m : ms)
+    if (m.type == type) return true;
+  return false;
+}
+
+std::string outcome_of(Rig& rig, Peer& peer) {
+  const auto ack = rig.await(peer, msg::kAck);
+  return ack ? ack->string_field("outcome") : "no ACK";
+}
+}  // namespace
+
+TEST_CASE("a rejected READY registers nothing and is leased nothing", "[broker]") {
+  Rig rig(3);
+  auto peer = rig.peer();
+  const std::vector<nlohmann::json> bad = {
+      [] { auto r = ready("no-held"); r.erase("held"); return r; }(),
+      [] { auto r = ready("bad-info"); r["info"] = "a string"; return r; }(),
+      [] { auto r = ready("bad-info-2"); r["info"] = nlohmann::json::array({1, 2}); return r; }(),
+      ready("greedy", 1000000),
+      ready("zero", 0),
+      [] { auto r = ready("bad-held"); r["held"] = {{{"job_id", "x"}}}; return r; }(),  // no lease_id
+      [] { auto r = ready("bad-unacked"); r["unacked"] = {5}; return r; }(),
+  };
+  for (const auto& r : bad) {
+    peer->send(r);
+    const auto reply = rig.await(*peer, msg::kError);
+    REQUIRE(reply);
+    CHECK(reply->string_field("message").find("READY") != std::string::npos);
+  }
+  const auto after = rig.pump(*peer, 500ms);
+  CHECK_FALSE(received(after, msg::kLease));
+  CHECK_FALSE(received(after, msg::kWelcome));
+  CHECK(rig.count("SELECT COUNT(*) FROM workers") == 0);
+  CHECK(rig.count("SELECT COUNT(*) FROM jobs WHERE state = 'pending'") == 3);
+}
+
+TEST_CASE("WELCOME carries every timing constant, and the restart grace covers the longest reconnect backoff",
+          "[broker]") {
+  Rig rig(1);
+  auto peer = rig.peer();
+  peer->send(ready("w"));
+  const auto welcome = rig.await(*peer, msg::kWelcome);
+  REQUIRE(welcome);
+  const broker::BrokerOptions defaults;
+  CHECK(welcome->int_field("heartbeat_ms") == defaults.heartbeat_ms);
+  CHECK(welcome->int_field("liveness") == defaults.liveness);
+  CHECK(welcome->number_field("lease_s") == defaults.lease_s);
+  CHECK(welcome->int_field("max_attempts") == defaults.max_attempts);
+  // PROTOCOL.md 3.2: a worker notices the silence after its liveness window, then waits up to 10 s x 1.5.
+  CHECK(welcome->number_field("grace_s") >= defaults.liveness * defaults.heartbeat_ms / 1000.0 + 15.0);
+  CHECK(welcome->number_field("grace_s") == broker::restart_grace_s(defaults));
+}
+
+TEST_CASE("a FAILED from anyone but the lease holder under its lease id charges no attempt", "[broker]") {
+  Rig rig(2);
+  auto holder = rig.peer(), other = rig.peer(), forger = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id"), lease_id = lease.string_field("lease_id");
+  other->send(ready("other"));
+  REQUIRE(rig.await(*other, msg::kLease));  // the second job
+
+  forger->send(failed("holder", job, lease_id));  // the holder's ids, another connection
+  CHECK(outcome_of(rig, *forger) == "ignored");
+  other->send(failed("other", job, lease_id));  // a registered worker, not the holder
+  CHECK(outcome_of(rig, *other) == "ignored");
+  holder->send(failed("holder", job, lease_id + "0"));  // the holder, another lease id
+  CHECK(outcome_of(rig, *holder) == "ignored");
+  CHECK(rig.store().job(job)->attempts == 0);
+  CHECK(rig.store().job(job)->state == store::JobState::leased);
+  CHECK(rig.store().job(job)->lease_owner == "holder");
+
+  // An error class outside the documented set is a malformed FAILED: nothing changes.
+  holder->send(failed("holder", job, lease_id, "bogus"));
+  CHECK(rig.await(*holder, msg::kError));
+  CHECK(rig.store().job(job)->attempts == 0);
+
+  holder->send(failed("holder", job, lease_id));
+  CHECK(outcome_of(rig, *holder) == "recorded");
+  CHECK(rig.store().job(job)->attempts == 1);
+  // Late, again: the job is pending or leased anew, under another lease.
+  holder->send(failed("holder", job, lease_id));
+  CHECK(outcome_of(rig, *holder) == "ignored");
+  CHECK(rig.store().job(job)->attempts == 1);
+}
+
+TEST_CASE("a HANDBACK or a bad RESULT for another worker's job leaves it with its holder, slots intact", "[broker]") {
+  Rig rig(3);
+  auto holder = rig.peer(), forger = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id");
+  forger->send(ready("forger"));
+  REQUIRE(rig.await(*forger, msg::kLease));
+
+  forger->send(handback("forger", job));
+  CHECK(outcome_of(rig, *forger) == "ignored");
+  forger->send(handback("holder", job));  // the holder's id from another connection
+  CHECK(outcome_of(rig, *forger) == "ignored");
+  forger->send(result("forger", job, nlohmann::json::object()));
+  CHECK(outcome_of(rig, *forger) == "rejected");
+  CHECK(rig.store().job(job)->state == store::JobState::leased);
+  CHECK(rig.store().job(job)->lease_owner == "holder");
+  // The holder's one slot is still taken: it is leased nothing more.
+  CHECK_FALSE(received(rig.pump(*holder, 500ms), msg::kLease));
+  CHECK(rig.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased' AND lease_owner = 'holder'") == 1);
+}
+
+TEST_CASE("a heartbeat renews only its own lease under its lease id", "[broker]") {
+  broker::BrokerOptions short_leases;
+  short_leases.lease_s = 1.0;
+  short_leases.heartbeat_ms = 100;
+  short_leases.liveness = 50;
+  Rig rig(1, short_leases);
+  auto holder = rig.peer(), forger = rig.peer();
+  const auto first = lease_to(rig, *holder, "holder");
+  const std::string job = first.string_field("job_id");
+  // Heartbeats under a made-up lease id, and the right ones from another connection, for 1.5 leases: the
+  // lease is not renewed, it expires (one attempt), and the job is leased again.
+  std::vector<protocol::Message> to_holder, to_forger;
+  for (int beat = 0; beat < 15; ++beat) {
+    holder->send(heartbeat("holder", job, "made-up"));
+    forger->send(heartbeat("holder", job, first.string_field("lease_id")));
+    for (auto& m : rig.pump(*holder, 100ms)) to_holder.push_back(m);
+    while (auto m = forger->receive()) to_forger.push_back(*m);
+  }
+  CHECK(received(to_holder, msg::kCancel));
+  REQUIRE(received(to_forger, msg::kError));
+  CHECK_FALSE(received(to_forger, msg::kHeartbeat));
+  CHECK(rig.store().job(job)->attempts == 1);
+  std::optional<protocol::Message> second;
+  for (const auto& m : to_holder)
+    if (m.type == msg::kLease) second = m;
+  REQUIRE(second);
+  // Its own heartbeats under the new lease id keep it for as long.
+  for (int beat = 0; beat < 15; ++beat) {
+    holder->send(heartbeat("holder", job, second->string_field("lease_id")));
+    (void)rig.pump(*holder, 100ms);
+  }
+  CHECK(rig.store().job(job)->attempts == 1);
+  CHECK(rig.store().job(job)->state == store::JobState::leased);
+}
+
+TEST_CASE("a READY keeps only the jobs really leased to that worker under that lease id", "[broker]") {
+  Rig rig(2);
+  auto holder = rig.peer(), claimer = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id");
+  const std::string pending = rig.job(0) == job ? rig.job(1) : rig.job(0);
+  claimer->send(ready("claimer", 2,
+                      {{{"job_id", job}, {"lease_id", lease.string_field("lease_id")}},
+                       {{"job_id", pending}, {"lease_id", "made-up"}}}));
+  const auto welcome = rig.await(*claimer, msg::kWelcome);
+  REQUIRE(welcome);
+  CHECK(welcome->array_field("keep").empty());
+  CHECK(welcome->string_array_field("drop") == std::vector<std::string>{job, pending});
+  CHECK(rig.store().job(job)->lease_owner == "holder");
+  CHECK(rig.store().job(job)->attempts == 0);
+}
+
+TEST_CASE("a worker restarted under the same id gets its old leases handed back at once, uncharged", "[broker]") {
+  Rig rig(1);
+  auto before = rig.peer();
+  const auto lease = lease_to(rig, *before, "same-id");
+  const std::string job = lease.string_field("job_id");
+  auto after = rig.peer();  // the new process: nothing held
+  after->send(ready("same-id"));
+  const auto again = rig.await(*after, msg::kLease);
+  REQUIRE(again);
+  CHECK(again->string_field("job_id") == job);
+  CHECK(again->string_field("lease_id") != lease.string_field("lease_id"));
+  CHECK(rig.store().job(job)->attempts == 0);
+}
+
+TEST_CASE("lease ids are never reused by a restarted coordinator", "[broker]") {
+  Rig rig(1);
+  std::string first;
+  {
+    auto peer = rig.peer();
+    first = lease_to(rig, *peer, "w").string_field("lease_id");
+  }
+  rig.restart();
+  auto peer = rig.peer();
+  const auto second = lease_to(rig, *peer, "w");  // re-registered holding nothing: handed back and re-leased
+  CHECK(second.string_field("lease_id") != first);
+  // The old lease id is dead: a FAILED under it changes nothing.
+  peer->send(failed("w", second.string_field("job_id"), first));
+  CHECK(outcome_of(rig, *peer) == "ignored");
+  CHECK(rig.count("SELECT SUM(attempts) FROM jobs") == 0);
+}
+
+TEST_CASE("a result is stored only when its spec hashes to its job id, and only once", "[broker]") {
+  Rig rig(2);
+  auto holder = rig.peer(), forger = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id");
+  const std::size_t i = rig.job(0) == job ? 0 : 1, other = 1 - i;
+
+  nlohmann::json wrong = result_of(rig.spec(other));  // another job's valid result, relabelled
+  wrong["job_id"] = job;
+  forger->send(result("forger", job, wrong));
+  CHECK(outcome_of(rig, *forger) == "rejected");
+  nlohmann::json no_spec = result_of(rig.spec(i));
+  no_spec.erase("spec");
+  forger->send(result("forger", job, no_spec));
+  CHECK(outcome_of(rig, *forger) == "rejected");
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 0);
+  CHECK(rig.store().job(job)->state == store::JobState::leased);
+
+  // First complete result wins, whoever sends it; the second is a duplicate.
+  forger->send(result("forger", job, result_of(rig.spec(i))));
+  CHECK(outcome_of(rig, *forger) == "recorded");
+  holder->send(result("holder", job, result_of(rig.spec(i))));
+  CHECK(outcome_of(rig, *holder) == "duplicate");
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 1);
+  CHECK(rig.store().job(job)->state == store::JobState::done);
+}
+
+TEST_CASE("lifecycle: a late RESULT completes a failed or cancelled job, a FAILED for a finished one is ignored",
+          "[broker]") {
+  broker::BrokerOptions one_attempt;
+  one_attempt.max_attempts = 1;
+  Rig rig(2, one_attempt);
+  auto w = rig.peer();
+  const auto lease = lease_to(rig, *w, "w", 2);
+  const std::string job = lease.string_field("job_id");
+  w->send(failed("w", job, lease.string_field("lease_id")));
+  CHECK(outcome_of(rig, *w) == "recorded");
+  REQUIRE(rig.store().job(job)->state == store::JobState::failed);
+  const std::size_t i = rig.job(0) == job ? 0 : 1;
+  w->send(result("w", job, result_of(rig.spec(i))));  // e.g. another worker that ran it after all
+  CHECK(outcome_of(rig, *w) == "recorded");
+  CHECK(rig.store().job(job)->state == store::JobState::done);
+  w->send(failed("w", job, lease.string_field("lease_id")));
+  CHECK(outcome_of(rig, *w) == "ignored");
+  CHECK(rig.store().job(job)->state == store::JobState::done);
+
+  const std::string second = rig.job(1 - i);
+  REQUIRE(rig.store().cancel_sweep("b", broker::unix_now()));
+  REQUIRE(rig.store().job(second)->state == store::JobState::cancelled);
+  w->send(failed("w", second, "any"));
+  CHECK(outcome_of(rig, *w) == "ignored");
+  CHECK(rig.store().job(second)->state == store::JobState::cancelled);
+  w->send(result("w", second, result_of(rig.spec(1 - i))));
+  CHECK(outcome_of(rig, *w) == "recorded");
+  CHECK(rig.store().job(second)->state == store::JobState::done);
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 2);
+}
+
+TEST_CASE("an ERROR quotes a bounded part of a bad message", "[broker]") {
+  Rig rig(1);
+  auto peer = rig.peer();
+  const std::string huge(4 << 20, 'x');
+  for (const nlohmann::json& m : {nlohmann::json{{"v", huge}, {"type", "READY"}},
+                                  protocol::make_message(huge),
+                                  protocol::make_message(msg::kReady, {{"worker_id", huge}, {"slots", 1}, {"held", {}}}),
+                                  protocol::make_message(msg::kFailed, {{"worker_id", "w"}, {"job_id", "j"},
+                                                                        {"lease_id", "l"}, {"error_class", huge},
+                                                                        {"message", "m"}})}) {
+    peer->send(m);
+    const auto error = rig.await(*peer, msg::kError);
+    REQUIRE(error);
+    CHECK(error->body.dump().size() < 2048);
+  }
+}
+
+TEST_CASE("any frame from a registered worker counts as a sign of life, even a rejected one", "[broker]") {
+  broker::BrokerOptions fast;
+  fast.heartbeat_ms = 50;
+  fast.liveness = 2;
+  Rig rig(1, fast);
+  auto w = rig.peer(), client = rig.peer();
+  lease_to(rig, *w, "w");
+  // For 10 liveness windows the worker sends only what gets rejected.
+  const auto until = std::chrono::steady_clock::now() + 1s;
+  while (std::chrono::steady_clock::now() < until) {
+    w->send_raw("not json");
+    (void)rig.pump(*w, 30ms);
+  }
+  client->send(protocol::make_message(msg::kStatus, {{"request_id", "r"}}));
+  const auto status = rig.await(*client, msg::kStatusReply);
+  REQUIRE(status);
+  REQUIRE(status->body["workers"].size() == 1);
+  CHECK(status->body["workers"][0]["worker_id"] == "w");
+}
