@@ -5,6 +5,7 @@
 // on stderr, or refused with --strict (exit 1). Bad input (missing file, unknown sweep, bad SQL) exits 2.
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -150,13 +151,29 @@ int query_sql(const QueryOptions& o, const std::string& sql) {
   if (!sqlite3_stmt_readonly(stmt.get()))
     throw bad("refused: the statement would write to the database (sprout query is read-only)",
               "a read-only statement such as SELECT");
-  const Table t = collect(stmt.get(), [&] {
+  const auto step = [&] {
     const int rc = sqlite3_step(stmt.get());
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
     throw bad(std::string("the query failed: ") + sqlite3_errmsg(db), "a statement that runs");
-  });
-  return emit(store, o, t);
+  };
+  // Rows are streamed, never held. A "configuration" column is read once first, for the mixed-builds check
+  // (which, with --strict, must refuse before anything is printed).
+  const std::vector<std::string> columns = column_names(stmt.get());
+  const auto configuration = std::find(columns.begin(), columns.end(), "configuration");
+  if (configuration != columns.end()) {
+    const int c = static_cast<int>(configuration - columns.begin());
+    std::set<std::string> configurations;
+    while (step())
+      if (sqlite3_column_type(stmt.get(), c) == SQLITE_TEXT)
+        configurations.insert(reinterpret_cast<const char*>(sqlite3_column_text(stmt.get(), c)));
+    check_builds(store, o, configurations);
+    sqlite3_reset(stmt.get());
+  }
+  RowPrinter printer(o, columns);
+  while (step()) printer.add(read_row(stmt.get()));
+  printer.finish();
+  return kExitOk;
 }
 
 }  // namespace

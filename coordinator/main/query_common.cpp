@@ -16,37 +16,44 @@ namespace sprout::cli {
 namespace fs = std::filesystem;
 // --- result tables --------------------------------------------------------------------------------------------
 
+std::vector<std::string> column_names(sqlite3_stmt* stmt) {
+  std::vector<std::string> names;
+  for (int c = 0; c < sqlite3_column_count(stmt); ++c) {
+    const char* name = sqlite3_column_name(stmt, c);
+    names.emplace_back(name ? name : "");
+  }
+  return names;
+}
+
+std::vector<Cell> read_row(sqlite3_stmt* stmt) {
+  std::vector<Cell> row(static_cast<std::size_t>(sqlite3_column_count(stmt)));
+  for (int c = 0; c < static_cast<int>(row.size()); ++c) {
+    Cell& cell = row[static_cast<std::size_t>(c)];
+    switch (sqlite3_column_type(stmt, c)) {
+      case SQLITE_INTEGER: cell.kind = Cell::Kind::integer; cell.integer = sqlite3_column_int64(stmt, c); break;
+      case SQLITE_FLOAT: cell.kind = Cell::Kind::real; cell.real = sqlite3_column_double(stmt, c); break;
+      case SQLITE_TEXT: {
+        cell.kind = Cell::Kind::text;
+        const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt, c));
+        cell.text.assign(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(stmt, c)));
+        break;
+      }
+      case SQLITE_BLOB: {
+        cell.kind = Cell::Kind::blob;
+        const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt, c));
+        cell.text.assign(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(stmt, c)));
+        break;
+      }
+      default: break;
+    }
+  }
+  return row;
+}
+
 Table collect(sqlite3_stmt* stmt, const std::function<bool()>& step) {
   Table t;
-  const int n = sqlite3_column_count(stmt);
-  for (int c = 0; c < n; ++c) {
-    const char* name = sqlite3_column_name(stmt, c);
-    t.columns.emplace_back(name ? name : "");
-  }
-  while (step()) {
-    std::vector<Cell> row(static_cast<std::size_t>(n));
-    for (int c = 0; c < n; ++c) {
-      Cell& cell = row[static_cast<std::size_t>(c)];
-      switch (sqlite3_column_type(stmt, c)) {
-        case SQLITE_INTEGER: cell.kind = Cell::Kind::integer; cell.integer = sqlite3_column_int64(stmt, c); break;
-        case SQLITE_FLOAT: cell.kind = Cell::Kind::real; cell.real = sqlite3_column_double(stmt, c); break;
-        case SQLITE_TEXT: {
-          cell.kind = Cell::Kind::text;
-          const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt, c));
-          cell.text.assign(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(stmt, c)));
-          break;
-        }
-        case SQLITE_BLOB: {
-          cell.kind = Cell::Kind::blob;
-          const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt, c));
-          cell.text.assign(p ? p : "", static_cast<std::size_t>(sqlite3_column_bytes(stmt, c)));
-          break;
-        }
-        default: break;
-      }
-    }
-    t.rows.push_back(std::move(row));
-  }
+  t.columns = column_names(stmt);
+  while (step()) t.rows.push_back(read_row(stmt));
   return t;
 }
 
@@ -107,40 +114,6 @@ std::size_t width_of(const std::string& s) {
   return n;
 }
 
-void print_text(const Table& t) {
-  std::vector<std::vector<std::string>> cells;
-  std::vector<std::size_t> width;
-  for (const auto& c : t.columns) width.push_back(width_of(c));
-  for (const auto& row : t.rows) {
-    std::vector<std::string> line;
-    for (std::size_t c = 0; c < row.size(); ++c) {
-      line.push_back(cell_text(row[c], true));
-      width[c] = std::max(width[c], width_of(line.back()));
-    }
-    cells.push_back(std::move(line));
-  }
-  // Numeric columns (every non-NULL value a number) are right-aligned.
-  std::vector<bool> numeric(t.columns.size(), true);
-  for (const auto& row : t.rows)
-    for (std::size_t c = 0; c < row.size(); ++c)
-      if (row[c].kind == Cell::Kind::text || row[c].kind == Cell::Kind::blob) numeric[c] = false;
-  std::string out;
-  auto put = [&](const std::string& s, std::size_t c, bool right) {
-    const std::size_t pad = width[c] - width_of(s);
-    const bool last = c + 1 == width.size();
-    if (right) out.append(pad, ' ');
-    out += s;
-    if (!right && !last) out.append(pad, ' ');
-    out += last ? "\n" : "  ";
-  };
-  for (std::size_t c = 0; c < t.columns.size(); ++c) put(t.columns[c], c, numeric[c] && !t.rows.empty());
-  for (std::size_t c = 0; c < t.columns.size(); ++c) put(std::string(width[c], '-'), c, false);
-  for (const auto& line : cells)
-    for (std::size_t c = 0; c < line.size(); ++c) put(line[c], c, numeric[c]);
-  if (t.rows.empty()) out += "(no rows)\n";
-  std::fwrite(out.data(), 1, out.size(), stdout);
-}
-
 // RFC 4180: a field with a comma, a double quote, CR or LF is quoted, its quotes doubled. Lines end with LF.
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
@@ -153,53 +126,112 @@ std::string csv_field(const std::string& s) {
   return out;
 }
 
-void print_csv(const Table& t) {
-  std::string out;
-  auto line = [&](const std::vector<std::string>& fields) {
-    for (std::size_t i = 0; i < fields.size(); ++i) {
-      if (i) out += ',';
-      out += csv_field(fields[i]);
-    }
-    out += '\n';
-  };
-  line(t.columns);
-  for (const auto& row : t.rows) {
-    std::vector<std::string> fields;
-    for (const auto& c : row) fields.push_back(cell_text(c, false));
-    line(fields);
-  }
-  std::fwrite(out.data(), 1, out.size(), stdout);
-}
-
-// An array of objects, one per line, keys in column order (a repeated column name gets a suffix _2, _3, ...).
-void print_json(const Table& t) {
-  std::vector<std::string> keys;
-  std::map<std::string, int> seen;
-  for (const auto& c : t.columns) {
-    const int n = ++seen[c];
-    keys.push_back(n == 1 ? c : c + "_" + std::to_string(n));
-  }
-  std::string out = "[";
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    nlohmann::ordered_json o = nlohmann::ordered_json::object();
-    for (std::size_t c = 0; c < keys.size(); ++c) {
-      const Cell& cell = t.rows[r][c];
-      switch (cell.kind) {
-        case Cell::Kind::null: o[keys[c]] = nullptr; break;
-        case Cell::Kind::integer: o[keys[c]] = cell.integer; break;
-        case Cell::Kind::real: o[keys[c]] = cell.real; break;  // NaN and infinities become null
-        case Cell::Kind::text: o[keys[c]] = cell.text; break;
-        case Cell::Kind::blob: o[keys[c]] = hex(cell.text); break;
-      }
-    }
-    out += r ? ",\n" : "\n";
-    out += o.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
-  }
-  out += t.rows.empty() ? "]\n" : "\n]\n";
-  std::fwrite(out.data(), 1, out.size(), stdout);
-}
+void write_out(const std::string& text) { std::fwrite(text.data(), 1, text.size(), stdout); }
 
 }  // namespace
+
+RowPrinter::RowPrinter(const QueryOptions& o, std::vector<std::string> columns)
+    : format_(o.json ? Format::json : o.csv ? Format::csv : Format::text), columns_(std::move(columns)) {
+  if (format_ == Format::csv) write_csv(columns_);
+  if (format_ == Format::json) {
+    std::map<std::string, int> seen;  // a repeated column name gets a suffix _2, _3, ...
+    for (const auto& c : columns_) {
+      const int n = ++seen[c];
+      keys_.push_back(n == 1 ? c : c + "_" + std::to_string(n));
+    }
+    write_out("[");
+  }
+}
+
+void RowPrinter::add(std::vector<Cell> row) {
+  ++rows_;
+  if (format_ == Format::csv) {
+    std::vector<std::string> fields;
+    for (const auto& c : row) fields.push_back(cell_text(c, false));
+    write_csv(fields);
+  } else if (format_ == Format::json) {
+    write_json(row);
+  } else if (aligned_) {
+    write_text_line(row);
+  } else {
+    buffered_.push_back(std::move(row));
+    if (buffered_.size() == kAlignRows) align();
+  }
+}
+
+void RowPrinter::finish() {
+  if (format_ == Format::json) write_out(rows_ == 0 ? "]\n" : "\n]\n");
+  if (format_ == Format::text) {
+    if (!aligned_) align();
+    if (rows_ == 0) write_out("(no rows)\n");
+  }
+  std::fflush(stdout);
+}
+
+void RowPrinter::write_csv(const std::vector<std::string>& fields) {
+  std::string out;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i) out += ',';
+    out += csv_field(fields[i]);
+  }
+  write_out(out + '\n');
+}
+
+// One object per line, keys in column order.
+void RowPrinter::write_json(const std::vector<Cell>& row) {
+  nlohmann::ordered_json o = nlohmann::ordered_json::object();
+  for (std::size_t c = 0; c < keys_.size(); ++c) {
+    const Cell& cell = row[c];
+    switch (cell.kind) {
+      case Cell::Kind::null: o[keys_[c]] = nullptr; break;
+      case Cell::Kind::integer: o[keys_[c]] = cell.integer; break;
+      case Cell::Kind::real: o[keys_[c]] = cell.real; break;  // NaN and infinities become null
+      case Cell::Kind::text: o[keys_[c]] = cell.text; break;
+      case Cell::Kind::blob: o[keys_[c]] = hex(cell.text); break;
+    }
+  }
+  write_out((rows_ > 1 ? ",\n" : "\n") + o.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
+}
+
+// Widths and alignment from the buffered rows (numeric columns: every non-NULL value a number, right-aligned),
+// then the header and those rows.
+void RowPrinter::align() {
+  aligned_ = true;
+  for (const auto& c : columns_) width_.push_back(width_of(c));
+  numeric_.assign(columns_.size(), true);
+  for (const auto& row : buffered_)
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      width_[c] = std::max(width_[c], width_of(cell_text(row[c], true)));
+      if (row[c].kind == Cell::Kind::text || row[c].kind == Cell::Kind::blob) numeric_[c] = false;
+    }
+  std::vector<std::string> dashes;
+  for (const auto w : width_) dashes.emplace_back(w, '-');
+  std::vector<bool> header_right = numeric_;
+  if (buffered_.empty()) header_right.assign(columns_.size(), false);
+  write_text_cells(columns_, header_right);
+  write_text_cells(dashes, std::vector<bool>(columns_.size(), false));
+  for (const auto& row : buffered_) write_text_line(row);
+  buffered_.clear();
+}
+
+void RowPrinter::write_text_line(const std::vector<Cell>& row) {
+  std::vector<std::string> cells;
+  for (const auto& c : row) cells.push_back(cell_text(c, true));
+  write_text_cells(cells, numeric_);
+}
+
+void RowPrinter::write_text_cells(const std::vector<std::string>& cells, const std::vector<bool>& right) {
+  std::string out;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const std::size_t w = width_of(cells[c]), pad = width_[c] > w ? width_[c] - w : 0;
+    const bool last = c + 1 == cells.size();
+    if (right[c]) out.append(pad, ' ');
+    out += cells[c];
+    if (!right[c] && !last) out.append(pad, ' ');
+    out += last ? "\n" : "  ";
+  }
+  write_out(out);
+}
 
 // --- options, opening, checks ---------------------------------------------------------------------------------
 
@@ -261,10 +293,9 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
   const auto more = configurations_of(t);
   configurations.insert(more.begin(), more.end());
   check_builds(store, o, configurations);
-  if (o.json) print_json(t);
-  else if (o.csv) print_csv(t);
-  else print_text(t);
-  std::fflush(stdout);
+  RowPrinter printer(o, t.columns);
+  for (const auto& row : t.rows) printer.add(row);
+  printer.finish();
   return kExitOk;
 }
 

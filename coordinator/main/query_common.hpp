@@ -34,10 +34,39 @@ struct Table {
 Table run(store::Store& store, const std::string& sql, const std::vector<std::optional<std::string>>& params = {});
 // Collects every row of `stmt`; `step` returns true while a row is available (and throws on an error).
 Table collect(sqlite3_stmt* stmt, const std::function<bool()>& step);
+std::vector<std::string> column_names(sqlite3_stmt* stmt);
+std::vector<Cell> read_row(sqlite3_stmt* stmt);  // the row `stmt` is on
 
 struct QueryOptions {
   std::string db;
   bool csv = false, json = false, strict = false;
+};
+
+// Prints a table row by row as chosen (aligned text, CSV or JSON), so that a large result is never held whole:
+// CSV and JSON rows go out at once; the aligned table takes its widths and alignment from its first kAlignRows
+// rows (a wider cell later shifts only its own line).
+class RowPrinter {
+ public:
+  static constexpr std::size_t kAlignRows = 1000;
+  RowPrinter(const QueryOptions& o, std::vector<std::string> columns);
+  void add(std::vector<Cell> row);
+  void finish();  // the buffered rows, then "(no rows)" or the closing bracket
+
+ private:
+  enum class Format { text, csv, json };
+  void write_csv(const std::vector<std::string>& fields);
+  void write_json(const std::vector<Cell>& row);
+  void align();
+  void write_text_line(const std::vector<Cell>& row);
+  void write_text_cells(const std::vector<std::string>& cells, const std::vector<bool>& right);
+
+  Format format_;
+  std::vector<std::string> columns_, keys_;
+  std::vector<std::vector<Cell>> buffered_;
+  std::vector<std::size_t> width_;
+  std::vector<bool> numeric_;
+  bool aligned_ = false;
+  std::size_t rows_ = 0;
 };
 
 // Opens the database read-only; InputError naming the file when it is missing or not a Sprout database.

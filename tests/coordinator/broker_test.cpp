@@ -269,7 +269,11 @@ TEST_CASE("an ERROR quotes a bounded part of a bad message", "[broker]") {
   Rig rig(1);
   auto peer = rig.peer();
   const std::string huge(4 << 20, 'x');
+  std::string accents;  // two bytes each: a cut in the middle of one would be invalid UTF-8
+  for (int i = 0; i < 1000; ++i) accents += "\u00e9";
   for (const nlohmann::json& m : {nlohmann::json{{"v", huge}, {"type", "READY"}},
+                                  protocol::make_message(msg::kReady, {{"worker_id", "w"}, {"slots", accents}}),
+                                  protocol::make_message(accents),
                                   protocol::make_message(huge),
                                   protocol::make_message(msg::kReady, {{"worker_id", huge}, {"slots", 1}, {"held", {}}}),
                                   protocol::make_message(msg::kFailed, {{"worker_id", "w"}, {"job_id", "j"},

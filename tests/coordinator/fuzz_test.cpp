@@ -42,6 +42,10 @@ std::vector<std::pair<std::string, std::string>> real_leases(const Cluster& c) {
   return out;
 }
 
+// Invalid UTF-8 in a generated string is sent as U+FFFD here; raw bytes reach the coordinator through
+// random_bytes and byte mutations.
+std::string text(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
 class Fuzzer {
  public:
   explicit Fuzzer(std::uint32_t seed) : rng_(seed) {}
@@ -93,11 +97,12 @@ class Fuzzer {
       case 5: return sprout::protocol::make_message(msg::kStatus, {{"request_id", "f"}});
       case 6: return sprout::protocol::make_message(msg::kSubmit, {{"request_id", "f"}, {"sweep", random_value()}});
       case 7: return sprout::protocol::make_message(msg::kCancelSweep, {{"request_id", "f"}, {"sweep", "not-a-sweep"}});
-      default: {  // a READY that is wrong somewhere: it must register nothing
-        json r = sprout::protocol::make_message(msg::kReady, {{"worker_id", worker}, {"build_id", "f"}, {"slots", 1},
+      default: {  // a READY whose slots are wrong (and mutations never touch them): it must register nothing
+        json r = sprout::protocol::make_message(msg::kReady, {{"worker_id", worker}, {"build_id", "f"},
+                                                              {"slots", chance(0.5) ? json("wrong") : json(-1)},
                                                               {"held", json::array()}, {"info", json::object()}});
-        const char* broken[] = {"slots", "held", "info", "worker_id"};
-        r[broken[below(4)]] = chance(0.5) ? json("wrong") : json(-1);
+        const char* broken[] = {"held", "info", "worker_id"};
+        if (chance(0.5)) r[broken[below(3)]] = chance(0.5) ? json("wrong") : json(-1);
         return r;
       }
     }
@@ -108,18 +113,24 @@ class Fuzzer {
     if (chance(0.3) && m.is_object() && !m.empty()) {
       auto it = m.begin();
       std::advance(it, static_cast<std::ptrdiff_t>(below(m.size())));
-      if (it.key() != "type") *it = random_value();  // mutations never turn one type into another
-      return m.dump();
+      // Mutations never turn one type into another, nor a READY into a valid one.
+      if (it.key() != "type" && it.key() != "slots") *it = random_value();
+      return text(m);
     }
-    std::string text = m.dump();
-    if (chance(0.4)) return text.substr(0, below(text.size()));
-    const std::size_t type_at = text.find("\"type\"");
-    for (std::size_t n = 1 + below(3); n-- > 0 && !text.empty();) {
-      const std::size_t at = below(text.size());
-      if (type_at != std::string::npos && at >= type_at && at < type_at + 20) continue;
-      text[at] = static_cast<char>(below(256));
+    std::string out = text(m);
+    if (chance(0.4)) return out.substr(0, below(out.size()));
+    const auto protected_at = [&](std::size_t at) {
+      for (const char* key : {"\"type\"", "\"slots\""}) {
+        const std::size_t k = out.find(key);
+        if (k != std::string::npos && at >= k && at < k + 20) return true;
+      }
+      return false;
+    };
+    for (std::size_t n = 1 + below(3); n-- > 0 && !out.empty();) {
+      const std::size_t at = below(out.size());
+      if (!protected_at(at)) out[at] = static_cast<char>(below(256));
     }
-    return text;
+    return out;
   }
 
   static std::string deep(std::size_t levels) { return "{\"v\":1,\"type\":\"READY\",\"info\":" + std::string(levels, '[') + std::string(levels, ']') + "}"; }
@@ -165,7 +176,7 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
       switch (f.below(10)) {
         case 0: send(s, f.random_bytes(2048), "random bytes"); break;
         case 1: case 2: case 3: send(s, f.mutate(f.message(leases)), "mutated or truncated"); break;
-        case 4: case 5: case 6: send(s, f.message(leases).dump(), "forged or wrong-type, well-formed"); break;
+        case 4: case 5: case 6: send(s, text(f.message(leases)), "forged or wrong-type, well-formed"); break;
         case 7: {
           (void)s.send(zmq::buffer(std::string("two")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
           send(s, "frames", "multipart");
@@ -175,9 +186,9 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
         default: {
           if (sent["8 MiB"] < 40 && f.chance(0.05)) {  // a huge value, from the peer that does not read
             json r = sprout::protocol::make_message(msg::kReady, {{"worker_id", std::string(8u << 20, 'x')}});
-            send(deaf, r.dump(), "8 MiB");
+            send(deaf, text(r), "8 MiB");
           } else {
-            send(s, json{{"v", 1}, {"type", f.random_bytes(12)}, {"request_id", "f"}}.dump(), "unknown type");
+            send(s, text(json{{"v", 1}, {"type", f.random_bytes(12)}, {"request_id", "f"}}), "unknown type");
           }
         }
       }
@@ -215,6 +226,13 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
   CHECK(c.count("SELECT COUNT(DISTINCT job) FROM results") == 40);
   CHECK(c.count("SELECT COUNT(*) FROM curves") == 40 * 5);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 40);
+  {
+    auto store = sprout::store::Store::open_read_only(c.db());
+    auto q = store.database().query("SELECT id, attempts, last_error_class, last_error FROM jobs WHERE attempts > 0");
+    while (q->step())
+      UNSCOPED_INFO("charged: " << q->column_text(0) << " x" << q->column_int(1) << " " << q->column_text(2) << ": "
+                                << q->column_text(3));
+  }
   CHECK(c.count("SELECT SUM(attempts) FROM jobs") == 0);  // no forged FAILED, HANDBACK or heartbeat charged one
   const Output status = cli(c, {"status", "-c", c.endpoint(), "--json"});
   CHECK(status.code == 0);

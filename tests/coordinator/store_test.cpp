@@ -258,7 +258,8 @@ TEST_CASE("hand back re-queues without an attempt - grace and reclaim keep a res
   CHECK(s.job(d->job_id)->state == JobState::leased);
   CHECK(s.job(d->job_id)->attempts == 1);
   // c expired too, and another worker took it: w2's old lease is gone for good.
-  REQUIRE(s.lease_next("w3", "Lc2", 141.0, 10.0));
+  REQUIRE(s.lease_next("w3", "La2", 141.0, 10.0)->job_id == a->job_id);
+  REQUIRE(s.lease_next("w3", "Lc2", 141.0, 10.0)->job_id == c->job_id);
   CHECK_FALSE(s.reclaim_lease({c->job_id, "w2", "Lc"}, 170.0));
   CHECK(s.hand_back_all("w1", 141.0) == 2);
   CHECK(s.job(b->job_id)->attempts == 0);

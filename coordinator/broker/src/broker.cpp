@@ -23,9 +23,12 @@ constexpr std::size_t kMaxStoredErrorBytes = 4096;
 // workers.last_seen is written this often (liveness itself is kept in memory).
 constexpr auto kLastSeenStoreInterval = std::chrono::seconds(10);
 
+// At most `limit` bytes of `text`, cut before a UTF-8 continuation byte, and its length when cut.
 std::string bounded(std::string_view text, std::size_t limit = kMaxQuotedBytes) {
   if (text.size() <= limit) return std::string(text);
-  return std::string(text.substr(0, limit)) + "... (" + std::to_string(text.size()) + " bytes)";
+  std::size_t cut = limit;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  return std::string(text.substr(0, cut)) + "... (" + std::to_string(text.size()) + " bytes)";
 }
 
 bool is_error_class(const std::string& c) { return c == "input" || c == "runtime" || c == "crash" || c == "signal"; }
@@ -134,7 +137,7 @@ std::optional<channel::Incoming> receive(channel::Router& router, std::chrono::m
 void Broker::step(std::chrono::milliseconds timeout) {
   auto in = receive(router_, timeout);
   const bool periodic_due = Clock::now() - last_periodic_ >= std::chrono::milliseconds(options_.heartbeat_ms / 2);
-  if (!in && !periodic_due) return;
+  if (!in && !periodic_due && submissions_.empty()) return;
   try {
     // Every state change of this step is one transaction; the replies (ACK, LEASE, WELCOME, ...) go out only
     // after it commits, so nothing is acknowledged before it is durable.
@@ -149,6 +152,7 @@ void Broker::step(std::chrono::milliseconds timeout) {
       in = receive(router_, urgent_ ? std::chrono::milliseconds(0)
                                     : std::chrono::ceil<std::chrono::milliseconds>(left));
     }
+    if (!submissions_.empty()) advance_submission();
     if (periodic_due) periodic();
     if (dispatch_due_) dispatch();
     batch.commit();
@@ -550,13 +554,7 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
   dispatch_due_ = true;  // a submit or a retry may have made jobs pending
   nlohmann::json reply;
   if (m.type == msg::kSubmit) {
-    const auto file = sweep::parse_sweep(m.object_field("sweep"), m.body.value("source", "<submitted sweep>"));
-    const auto expansion = sweep::expand(file);
-    const auto report = store_.add_sweep(file.name, file.description, file.priority, m.object_field("sweep").dump(),
-                                         to_new_jobs(expansion), unix_now());
-    reply = protocol::make_message(msg::kSubmitted, {{"sweep", file.name}, {"jobs", expansion.jobs.size()},
-                                                     {"new_jobs", report.new_jobs},
-                                                     {"new_memberships", report.new_memberships}});
+    return start_submission(peer, m);
   } else if (m.type == msg::kStatus) {
     reply = status_reply(m);
   } else if (m.type == msg::kCancelSweep) {
@@ -583,6 +581,53 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
   }
   reply["request_id"] = request_id;
   send(peer, reply);
+}
+
+namespace {
+// Jobs a step stores of a big SUBMIT: a few tens of milliseconds of inserts, then the broker answers again.
+constexpr std::size_t kSubmitChunkJobs = 2000;
+}  // namespace
+
+void Broker::start_submission(const std::string& peer, const protocol::Message& m) {
+  Submission s;
+  s.peer = peer;
+  s.request_id = m.string_field("request_id");
+  s.file = sweep::parse_sweep(m.object_field("sweep"), m.body.value("source", "<submitted sweep>"));
+  s.text = m.object_field("sweep").dump();
+  s.expansion = std::async(std::launch::async, [file = s.file] { return to_new_jobs(sweep::expand(file)); });
+  submissions_.push_back(std::move(s));
+}
+
+void Broker::advance_submission() {
+  Submission& s = submissions_.front();
+  if (!s.opened) {
+    if (s.expansion.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    try {
+      s.jobs = s.expansion.get();
+    } catch (const util::InputError& e) {
+      spdlog::warn("rejected SUBMIT: {}", bounded(e.what()));
+      nlohmann::json error = protocol::make_message(msg::kError, {{"message", bounded(e.what())}});
+      error["request_id"] = s.request_id;
+      send(s.peer, error);
+      submissions_.pop_front();
+      return;
+    }
+    s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now());
+    s.opened = true;
+  }
+  const std::size_t n = std::min(kSubmitChunkJobs, s.jobs.size() - s.stored);
+  store_.add_sweep_jobs(s.file.name, s.jobs.data() + s.stored, n, unix_now(), s.report);
+  s.stored += n;
+  dispatch_due_ = true;
+  if (s.stored < s.jobs.size()) return;
+  store_.finish_sweep(s.file.name, unix_now(), s.report);
+  spdlog::info("sweep {} submitted: {} jobs, {} new", s.file.name, s.jobs.size(), s.report.new_jobs);
+  nlohmann::json reply = protocol::make_message(msg::kSubmitted, {{"sweep", s.file.name}, {"jobs", s.jobs.size()},
+                                                                  {"new_jobs", s.report.new_jobs},
+                                                                  {"new_memberships", s.report.new_memberships}});
+  reply["request_id"] = s.request_id;
+  send(s.peer, reply);
+  submissions_.pop_front();
 }
 
 nlohmann::json sweeps_status(store::Store& store, const std::string& only) {

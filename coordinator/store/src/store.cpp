@@ -71,12 +71,12 @@ void Store::require_writable(const char* operation) const {
 }
 
 // Priority of each job of the sweep: the highest of its active sweeps (0 when none).
+constexpr std::string_view kRefreshPriority =
+    "UPDATE jobs SET priority = COALESCE((SELECT MAX(s.priority) FROM sweep_jobs m JOIN sweeps s ON s.id = "
+    "m.sweep WHERE m.job = jobs.key AND s.state = 'active'), 0) ";
+
 void Store::refresh_priorities(std::string_view where_jobs_sql, const std::string& sweep_name) {
-  std::string sql =
-      "UPDATE jobs SET priority = COALESCE((SELECT MAX(s.priority) FROM sweep_jobs m JOIN sweeps s ON s.id = "
-      "m.sweep WHERE m.job = jobs.key AND s.state = 'active'), 0) ";
-  sql += where_jobs_sql;
-  Query q = db_->query(sql);
+  Query q = db_->query(std::string(kRefreshPriority) + std::string(where_jobs_sql));
   if (!sweep_name.empty()) q->bind(1, sweep_name);
   q->run();
 }
@@ -86,43 +86,63 @@ void Store::refresh_priorities(std::string_view where_jobs_sql, const std::strin
 AddSweepReport Store::add_sweep(const std::string& name, const std::string& description, std::int64_t priority,
                                 const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now) {
   require_writable("add a sweep");
+  Transaction tx(*db_);
+  AddSweepReport report = open_sweep(name, description, priority, source, now);
+  add_sweep_jobs(name, jobs.data(), jobs.size(), now, report);
+  finish_sweep(name, now, report);
+  tx.commit();
+  return report;
+}
+
+AddSweepReport Store::open_sweep(const std::string& name, const std::string& description, std::int64_t priority,
+                                 const std::string& source, UnixSeconds now) {
+  require_writable("add a sweep");
   AddSweepReport report;
   Transaction tx(*db_);
-  std::int64_t sweep_id = 0;
   {
-    Query q = db_->query("SELECT id FROM sweeps WHERE name = ?1");
-    q->bind(1, name);
-    if (q->step()) sweep_id = q->column_int(0);
-  }
-  if (sweep_id == 0) {
     Query q = db_->query(
         "INSERT INTO sweeps (name, description, priority, state, created, source) "
-        "VALUES (?1, ?2, ?3, 'active', ?4, ?5) RETURNING id");
+        "VALUES (?1, ?2, ?3, 'active', ?4, ?5) ON CONFLICT (name) DO NOTHING");
     q->bind(1, name);
     q->bind(2, description);
     q->bind(3, priority);
     q->bind(4, now);
     q->bind(5, source);
-    if (!q->step()) db_->fail("no id for the new sweep");
-    sweep_id = q->column_int(0);
-    report.new_sweep = true;
-  } else {
-    Query q = db_->query("UPDATE sweeps SET state = 'active' WHERE id = ?1");
-    q->bind(1, sweep_id);
+    q->run();
+    report.new_sweep = db_->changes() == 1;
+  }
+  if (!report.new_sweep) {
+    Query q = db_->query("UPDATE sweeps SET state = 'active' WHERE name = ?1");
+    q->bind(1, name);
     q->run();
   }
-  for (const NewJob& job : jobs) {
+  tx.commit();
+  return report;
+}
+
+void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,
+                           AddSweepReport& report) {
+  require_writable("add a sweep's jobs");
+  Transaction tx(*db_);
+  std::int64_t sweep_id = 0;
+  {
+    Query q = db_->query("SELECT id FROM sweeps WHERE name = ?1");
+    q->bind(1, name);
+    if (!q->step()) db_->fail("no such sweep: " + name);
+    sweep_id = q->column_int(0);
+  }
+  for (const NewJob* job = jobs; job != jobs + count; ++job) {
     {
       Query q = db_->query(
           "INSERT INTO jobs (id, configuration, spec, env, algorithm, method, seed, state, created, updated) "
           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'pending', ?8, ?8) ON CONFLICT (id) DO NOTHING");
-      q->bind(1, job.id);
-      q->bind(2, job.configuration);
-      q->bind(3, job.spec);
-      q->bind(4, job.env);
-      q->bind(5, job.algorithm);
-      q->bind(6, job.method);
-      q->bind(7, static_cast<std::int64_t>(job.seed));
+      q->bind(1, job->id);
+      q->bind(2, job->configuration);
+      q->bind(3, job->spec);
+      q->bind(4, job->env);
+      q->bind(5, job->algorithm);
+      q->bind(6, job->method);
+      q->bind(7, static_cast<std::int64_t>(job->seed));
       q->bind(8, now);
       q->run();
       report.new_jobs += db_->changes();
@@ -130,33 +150,52 @@ AddSweepReport Store::add_sweep(const std::string& name, const std::string& desc
     std::int64_t key = 0;
     {
       Query q = db_->query("SELECT key, spec FROM jobs WHERE id = ?1");
-      q->bind(1, job.id);
+      q->bind(1, job->id);
       if (!q->step()) db_->fail("job vanished after insert");
       key = q->column_int(0);
-      if (q->column_text(1) != job.spec)
+      if (q->column_text(1) != job->spec)
         throw StoreError("a job id is already stored with another spec (hash collision or a spec format change)",
-                         {db_->path(), "jobs.id", job.id, "the stored spec text"});
+                         {db_->path(), "jobs.id", job->id, "the stored spec text"});
     }
-    Query q = db_->query("INSERT OR IGNORE INTO sweep_jobs (sweep, job, block, label) VALUES (?1, ?2, ?3, ?4)");
-    q->bind(1, sweep_id);
-    q->bind(2, key);
-    q->bind(3, job.block);
-    q->bind(4, job.label);
+    {
+      Query q = db_->query("INSERT OR IGNORE INTO sweep_jobs (sweep, job, block, label) VALUES (?1, ?2, ?3, ?4)");
+      q->bind(1, sweep_id);
+      q->bind(2, key);
+      q->bind(3, job->block);
+      q->bind(4, job->label);
+      q->run();
+      report.new_memberships += db_->changes();
+    }
+    {
+      Query q = db_->query("UPDATE jobs SET state = 'pending', updated = ?2 WHERE key = ?1 AND state = 'cancelled'");
+      q->bind(1, key);
+      q->bind(2, now);
+      q->run();
+      report.requeued += db_->changes();  // a cancelled job is wanted again
+    }
+    Query q = db_->query(std::string(kRefreshPriority) + "WHERE key = ?1");
+    q->bind(1, key);
     q->run();
-    report.new_memberships += db_->changes();
   }
+  tx.commit();
+}
+
+void Store::finish_sweep(const std::string& name, UnixSeconds now, AddSweepReport& report) {
+  require_writable("add a sweep");
+  if (report.new_sweep) return;  // every job of a new sweep was refreshed as it was added
+  // A known sweep may have been cancelled: its other jobs want their state and priority back too.
+  Transaction tx(*db_);
   {
     Query q = db_->query(
         "UPDATE jobs SET state = 'pending', updated = ?2 WHERE state = 'cancelled' "
-        "AND key IN (SELECT job FROM sweep_jobs WHERE sweep = ?1)");
-    q->bind(1, sweep_id);
+        "AND key IN (SELECT m.job FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep WHERE s.name = ?1)");
+    q->bind(1, name);
     q->bind(2, now);
     q->run();
-    report.requeued = db_->changes();
+    report.requeued += db_->changes();
   }
   refresh_priorities(detail::kSweepJobsWhere, name);
   tx.commit();
-  return report;
 }
 
 std::optional<std::vector<std::string>> Store::cancel_sweep(const std::string& name, UnixSeconds now) {

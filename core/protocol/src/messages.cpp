@@ -71,7 +71,10 @@ nlohmann::json make_message(std::string_view type, nlohmann::json fields) {
   return fields;
 }
 
-std::string encode(const nlohmann::json& message) { return message.dump(); }
+// Invalid UTF-8 (a quoted value cut short in an error message) becomes U+FFFD instead of throwing.
+std::string encode(const nlohmann::json& message) {
+  return message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 Message decode(std::string_view frame) {
   if (frame.size() > kMaxMessageBytes)

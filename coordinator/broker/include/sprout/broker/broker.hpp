@@ -10,6 +10,8 @@
 // when its spec hashes to its job id (first complete result wins).
 #include <atomic>
 #include <chrono>
+#include <deque>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -87,7 +89,22 @@ class Broker {
     double expiry = 0, stored_expiry = 0;
   };
 
+  // A SUBMIT in progress: expanded on a thread of its own, then stored a chunk per step, between the other
+  // messages (heartbeats are answered meanwhile); SUBMITTED goes out once every job is stored.
+  struct Submission {
+    std::string peer, request_id;
+    sweep::SweepFile file;
+    std::string text;  // the sweep document, for sweeps.source
+    std::future<std::vector<store::NewJob>> expansion;
+    std::vector<store::NewJob> jobs;
+    std::size_t stored = 0;
+    bool opened = false;
+    store::AddSweepReport report;
+  };
+
   void handle(const channel::Incoming& in);
+  void start_submission(const std::string& peer, const protocol::Message& m);
+  void advance_submission();
   void on_ready(const std::string& peer, const protocol::Message& m);
   void on_heartbeat(const std::string& peer, const protocol::Message& m);
   void on_result(const std::string& peer, const protocol::Message& m);
@@ -132,6 +149,7 @@ class Broker {
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;
   std::chrono::steady_clock::time_point started_;
+  std::deque<Submission> submissions_;  // in arrival order; the first one advances
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
   bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker
   bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting

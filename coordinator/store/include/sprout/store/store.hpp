@@ -124,6 +124,14 @@ class Store {
   // job once whatever the number of sweeps it belongs to. Idempotent. Throws StoreError.
   AddSweepReport add_sweep(const std::string& name, const std::string& description, std::int64_t priority,
                            const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now);
+  // add_sweep in steps, for a sweep too large for one transaction (the coordinator inserts a big SUBMIT in chunks
+  // between its other messages): open_sweep, then add_sweep_jobs for each chunk, then finish_sweep, each its own
+  // transaction. A crash in between leaves some of the jobs stored: adding the sweep again completes it.
+  AddSweepReport open_sweep(const std::string& name, const std::string& description, std::int64_t priority,
+                            const std::string& source, UnixSeconds now);
+  void add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,
+                      AddSweepReport& report);
+  void finish_sweep(const std::string& name, UnixSeconds now, AddSweepReport& report);
   // Leases the next pending job (highest priority of its active sweeps first, then creation order) to
   // `worker_id` under `lease_id` until now + lease_seconds. nullopt when nothing is pending.
   [[nodiscard]] std::optional<Lease> lease_next(const std::string& worker_id, const std::string& lease_id,
