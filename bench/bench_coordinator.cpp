@@ -52,7 +52,7 @@ namespace msg = protocol::msg;
 
 namespace {
 
-constexpr int kSocketsPerChild = 250;
+constexpr int kSocketsPerChild = 1000;  // few children: the simulation must not starve the coordinator
 constexpr int kRestartJobs = 100000;
 constexpr int kRestartLeased = 1000;
 constexpr double kHoldWindowS = 10.0;
@@ -301,9 +301,12 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
       s.dealer->send(ready(s.id));
       items.push_back({s.dealer->socket().handle(), 0, ZMQ_POLLIN, 0});
     }
+    std::size_t next = 0;  // heartbeats go out in phase order, so only sims[next] can be due first
     while (!g_stop) {
+      const auto wait = std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(sims[next].next_beat - Clock::now()),
+                                   std::chrono::milliseconds(0), std::chrono::milliseconds(20));
       try {
-        zmq::poll(items.data(), items.size(), std::chrono::milliseconds(5));
+        zmq::poll(items.data(), items.size(), wait);
       } catch (const zmq::error_t& e) {
         if (e.num() != EINTR) throw;
       }
@@ -327,11 +330,11 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
             }
           }
         }
-        const auto now = Clock::now();
-        if (s.welcomed && now >= s.next_beat) {
-          s.dealer->send(heartbeat(s.id, s.job, s.lease));
-          s.next_beat += std::chrono::milliseconds(1000);
-        }
+      }
+      for (const auto now = Clock::now(); sims[next].next_beat <= now; next = (next + 1) % sims.size()) {
+        Sim& s = sims[next];
+        if (s.welcomed) s.dealer->send(heartbeat(s.id, s.job, s.lease));
+        s.next_beat += std::chrono::milliseconds(1000);
       }
     }
     stats = {{"welcomes", welcomes}, {"leases", leases}, {"heartbeat_replies", replies}, {"errors", errors},

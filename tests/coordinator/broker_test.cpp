@@ -305,3 +305,39 @@ TEST_CASE("any frame from a registered worker counts as a sign of life, even a r
   REQUIRE(status->body["workers"].size() == 1);
   CHECK(status->body["workers"][0]["worker_id"] == "w");
 }
+
+TEST_CASE("a big SUBMIT is stored in chunks while heartbeats are answered - a bad one queues nothing", "[broker]") {
+  Rig rig(1);
+  auto w = rig.peer(), client = rig.peer();
+  const auto lease = lease_to(rig, *w, "w");
+  nlohmann::json big = {{"name", "big"},
+                        {"base", {{"env", {{"name", "dummy"}}}, {"algorithm", {{"name", "dummy"}}}}},
+                        {"seeds", 20000},
+                        {"grid", nlohmann::json::array({{{"name", "all"}}})}};
+  client->send(protocol::make_message(msg::kSubmit, {{"request_id", "s1"}, {"sweep", big}, {"source", "big.json"}}));
+  w->send(heartbeat("w", lease.string_field("job_id"), lease.string_field("lease_id")));
+  // The heartbeat's answer does not wait for the 20,000 jobs.
+  REQUIRE(rig.await(*w, msg::kHeartbeat));
+  CHECK(rig.count("SELECT COUNT(*) FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep WHERE s.name = 'big'") < 20000);
+  const auto submitted = rig.await(*client, msg::kSubmitted, 120s);
+  REQUIRE(submitted);
+  CHECK(submitted->string_field("request_id") == "s1");
+  CHECK(submitted->int_field("jobs") == 20000);
+  CHECK(submitted->int_field("new_jobs") == 20000);
+  CHECK(rig.store().progress("big")->total() == 20000);
+  // Submitting it again adds nothing.
+  client->send(protocol::make_message(msg::kSubmit, {{"request_id", "s2"}, {"sweep", big}}));
+  const auto again = rig.await(*client, msg::kSubmitted, 120s);
+  REQUIRE(again);
+  CHECK(again->int_field("new_jobs") == 0);
+  CHECK(again->int_field("new_memberships") == 0);
+
+  big["name"] = "bad";
+  big["base"]["algorithm"]["params"] = {{"sleep_ms", -5}};
+  client->send(protocol::make_message(msg::kSubmit, {{"request_id", "s3"}, {"sweep", big}}));
+  const auto error = rig.await(*client, msg::kError, 120s);
+  REQUIRE(error);
+  CHECK(error->string_field("request_id") == "s3");
+  CHECK(error->string_field("message").find("sleep_ms") != std::string::npos);
+  CHECK_FALSE(rig.store().progress("bad"));
+}

@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 
 #include "cluster_fixture.hpp"
+#include "sprout/channel/channel.hpp"
+#include "sprout/protocol/messages.hpp"
 
 using namespace sprout::cluster_test;
 
@@ -48,4 +50,28 @@ TEST_CASE("status, submit and cancel through the coordinator, and drain stops a 
   REQUIRE(sprout_cli(c, {"cancel", "slow", "-c", c.endpoint()}, &out) == 0);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'pending'") <= 1);  // the job of "first" may remain
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'cancelled'") >= 1);
+}
+
+TEST_CASE("status shows a worker whatever its free-form info holds - a bad submit is answered at once", "[cluster]") {
+  Cluster c;
+  c.start_coordinator();
+  REQUIRE_FALSE(c.endpoint().empty());
+  zmq::context_t context(1);
+  sprout::channel::Dealer odd(context, c.endpoint());
+  odd.send(sprout::protocol::make_message(
+      sprout::protocol::msg::kReady,
+      {{"worker_id", "odd"}, {"build_id", "b"}, {"slots", 1}, {"held", nlohmann::json::array()},
+       {"info", {{"SLURM_JOB_ID", 5}, {"SLURM_ARRAY_TASK_ID", {1, 2}}, {"host", nullptr}}}}));
+  REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM workers WHERE id = 'odd'") == 1; }, 10s));
+  std::string out;
+  CHECK(sprout_cli(c, {"status", "-c", c.endpoint()}, &out) == 0);
+  CHECK(out.find("odd") != std::string::npos);
+
+  // An invalid sweep through the coordinator: its ERROR names the request, so the client fails with the cause
+  // instead of waiting for an answer that never matches.
+  nlohmann::json sweep = dummy_sweep("bad", 2, 0);
+  sweep["base"]["algorithm"]["params"]["sleep_ms"] = -5;
+  std::ofstream(c.file("bad.json")) << sweep.dump();
+  CHECK(sprout_cli(c, {"submit", c.file("bad.json"), "-c", c.endpoint()}, &out) == 2);
+  CHECK(out.find("sleep_ms") != std::string::npos);
 }

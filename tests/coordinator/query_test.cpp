@@ -141,6 +141,30 @@ TEST_CASE("query sql answers a read and refuses a write with exit 2", "[query]")
   CHECK(cli(d.dir, {"query", "--db", d.db, "sql", "SELECT * FROM no_such_table"}).code == 2);
 }
 
+TEST_CASE("query sql streams a result longer than the text table's alignment window, in every format", "[query]") {
+  auto& d = dummy();
+  const std::string sql =
+      "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < 2500) "
+      "SELECT i, printf('%05d', i) AS padded FROM n";
+  const Output csv = cli(d.dir, {"query", "--db", d.db, "--csv", "sql", sql});
+  REQUIRE(csv.code == 0);
+  const auto records = parse_csv(csv.out);
+  REQUIRE(records.size() == 2501);
+  CHECK(records.back() == std::vector<std::string>{"2500", "02500"});
+  const json rows = cli_json(d.dir, {"query", "--db", d.db, "--json", "sql", sql});
+  REQUIRE(rows.size() == 2500);
+  CHECK(rows[2499]["padded"] == "02500");
+  const Output text = cli(d.dir, {"query", "--db", d.db, "sql", sql});
+  REQUIRE(text.code == 0);
+  std::vector<std::string> lines;
+  std::istringstream in(text.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  REQUIRE(lines.size() == 2502);  // header, rule, 2500 rows
+  // Every row is aligned as the first ones: "   1  00001" ... "2500  02500".
+  for (std::size_t i = 2; i < lines.size(); ++i) CHECK(lines[i].size() == lines[2].size());
+  CHECK(lines.back() == "2500  02500");
+}
+
 TEST_CASE("query rejects a missing database, an unknown sweep, job or configuration with exit 2", "[query]") {
   auto& d = dummy();
   const Output missing = cli(d.dir, {"query", "--db", d.dir.file("nope.db"), "progress"});
@@ -221,6 +245,14 @@ TEST_CASE("query warns when a configuration mixes builds - --strict makes it an 
   CHECK(strict.code == 1);
   CHECK(strict.out.empty());
   CHECK(strict.err.find("--strict") != std::string::npos);
+  // query sql streams, and still refuses before printing anything.
+  const Output sql = cli(d.dir, {"query", "--db", copy, "--strict", "sql", "SELECT configuration, seed FROM jobs"});
+  CHECK(sql.code == 1);
+  CHECK(sql.out.empty());
+  const Output sql_warned = cli(d.dir, {"query", "--db", copy, "--csv", "sql", "SELECT configuration FROM jobs"});
+  CHECK(sql_warned.code == 0);
+  CHECK(sql_warned.err.find(config) != std::string::npos);
+  CHECK(parse_csv(sql_warned.out).size() == 61);
   // A configuration that is not printed does not warn.
   std::string other;
   for (const auto& c : cli_json(d.dir, {"query", "--db", copy, "configs", "--sweep", "dummy-50", "--json"}))

@@ -208,8 +208,7 @@ void Broker::handle(const channel::Incoming& in) {
     // A bad message (InputError, or a JSON type error from a field deep inside it); store failures propagate.
     if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
     spdlog::warn("rejected {} message: {}", bounded(m.type, 64), bounded(e.what()));
-    const auto id = m.body.find("job_id");
-    reply_error(in.peer, e.what(), id != m.body.end() && id->is_string() ? id->get<std::string>() : "");
+    reply_error(in.peer, e.what(), m.body);
   }
 }
 
@@ -218,9 +217,12 @@ Broker::Worker* Broker::sender(const std::string& peer, const protocol::Message&
   return it == workers_.end() || it->second.peer != peer ? nullptr : &it->second;
 }
 
-void Broker::reply_error(const std::string& peer, const std::string& message, const std::string& job_id) {
+void Broker::reply_error(const std::string& peer, const std::string& message, const nlohmann::json& about) {
   nlohmann::json e = {{"message", bounded(message)}};
-  if (!job_id.empty()) e["job_id"] = bounded(job_id, 64);
+  for (const char* id : {"job_id", "request_id"}) {  // a client matches its reply by request_id
+    const auto it = about.find(id);
+    if (it != about.end() && it->is_string()) e[id] = bounded(it->get_ref<const std::string&>(), 64);
+  }
   send(peer, protocol::make_message(msg::kError, e));
 }
 
@@ -606,9 +608,7 @@ void Broker::advance_submission() {
       s.jobs = s.expansion.get();
     } catch (const util::InputError& e) {
       spdlog::warn("rejected SUBMIT: {}", bounded(e.what()));
-      nlohmann::json error = protocol::make_message(msg::kError, {{"message", bounded(e.what())}});
-      error["request_id"] = s.request_id;
-      send(s.peer, error);
+      reply_error(s.peer, e.what(), {{"request_id", s.request_id}});
       submissions_.pop_front();
       return;
     }

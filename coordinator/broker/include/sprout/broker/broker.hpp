@@ -119,7 +119,8 @@ class Broker {
   void send(const std::string& peer, nlohmann::json message);
   void flush();
   void forget_job(const std::string& job_id);
-  void reply_error(const std::string& peer, const std::string& message, const std::string& job_id = "");
+  // ERROR with the job id and request id of the message it answers (`about`), when it has them.
+  void reply_error(const std::string& peer, const std::string& message, const nlohmann::json& about = {});
   void ack(const std::string& peer, const std::string& job_id, const char* outcome);
   // Any frame from a registered worker's connection is a sign of life, even one that is then rejected.
   void touch(const std::string& peer);
