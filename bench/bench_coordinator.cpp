@@ -14,7 +14,10 @@
 //                       heartbeat to the job's LEASE to another waiting worker
 //   restart_s           100,000 jobs (1,000 of them leased) in the file: Store::open + Broker construction (with
 //                       grace_all_leases) until a READY gets its WELCOME
+//   submit_s            a SUBMIT of `submit_jobs` dummy jobs over the wire, until SUBMITTED, while a worker
+//                       heartbeats every 50 ms: heartbeat_gap_max_ms is the longest wait for a heartbeat's answer
 // Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
+//                                                  [submit_jobs (200000)]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -492,12 +495,57 @@ double restart(const std::string& db) {
   die("restart: no WELCOME");
 }
 
+// --- a big SUBMIT while a worker heartbeats ----------------------------------------------------------------------
+
+struct Submit {
+  double submit_s = 0, heartbeat_gap_max_ms = 0;
+  std::int64_t heartbeats = 0;
+};
+
+Submit submit(const std::string& db, int jobs) {
+  make_db(db, 1);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  BrokerProcess coordinator(db, options);
+  zmq::context_t context(1);
+  channel::Dealer worker(context, coordinator.endpoint), client(context, coordinator.endpoint);
+  worker.send(ready("beating"));
+  if (!wait_for(worker, msg::kWelcome, std::chrono::milliseconds(5000))) die("submit: no WELCOME");
+  const nlohmann::json sweep = {{"name", "big"},
+                                {"base", {{"env", {{"name", "dummy"}}}, {"algorithm", {{"name", "dummy"}}}}},
+                                {"seeds", jobs},
+                                {"grid", nlohmann::json::array({{{"name", "all"}}})}};
+  Submit out;
+  const auto t0 = Clock::now();
+  client.send(protocol::make_message(msg::kSubmit, {{"request_id", "big"}, {"sweep", sweep}}));
+  Clock::time_point sent = Clock::now();
+  worker.send(heartbeat("beating", "", ""));
+  const auto deadline = t0 + std::chrono::seconds(600);
+  while (Clock::now() < deadline) {
+    if (const auto m = worker.receive(std::chrono::milliseconds(5)); m && m->type == msg::kHeartbeat) {
+      out.heartbeat_gap_max_ms =
+          std::max(out.heartbeat_gap_max_ms, std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
+      ++out.heartbeats;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      sent = Clock::now();
+      worker.send(heartbeat("beating", "", ""));
+    }
+    if (const auto m = client.receive(std::chrono::milliseconds(0))) {
+      if (m->type != msg::kSubmitted) die("submit: " + m->body.dump());
+      out.submit_s = seconds(Clock::now() - t0);
+      return out;
+    }
+  }
+  die("submit: no SUBMITTED");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int jobs = argc > 1 ? std::atoi(argv[1]) : 20000;
   const int hold_workers = argc > 2 ? std::atoi(argv[2]) : 1000;
   const int sim_workers = argc > 3 ? std::atoi(argv[3]) : 4;
+  const int submit_jobs = argc > 4 ? std::atoi(argv[4]) : 200000;
   if (jobs < 1 || hold_workers < 1 || sim_workers < 1) die("usage: bench_coordinator [jobs] [hold_workers] [sim_workers]");
   raise_fd_limit();
   util::setup_logging("warn");  // stderr: stdout holds the one JSON object
@@ -505,7 +553,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
-  // SPROUT_BENCH_ONLY=throughput|hold|requeue|restart runs one part (for profiling; the others print 0).
+  // SPROUT_BENCH_ONLY=throughput|hold|requeue|restart|submit runs one part (for profiling; the others print 0).
   const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   const auto part = [&](const char* name) { return only.empty() || only == name; };
@@ -513,6 +561,7 @@ int main(int argc, char** argv) {
   const Hold h = part("hold") ? hold((dir / "hold.db").string(), hold_workers) : Hold{};
   const double requeue_s = part("requeue") ? requeue((dir / "requeue.db").string()) : 0.0;
   const double restart_s = part("restart") ? restart((dir / "restart.db").string()) : 0.0;
+  const Submit sub = part("submit") ? submit((dir / "submit.db").string(), submit_jobs) : Submit{};
   std::filesystem::remove_all(dir);
 
   nlohmann::json out = {{"bench", "coordinator"},
@@ -537,7 +586,11 @@ int main(int argc, char** argv) {
                         {"requeue_s", requeue_s},
                         {"restart_jobs", kRestartJobs},
                         {"restart_leased", kRestartLeased},
-                        {"restart_s", restart_s}};
+                        {"restart_s", restart_s},
+                        {"submit_jobs", submit_jobs},
+                        {"submit_s", sub.submit_s},
+                        {"submit_heartbeats_answered", sub.heartbeats},
+                        {"heartbeat_gap_max_ms", sub.heartbeat_gap_max_ms}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }

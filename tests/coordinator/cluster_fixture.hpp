@@ -85,11 +85,20 @@ class Process {
   int code_ = -1;
 };
 
-// Polls `condition` until true or the timeout; returns the final value.
+// Polls `condition` until true or the timeout; returns the final value. A condition that throws (a database
+// another process is still creating or migrating) counts as false until then.
 inline bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto holds = [&] {
+    try {
+      return condition();
+    } catch (const std::exception&) {
+      if (std::chrono::steady_clock::now() > deadline) throw;
+      return false;
+    }
+  };
   for (;;) {
-    if (condition()) return true;
+    if (holds()) return true;
     if (std::chrono::steady_clock::now() > deadline) return false;
     std::this_thread::sleep_for(50ms);
   }
