@@ -68,7 +68,7 @@ TEST_CASE("the store's transfer_shocks view gives the numbers of the result, and
   (void)s.add_sweep("x", "", 0, "", jobs, 0.0);
   std::vector<protocol::JobResult> results;
   for (int k = 0; k < 3; ++k) {
-    auto lease = s.lease_next("w1", 0.0, 10.0);
+    auto lease = s.lease_next("w1", "L", 0.0, 10.0);
     REQUIRE(lease);
     results.push_back(shaped_result(lease->job_id));
     if (k == 2)  // this seed had no gait: its test return before the first transfer is 90 + 100
