@@ -97,16 +97,17 @@ void Nfac::update_actor() {
   const Eigen::Index n = delta.size();
   Matrix target = Matrix::Zero(action_dim_, n);
   Vector pulls = Vector::Zero(n);
+  last_positive_ = 0;
   for (Eigen::Index t = 0; t < n; ++t) {
     if (delta[t] > 0) {
       target.col(t) = executed.col(t);
       pulls[t] = 1;
+      ++last_positive_;
     } else if (params_.update_delta_neg) {
       target.col(t) = policy.col(t);
       pulls[t] = 1;
     }
   }
-  last_positive_ = static_cast<int>(std::count_if(delta.begin(), delta.end(), [](Scalar d) { return d > 0; }));
   cacla_update(actor_, columns(obs_data_, obs_dim_), target, pulls, params_.actor_steps,
                [this] { actor_step(static_cast<double>(last_positive_)); });
 }

@@ -6,20 +6,26 @@ namespace sprout::nn {
 
 BatchNorm::BatchNorm(int dim) : mean_sum_(Vector::Zero(dim)), var_sum_(Vector::Zero(dim)) {}
 
-void BatchNorm::forward_train(const Matrix& x, Matrix& y) { forward_train(x, y, x); }
-
-void BatchNorm::forward_train(const Matrix& x, Matrix& y, const Matrix& stats_x) {
+void BatchNorm::normalize_batch(const Matrix& x, Matrix& y, Vector& mean, Vector& var) {
   const auto n = static_cast<Scalar>(x.cols());
-  const Vector mean = x.rowwise().sum() / n;
+  mean = x.rowwise().sum() / n;
   y = x.colwise() - mean;
-  const Vector var = y.array().square().rowwise().sum() / n;
+  var = y.array().square().rowwise().sum() / n;
   inv_std_ = (var.array() + kEpsilon).rsqrt();
   y.array().colwise() *= inv_std_.array();
   normalized_ = y;
-  if (&stats_x == &x)
-    add_to_running(mean, var, n);
-  else
-    accumulate(stats_x);
+}
+
+void BatchNorm::forward_train(const Matrix& x, Matrix& y) {
+  Vector mean, var;
+  normalize_batch(x, y, mean, var);
+  add_to_running(mean, var, static_cast<Scalar>(x.cols()));
+}
+
+void BatchNorm::forward_train(const Matrix& x, Matrix& y, const Matrix& stats_x) {
+  Vector mean, var;
+  normalize_batch(x, y, mean, var);
+  accumulate(stats_x);
 }
 
 void BatchNorm::accumulate(const Matrix& x) {

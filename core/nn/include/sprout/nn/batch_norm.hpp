@@ -35,6 +35,8 @@ class BatchNorm {
   void reset_running();
 
  private:
+  // y = (x - mean_B) / sqrt(var_B + eps); keeps what backward needs.
+  void normalize_batch(const Matrix& x, Matrix& y, Vector& mean, Vector& var);
   void add_to_running(const Vector& mean, const Vector& var, Scalar n);
 
   Scalar count_ = 0;
