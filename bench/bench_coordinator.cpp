@@ -5,9 +5,12 @@
 //                       `sim_workers` workers of 1 slot: jobs / (last ACK - first LEASE)
 //   dispatch_p50_ms     per job, a worker's RESULT for its previous job (or its READY) to its next LEASE
 //   dispatch_p99_ms
-//   workers_held        of `hold_workers` DEALER connections (spread over forked children, ~250 sockets each),
-//                       each sending READY, then HEARTBEAT once a second listing the job it was leased: the
-//                       workers the coordinator still lists as live (STATUS) after the measurement window
+//   workers_held        of `hold_workers` DEALER connections (spread over forked children, 1,000 sockets each),
+//                       each sending READY, then HEARTBEAT at the interval the coordinator gives (1 s, longer
+//                       for many workers: BrokerOptions::max_heartbeats_per_s, SPROUT_BENCH_HEARTBEATS_PER_S,
+//                       0 for a fixed 1 s) listing the job it was leased: the workers the coordinator still
+//                       lists as live (STATUS) after the measurement window (at least 10 s and 3 intervals);
+//                       hold_heartbeat_ms is the longest interval they were given
 //   heartbeat_cpu_pct   the coordinator process's CPU (utime + stime of every thread, /proc/PID/stat) over that
 //                       window, in percent of one core
 //   requeue_s           lease 5 s, heartbeat 1 s: a worker holding the only job stops heartbeating; from its last
@@ -289,11 +292,12 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
 
 // --- holding many workers ------------------------------------------------------------------------------------
 
-// A child owning `count` DEALER sockets in one context: READY, then a HEARTBEAT per socket once a second (phases
-// spread over the second), listing the job it was leased. Writes its counts as JSON to `out_fd` on SIGTERM.
+// A child owning `count` DEALER sockets in one context: READY, then a HEARTBEAT per socket at the interval the
+// coordinator gives (WELCOME, then HEARTBEAT replies; 1 s at first, phases spread over it), listing the job it was
+// leased. Writes its counts as JSON to `out_fd` on SIGTERM.
 [[noreturn]] void hold_child(const std::string& endpoint, int child, int children, int count, int out_fd) {
   std::signal(SIGTERM, on_term);
-  nlohmann::json stats = {{"welcomes", 0}, {"leases", 0}, {"heartbeat_replies", 0}, {"errors", 0}, {"other", 0}};
+  nlohmann::json stats;
   {
     zmq::context_t context(1);
     context.set(zmq::ctxopt::max_sockets, count + 64);
@@ -301,12 +305,14 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
       std::unique_ptr<channel::Dealer> dealer;
       std::string id, job, lease;
       Clock::time_point next_beat;
+      std::chrono::milliseconds interval{1000};
       bool welcomed = false;
     };
     std::vector<Sim> sims(count);
     std::vector<zmq::pollitem_t> items;
     const auto t0 = Clock::now();
-    std::int64_t welcomes = 0, leases = 0, replies = 0, errors = 0, other = 0;
+    std::int64_t welcomes = 0, leases = 0, replies = 0, errors = 0, other = 0, sent = 0;
+    std::int64_t last_interval_ms = 0;
     for (int i = 0; i < count; ++i) {
       Sim& s = sims[i];
       s.dealer = std::make_unique<channel::Dealer>(context, endpoint);
@@ -317,44 +323,52 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
       s.dealer->send(ready(s.id));
       items.push_back({s.dealer->socket().handle(), 0, ZMQ_POLLIN, 0});
     }
-    std::size_t next = 0;  // heartbeats go out in phase order, so only sims[next] can be due first
+    const auto told = [&](Sim& s, const protocol::Message& m) {
+      if (!m.body.contains("heartbeat_ms")) return;
+      s.interval = std::chrono::milliseconds(m.int_field("heartbeat_ms"));
+      last_interval_ms = s.interval.count();
+    };
     while (!g_stop) {
-      const auto wait = std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(sims[next].next_beat - Clock::now()),
-                                   std::chrono::milliseconds(0), std::chrono::milliseconds(20));
       try {
-        zmq::poll(items.data(), items.size(), wait);
+        zmq::poll(items.data(), items.size(), std::chrono::milliseconds(20));
       } catch (const zmq::error_t& e) {
         if (e.num() != EINTR) throw;
       }
       for (int i = 0; i < count; ++i) {
         Sim& s = sims[i];
-        if (items[i].revents & ZMQ_POLLIN) {
-          while (auto m = s.dealer->receive(std::chrono::milliseconds(0))) {
-            if (m->type == msg::kWelcome) {
-              ++welcomes;
-              s.welcomed = true;
-            } else if (m->type == msg::kLease) {
-              ++leases;
-              s.job = m->string_field("job_id");
-              s.lease = m->string_field("lease_id");
-            } else if (m->type == msg::kHeartbeat) {
-              ++replies;
-            } else if (m->type == msg::kError) {
-              ++errors;
-            } else {
-              ++other;
-            }
+        if (!(items[i].revents & ZMQ_POLLIN)) continue;
+        while (auto m = s.dealer->receive(std::chrono::milliseconds(0))) {
+          if (m->type == msg::kWelcome) {
+            ++welcomes;
+            s.welcomed = true;
+            told(s, *m);
+          } else if (m->type == msg::kLease) {
+            ++leases;
+            s.job = m->string_field("job_id");
+            s.lease = m->string_field("lease_id");
+          } else if (m->type == msg::kHeartbeat) {
+            ++replies;
+            told(s, *m);
+          } else if (m->type == msg::kError) {
+            ++errors;
+          } else {
+            ++other;
           }
         }
       }
-      for (const auto now = Clock::now(); sims[next].next_beat <= now; next = (next + 1) % sims.size()) {
-        Sim& s = sims[next];
-        if (s.welcomed) s.dealer->send(heartbeat(s.id, s.job, s.lease));
-        s.next_beat += std::chrono::milliseconds(1000);
+      const auto now = Clock::now();
+      for (Sim& s : sims) {
+        if (s.next_beat > now) continue;
+        if (s.welcomed) {
+          s.dealer->send(heartbeat(s.id, s.job, s.lease));
+          ++sent;
+        }
+        s.next_beat += s.interval;
+        if (s.next_beat < now) s.next_beat = now + s.interval;
       }
     }
     stats = {{"welcomes", welcomes}, {"leases", leases}, {"heartbeat_replies", replies}, {"errors", errors},
-             {"other", other}};
+             {"other", other}, {"heartbeats_sent", sent}, {"heartbeat_ms", last_interval_ms}};
     sims.clear();
   }
   const std::string line = stats.dump() + "\n";
@@ -366,7 +380,7 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
 struct Hold {
   int workers_held = 0, welcomed = 0;
   double cpu_pct = 0, window_s = 0, ready_s = 0;
-  std::int64_t heartbeat_replies = 0, errors = 0;
+  std::int64_t heartbeat_replies = 0, errors = 0, heartbeat_ms = 0;
 };
 
 int live_workers(const std::string& endpoint, double max_silence_s) {
@@ -385,6 +399,8 @@ Hold hold(const std::string& db, int workers) {
   make_db(db, workers * 2);
   broker::BrokerOptions options;
   options.endpoint = "tcp://127.0.0.1:*";
+  if (const char* rate = std::getenv("SPROUT_BENCH_HEARTBEATS_PER_S")) options.max_heartbeats_per_s = std::atoi(rate);
+  const double interval_s = broker::heartbeat_ms_for(options, static_cast<std::size_t>(workers)) / 1000.0;
   Hold out;
   BrokerProcess coordinator(db, options);
   const int children = (workers + kSocketsPerChild - 1) / kSocketsPerChild;
@@ -406,21 +422,22 @@ Hold hold(const std::string& db, int workers) {
   }
   // Wait until the coordinator lists every worker.
   for (;;) {
-    const int live = live_workers(coordinator.endpoint, 5.0);
+    const int live = live_workers(coordinator.endpoint, std::max(5.0, 2 * interval_s));
     if (live >= workers) break;
-    if (Clock::now() - t0 > std::chrono::seconds(60)) die("hold: only " + std::to_string(live) + " workers registered");
+    if (Clock::now() - t0 > std::chrono::seconds(120)) die("hold: only " + std::to_string(live) + " workers registered");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   out.ready_s = seconds(Clock::now() - t0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // every worker heartbeating with its job
+  // Every worker heartbeating with its job, at the interval of them all.
+  std::this_thread::sleep_for(std::chrono::duration<double>(interval_s + 0.5));
   const double cpu0 = coordinator.cpu_s();
   const auto w0 = Clock::now();
-  std::this_thread::sleep_for(std::chrono::duration<double>(kHoldWindowS));
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::max(kHoldWindowS, 3 * interval_s)));
   const double cpu1 = coordinator.cpu_s();
   out.window_s = seconds(Clock::now() - w0);
   out.cpu_pct = 100.0 * (cpu1 - cpu0) / out.window_s;
   // Live: heard from within two heartbeat intervals.
-  out.workers_held = live_workers(coordinator.endpoint, 2.0);
+  out.workers_held = live_workers(coordinator.endpoint, 2 * interval_s);
   for (const pid_t pid : pids) ::kill(pid, SIGTERM);
   for (std::size_t c = 0; c < pids.size(); ++c) {
     std::string text;
@@ -434,6 +451,7 @@ Hold hold(const std::string& db, int workers) {
     out.welcomed += stats.at("welcomes").get<int>();
     out.heartbeat_replies += stats.at("heartbeat_replies").get<std::int64_t>();
     out.errors += stats.at("errors").get<std::int64_t>();
+    out.heartbeat_ms = std::max(out.heartbeat_ms, stats.at("heartbeat_ms").get<std::int64_t>());
   }
   return out;
 }
@@ -587,6 +605,7 @@ int main(int argc, char** argv) {
                         {"jobs_recorded", tp.recorded},
                         {"jobs_done_in_db", tp.done_in_db},
                         {"hold_workers", hold_workers},
+                        {"hold_heartbeat_ms", h.heartbeat_ms},
                         {"workers_held", h.workers_held},
                         {"workers_welcomed", h.welcomed},
                         {"hold_register_s", h.ready_s},

@@ -85,7 +85,10 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
     secret->needs(keys);
     keys->needs(secret);
     cmd->add_option("--lease-s", o->lease_s, "lease length in seconds")->check(CLI::Range(1.0, 86400.0));
-    cmd->add_option("--heartbeat-ms", o->heartbeat_ms, "worker heartbeat interval")->check(CLI::Range(50, 60000));
+    cmd->add_option("--heartbeat-ms", o->heartbeat_ms, "worker heartbeat interval (the shortest)")->check(CLI::Range(50, 60000));
+    cmd->add_option("--max-heartbeats", o->max_heartbeats_per_s,
+                    "heartbeats a second from all workers together: the interval grows past this (0: fixed)")
+        ->check(CLI::Range(0, 1000000));
     cmd->add_option("--liveness", o->liveness, "heartbeats missed before a worker is lost")->check(CLI::Range(2, 100));
     cmd->add_option("--max-attempts", o->max_attempts, "lease expiries or failures before a job fails")->check(CLI::Range(1, 100));
     cmd->callback([&action, db, bind, o, curve_secret, authorized] {

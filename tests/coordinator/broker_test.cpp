@@ -17,6 +17,12 @@ protocol::Message lease_to(Rig& rig, Peer& peer, const std::string& id, int slot
   return *lease;
 }
 
+std::optional<protocol::Message> first_of(const std::vector<protocol::Message>& ms, std::string_view type) {
+  for (const auto& m : ms)
+    if (m.type == type) return m;
+  return std::nullopt;
+}
+
 bool received(const std::vector<protocol::Message>& ms, std::string_view type) {
   for (const auto& m : ms)
     if (m.type == type) return true;
@@ -68,7 +74,77 @@ TEST_CASE("WELCOME carries every timing constant, and the restart grace covers t
   CHECK(welcome->int_field("max_attempts") == defaults.max_attempts);
   // PROTOCOL.md 3.2: a worker notices the silence after its liveness window, then waits up to 10 s x 1.5.
   CHECK(welcome->number_field("grace_s") >= defaults.liveness * defaults.heartbeat_ms / 1000.0 + 15.0);
-  CHECK(welcome->number_field("grace_s") == broker::restart_grace_s(defaults));
+  CHECK(welcome->number_field("grace_s") == broker::restart_grace_s(defaults, 1));
+}
+
+TEST_CASE("a growing cluster is told to heartbeat less often, and is not declared lost at its new interval",
+          "[broker]") {
+  broker::BrokerOptions o;
+  o.heartbeat_ms = 100;
+  o.max_heartbeats_per_s = 10;  // 2 workers: 200 ms; 3: 300 ms
+  o.lease_s = 30;
+  CHECK(broker::heartbeat_ms_for(o, 1) == 100);
+  CHECK(broker::heartbeat_ms_for(o, 3) == 300);
+  CHECK(broker::heartbeat_ms_for(o, 1000000) == 10000);  // a third of a lease at most
+  o.max_heartbeats_per_s = 0;
+  CHECK(broker::heartbeat_ms_for(o, 1000000) == 100);  // fixed
+  o.max_heartbeats_per_s = 10;
+
+  Rig rig(3, o);
+  const std::vector<std::string> ids = {"w0", "w1", "w2"};
+  std::vector<std::unique_ptr<Peer>> peers;
+  std::vector<protocol::Message> welcomes, leases;
+  for (const auto& id : ids) {
+    peers.push_back(rig.peer());
+    peers.back()->send(ready(id));
+    std::vector<protocol::Message> got;  // quickly: the first worker is lost after 500 ms of silence
+    for (int step = 0; step < 100 && !(first_of(got, msg::kWelcome) && first_of(got, msg::kLease)); ++step)
+      for (auto& m : rig.pump(*peers.back(), 5ms)) got.push_back(m);
+    REQUIRE(first_of(got, msg::kWelcome));
+    REQUIRE(first_of(got, msg::kLease));
+    welcomes.push_back(*first_of(got, msg::kWelcome));
+    leases.push_back(*first_of(got, msg::kLease));
+  }
+  CHECK(welcomes[0].int_field("heartbeat_ms") == 100);
+  CHECK(welcomes[2].int_field("heartbeat_ms") == 300);
+  CHECK(welcomes[2].number_field("grace_s") == broker::restart_grace_s(o, 3));
+  const auto beat = [&](std::size_t i) {
+    peers[i]->send(heartbeat(ids[i], leases[i].string_field("job_id"), leases[i].string_field("lease_id")));
+    return rig.await(*peers[i], msg::kHeartbeat);
+  };
+  // The first worker learns the new interval from the answer to its heartbeat; the next answer says nothing more.
+  const auto reply = beat(0);
+  REQUIRE(reply);
+  CHECK(reply->int_field("heartbeat_ms") == 300);
+  const auto again = beat(0);
+  REQUIRE(again);
+  CHECK_FALSE(again->body.contains("heartbeat_ms"));
+  for (std::size_t i = 1; i < ids.size(); ++i) REQUIRE(beat(i));
+  // 1 s of silence: lost at the base interval (5 x 100 ms), not at 300 ms (5 x 300 ms); past that, lost.
+  rig.pump(*peers[0], 1000ms);
+  CHECK(rig.count("SELECT COUNT(*) FROM workers WHERE state = 'lost'") == 0);
+  rig.pump(*peers[0], 1000ms);
+  CHECK(rig.count("SELECT COUNT(*) FROM workers WHERE state = 'lost'") == 3);
+}
+
+TEST_CASE("a restarted coordinator's grace covers the interval of the workers it had", "[broker]") {
+  broker::BrokerOptions o;
+  o.heartbeat_ms = 100;
+  o.max_heartbeats_per_s = 10;
+  o.lease_s = 2;  // the grace, not the lease, sets the expiry after the restart
+  Rig rig(3, o);
+  std::vector<std::unique_ptr<Peer>> peers;
+  for (const char* id : {"a", "b", "c"}) {
+    peers.push_back(rig.peer());
+    peers.back()->send(ready(id));
+    REQUIRE(rig.await(*peers.back(), msg::kLease));
+  }
+  rig.restart(o);
+  // The three workers heartbeat every 300 ms: every lease is extended by liveness x 0.3 s + 15 s.
+  const double grace = broker::restart_grace_s(o, 3);
+  CHECK(grace == Approx(5 * 0.3 + 15.0));
+  CHECK(grace > broker::restart_grace_s(o, 1));
+  for (std::size_t i = 0; i < 3; ++i) CHECK(*rig.row(i).lease_expiry >= broker::unix_now() + grace - 0.5);
 }
 
 TEST_CASE("a FAILED from anyone but the lease holder under its lease id charges no attempt", "[broker]") {

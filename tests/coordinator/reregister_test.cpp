@@ -89,6 +89,48 @@ TEST_CASE("a worker answered ERROR unknown worker sends READY again on the same 
   CHECK_THAT(worker.log(), Catch::Contains("registering again"));
 }
 
+TEST_CASE("a worker heartbeats at the interval a HEARTBEAT answer gives, and ignores a forged one",
+          "[cluster][heartbeat]") {
+  namespace protocol = sprout::protocol;
+  Cluster c;
+  zmq::context_t context(1);
+  zmq::socket_t router(context, zmq::socket_type::router);
+  router.set(zmq::sockopt::linger, 0);
+  router.bind("tcp://127.0.0.1:*");
+  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", router.get(zmq::sockopt::last_endpoint), "--id",
+                  "told"},
+                 c.file("worker-told.log"));
+  // WELCOME at 100 ms; the third heartbeat's answer says 700 ms, every later answer forges 0 ms.
+  std::vector<std::chrono::steady_clock::time_point> beats;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (beats.size() < 7 && std::chrono::steady_clock::now() < deadline) {
+    zmq::pollitem_t item{router.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq::poll(&item, 1, 100ms) == 0) continue;
+    zmq::message_t peer, frame;
+    (void)router.recv(peer, zmq::recv_flags::none);
+    (void)router.recv(frame, zmq::recv_flags::none);
+    const protocol::Message m = protocol::decode(frame.to_string_view());
+    nlohmann::json reply;
+    if (m.type == protocol::msg::kReady) {
+      reply = protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", 100}, {"liveness", 50}, {"lease_s", 30},
+                                                               {"keep", nlohmann::json::array()},
+                                                               {"drop", nlohmann::json::array()}});
+    } else if (m.type == protocol::msg::kHeartbeat) {
+      beats.push_back(std::chrono::steady_clock::now());
+      reply = beats.size() == 3   ? protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 700}})
+              : beats.size() > 3 ? protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 0}})
+                                 : protocol::make_message(protocol::msg::kHeartbeat);
+    }
+    if (reply.is_null()) continue;
+    router.send(peer, zmq::send_flags::sndmore);
+    router.send(zmq::buffer(protocol::encode(reply)), zmq::send_flags::none);
+  }
+  REQUIRE(beats.size() == 7);
+  CHECK(beats[2] - beats[1] < 400ms);  // told 100 ms
+  for (std::size_t i = 4; i < beats.size(); ++i) CHECK(beats[i] - beats[i - 1] > 500ms);  // told 700 ms, then 0 ignored
+  CHECK_THAT(worker.log(), Catch::Contains("heartbeat_ms"));
+}
+
 TEST_CASE("a READY nested 100000 levels deep gets an ERROR naming the limit and the coordinator stays up",
           "[cluster][input]") {
   Cluster c;

@@ -3,7 +3,10 @@
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "sprout/protocol/job_json.hpp"
@@ -42,8 +45,16 @@ std::string random_lease_prefix() {
 }
 }  // namespace
 
-double restart_grace_s(const BrokerOptions& o) {
-  return o.liveness * o.heartbeat_ms / 1000.0 + kLongestReconnectBackoffS;
+int heartbeat_ms_for(const BrokerOptions& o, std::size_t workers) {
+  if (o.max_heartbeats_per_s <= 0) return o.heartbeat_ms;
+  const double needed_ms = 1000.0 * static_cast<double>(workers) / o.max_heartbeats_per_s;
+  const int longest = std::max(o.heartbeat_ms, static_cast<int>(o.lease_s * 1000 / 3));
+  const double steps = std::ceil(std::min(needed_ms, static_cast<double>(longest)) / 100);
+  return std::clamp(static_cast<int>(steps) * 100, o.heartbeat_ms, longest);
+}
+
+double restart_grace_s(const BrokerOptions& o, std::size_t workers) {
+  return o.liveness * heartbeat_ms_for(o, workers) / 1000.0 + kLongestReconnectBackoffS;
 }
 
 double unix_now() {
@@ -104,10 +115,12 @@ Broker::Broker(store::Store& store, BrokerOptions options)
       zap_(start_zap(context_, options_)),
       router_(bind_router(context_, options_)),
       lease_prefix_(random_lease_prefix()) {
-  const double grace = restart_grace_s(options_);
+  // The workers of the previous process heartbeat at the interval of their number (those it had not yet seen
+  // lost or gone).
+  const double grace = restart_grace_s(options_, static_cast<std::size_t>(store_.count_active_workers()));
   const auto extended = store_.grace_all_leases(unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);
-  started_ = last_periodic_ = last_seen_stored_ = Clock::now();
+  started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = Clock::now();
   spdlog::info("serving on {}", router_.endpoint());
 }
 
@@ -283,6 +296,7 @@ Broker::Worker& Broker::register_worker(const std::string& peer, const std::stri
   Worker& w = workers_[worker_id];
   w.peer = peer;
   w.slots = slots;
+  w.heartbeat_ms = heartbeat_ms_for(options_, workers_.size());
   w.info = std::move(info);
   w.last_seen = Clock::now();
   w.last_seen_unix = unix_now();
@@ -335,10 +349,10 @@ void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
   store_.upsert_worker(r.worker_id, w.info.dump(), r.slots, now);
   dispatch_due_ = true;
   spdlog::info("worker {} ready: {} slot(s), kept {} job(s), dropped {}", r.worker_id, r.slots, keep.size(), drop.size());
-  send(peer, protocol::make_message(msg::kWelcome, {{"heartbeat_ms", options_.heartbeat_ms},
+  send(peer, protocol::make_message(msg::kWelcome, {{"heartbeat_ms", w.heartbeat_ms},
                                                     {"liveness", options_.liveness},
                                                     {"lease_s", options_.lease_s},
-                                                    {"grace_s", restart_grace_s(options_)},
+                                                    {"grace_s", restart_grace_s(options_, workers_.size())},
                                                     {"max_attempts", options_.max_attempts},
                                                     {"keep", keep},
                                                     {"drop", drop}}));
@@ -371,7 +385,19 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     }
   }
   if (!lost.empty()) send(peer, protocol::make_message(msg::kCancel, {{"job_ids", lost}}));
+  if (const auto interval = new_heartbeat_ms(*w)) {
+    w->heartbeat_ms = *interval;
+    return send(peer, protocol::make_message(msg::kHeartbeat, {{"heartbeat_ms", *interval}}));
+  }
   send(peer, protocol::make_message(msg::kHeartbeat));
+}
+
+std::optional<int> Broker::new_heartbeat_ms(const Worker& w) const {
+  const int target = heartbeat_ms_for(options_, workers_.size());
+  if (target == w.heartbeat_ms) return std::nullopt;
+  const bool far = std::abs(target - w.heartbeat_ms) * 5 > w.heartbeat_ms;
+  if (!far && target != options_.heartbeat_ms) return std::nullopt;
+  return target;
 }
 
 void Broker::forget_job(const std::string& job_id) {
@@ -503,8 +529,14 @@ std::string Broker::new_lease_id() { return lease_prefix_ + "-" + std::to_string
 
 void Broker::periodic() {
   last_periodic_ = Clock::now();
-  // Before the expiry pass, every renewal that would otherwise lapse before the next pass is written.
-  store_renewals(unix_now() + options_.heartbeat_ms / 1000.0);
+  // The renewal pass writes every lease with under half a lease left in the store, once every quarter lease: a
+  // lease its worker still renews never lapses there, and the pass walks the leases a few times a lease, not
+  // twice a second.
+  const auto renewal_interval = std::chrono::duration<double>(options_.lease_s / 4);
+  if (last_periodic_ - last_renewals_ >= renewal_interval) {
+    last_renewals_ = last_periodic_;
+    store_renewals(unix_now() + options_.lease_s / 2);
+  }
   const auto expired = store_.expire_leases(unix_now(), options_.max_attempts);
   for (const auto& id : expired.requeued) {
     spdlog::warn("lease of job {} expired: re-queued", id);
@@ -515,19 +547,21 @@ void Broker::periodic() {
     forget_job(id);
   }
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
-  const auto silence = std::chrono::milliseconds(options_.heartbeat_ms * options_.liveness);
   for (auto it = workers_.begin(); it != workers_.end();) {
     const auto next = std::next(it);
-    if (Clock::now() - it->second.last_seen > silence) {
+    Worker& w = it->second;
+    const auto silence = std::chrono::milliseconds(static_cast<std::int64_t>(w.heartbeat_ms) * options_.liveness);
+    if (Clock::now() - w.last_seen > silence) {
       // Its leases run on until they expire: the worker may come back and keep them.
       spdlog::warn("worker {} lost (silent for {} ms)", it->first, silence.count());
-      (void)store_.heartbeat_worker(it->first, it->second.last_seen_unix);
+      (void)store_.heartbeat_worker(it->first, w.last_seen_unix);
       (void)store_.set_worker_state(it->first, "lost");
       unregister(it);
+    } else if (w.accepting && static_cast<int>(w.jobs.size()) < w.slots) {
+      dispatch_due_ = true;  // a free slot, and expired leases may have made jobs pending: a pass catches anything
     }
     it = next;
   }
-  dispatch_due_ = true;  // expired leases are pending again; a periodic pass also catches anything else
 }
 
 void Broker::dispatch() {

@@ -340,6 +340,12 @@ bool Store::heartbeat_worker(const std::string& worker_id, UnixSeconds now) {
   return db_->changes() == 1;
 }
 
+std::int64_t Store::count_active_workers() const {
+  Query q = db_->query("SELECT count(*) FROM workers WHERE state IN ('active', 'draining')");
+  q->step();
+  return q->column_int(0);
+}
+
 bool Store::set_worker_state(const std::string& worker_id, const std::string& state) {
   require_writable("set a worker's state");
   Query q = db_->query("UPDATE workers SET state = ?2 WHERE id = ?1");

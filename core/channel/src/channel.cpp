@@ -38,6 +38,10 @@ Router::Router(zmq::context_t& context, const std::string& endpoint, const Serve
   // so it cannot grow the coordinator's memory; a worker or client has a few messages in flight at most.
   socket_.set(zmq::sockopt::sndhwm, kPeerQueueMessages);
   socket_.set(zmq::sockopt::rcvhwm, kPeerQueueMessages);
+  // ZeroMQ's listen backlog of 100 drops the SYNs of a cluster's workers starting at once (a Slurm array, a
+  // coordinator restart): each one then waits for TCP's retransmission, 1 s, 3 s, 7 s... The kernel caps this at
+  // net.core.somaxconn.
+  socket_.set(zmq::sockopt::backlog, kListenBacklog);
   try {
     socket_.bind(bind_address(endpoint));
   } catch (const zmq::error_t& e) {

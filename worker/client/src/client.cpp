@@ -15,6 +15,7 @@
 
 #include "sprout/channel/channel.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/error.hpp"
 #include "sprout/client/job_process.hpp"
 
 namespace sprout::worker {
@@ -169,7 +170,7 @@ class Client {
 
   void handle(const protocol::Message& m) {
     if (m.type == msg::kWelcome) {
-      heartbeat_ = milliseconds(m.int_field("heartbeat_ms"));
+      heartbeat_ = heartbeat_interval(m);
       liveness_ = static_cast<int>(m.int_field("liveness"));
       for (const auto& id : m.string_array_field("drop")) cancel(id);
       backoff_.reset();
@@ -197,9 +198,20 @@ class Client {
         spdlog::info("registering again with {}", options_.endpoint);
         register_jobs();
       }
-    } else if (m.type != msg::kHeartbeat) {
+    } else if (m.type == msg::kHeartbeat) {
+      // A growing cluster heartbeats less often (PROTOCOL.md 3.2).
+      if (m.body.contains("heartbeat_ms")) heartbeat_ = heartbeat_interval(m);
+    } else {
       spdlog::warn("ignoring an unknown message type {}", m.type);
     }
+  }
+
+  // A forged or broken interval must not make the worker spin or go silent.
+  static milliseconds heartbeat_interval(const protocol::Message& m) {
+    const std::int64_t ms = m.int_field("heartbeat_ms");
+    if (ms < 10 || ms > 600000)
+      throw util::InputError("bad heartbeat_ms", {"message", "/heartbeat_ms", std::to_string(ms), "10 to 600000 ms"});
+    return milliseconds(ms);
   }
 
   void cancel(const std::string& job_id) {

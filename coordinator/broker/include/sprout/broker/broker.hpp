@@ -33,6 +33,10 @@ namespace sprout::broker {
 struct BrokerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
   int heartbeat_ms = 1000;
+  // The heartbeat interval grows with the number of workers so that they send at most this many heartbeats a
+  // second in all (0: every worker heartbeats at heartbeat_ms). A heartbeat costs the kernel's TCP work both
+  // ways whatever the coordinator does with it: ten thousand workers at 1 s would take a third of a core.
+  int max_heartbeats_per_s = 1000;
   int liveness = 5;
   double lease_s = 30.0;
   int max_attempts = 3;
@@ -52,9 +56,14 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only = "");
 // Wall-clock now as Unix seconds.
 double unix_now();
 
-// The longest a worker may take to re-register after a restart (PROTOCOL.md 3.2): its liveness window to notice,
-// then its longest reconnect backoff (10 s times a jitter of up to 1.5).
-double restart_grace_s(const BrokerOptions& options);
+// The heartbeat interval for `workers` registered workers (PROTOCOL.md 3.2): heartbeat_ms, or longer so that they
+// send at most max_heartbeats_per_s in all, in steps of 100 ms, up to a third of a lease (every lease still gets
+// three renewals).
+int heartbeat_ms_for(const BrokerOptions& options, std::size_t workers);
+
+// The longest a worker may take to re-register after a restart (PROTOCOL.md 3.2): its liveness window to notice
+// (at the interval of `workers` workers), then its longest reconnect backoff (10 s times a jitter of up to 1.5).
+double restart_grace_s(const BrokerOptions& options, std::size_t workers);
 
 class Broker {
  public:
@@ -72,6 +81,7 @@ class Broker {
   struct Worker {
     std::string peer;  // the connection of its last READY: its other messages must come from there
     int slots = 1;
+    int heartbeat_ms = 1000;  // the interval it was last told (WELCOME, or a HEARTBEAT reply)
     std::set<std::string> jobs;
     nlohmann::json info;
     nlohmann::json progress = nlohmann::json::object();  // job id -> last progress
@@ -133,6 +143,9 @@ class Broker {
   void store_last_seen();
   void store_renewals(double before);
   bool store_renewal(const std::string& job_id, Held& held);  // false: the store no longer has that lease
+  // The interval for the current number of workers, when `w` should be told it: it differs by more than a fifth
+  // (or is back at the base), so a growing cluster re-tells each worker a few times, not at every arrival.
+  std::optional<int> new_heartbeat_ms(const Worker& w) const;
   void hold(const std::string& job_id, const std::string& worker_id, const std::string& lease_id, double expiry);
   std::string new_lease_id();
 
@@ -145,7 +158,7 @@ class Broker {
   std::unordered_map<std::string, std::string> worker_at_peer_;  // connection -> worker_id
   // The leases this process granted or kept, by job id (Held, above).
   std::map<std::string, Held> leases_;
-  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_;
+  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_;
   std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;

@@ -186,6 +186,8 @@ class Store {
   void upsert_worker(const std::string& worker_id, const std::string& info_json, int slots, UnixSeconds now);
   // last_seen = now; false for an unknown worker.
   [[nodiscard]] bool heartbeat_worker(const std::string& worker_id, UnixSeconds now);
+  // The workers neither lost nor gone (active or draining): those a restarted coordinator may hear from again.
+  std::int64_t count_active_workers() const;
   // Sets the worker's state (free text: active | draining | gone | lost ...); false for an unknown worker.
   bool set_worker_state(const std::string& worker_id, const std::string& state);
 

@@ -28,6 +28,8 @@ struct Incoming {
 
 // The router's high-water mark per peer and direction (ZeroMQ's SNDHWM and RCVHWM, in messages).
 inline constexpr int kPeerQueueMessages = 1000;
+// Connections waiting to be accepted (ZeroMQ's BACKLOG): enough for ten thousand workers connecting at once.
+inline constexpr int kListenBacklog = 16384;
 
 class Router {
  public:
