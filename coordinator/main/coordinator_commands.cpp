@@ -13,8 +13,10 @@
 #include "query_common.hpp"
 #include "status_view.hpp"
 #include "sprout/broker/broker.hpp"
+#include "sprout/broker/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 #include "sprout/util/log.hpp"
 
 namespace sprout::cli {
@@ -118,12 +120,12 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
         const nlohmann::json sweep = sweep::read_sweep_document(*file);
         if (!target->db.empty()) {
           const auto parsed = sweep::parse_sweep(sweep, *file);
-          const auto expansion = sweep::expand(parsed);
           auto store = store::Store::open(target->db);
-          const auto r = store.add_sweep(parsed.name, parsed.description, parsed.priority, sweep.dump(),
-                                         broker::to_new_jobs(expansion), broker::unix_now());
-          std::printf("sweep %s: %zu jobs, %lld new, %lld new memberships\n", parsed.name.c_str(), expansion.jobs.size(),
-                      static_cast<long long>(r.new_jobs), static_cast<long long>(r.new_memberships));
+          const auto stored = broker::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
+                                                  broker::unix_now());
+          std::printf("sweep %s: %zu jobs, %lld new, %lld new memberships\n", parsed.name.c_str(), stored.jobs,
+                      static_cast<long long>(stored.report.new_jobs),
+                      static_cast<long long>(stored.report.new_memberships));
           return kExitOk;
         }
         const auto reply = ask(*target, protocol::make_message(protocol::msg::kSubmit, {{"sweep", sweep}, {"source", *file}}));

@@ -15,7 +15,9 @@
 
 #include "commands.hpp"
 #include "sprout/broker/broker.hpp"
+#include "sprout/broker/sweep_store.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 #include "sprout/util/log.hpp"
 
 extern char** environ;
@@ -88,13 +90,12 @@ void register_run_command(CLI::App& app, Action& action) {
     action = [file, db, workers] {
       util::setup_logging("warn");
       const auto parsed = sweep::load_sweep_file(*file);
-      const auto expansion = sweep::expand(parsed);
       const std::string path = db->empty() ? parsed.name + ".sprout.db" : *db;
       auto store = store::Store::open(path);
-      const auto added = store.add_sweep(parsed.name, parsed.description, parsed.priority, parsed.base.dump(),
-                                         broker::to_new_jobs(expansion), broker::unix_now());
-      std::printf("sweep %s: %zu jobs (%lld new) in %s\n", parsed.name.c_str(), expansion.jobs.size(),
-                  static_cast<long long>(added.new_jobs), path.c_str());
+      const auto added = broker::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
+                                             broker::unix_now());
+      std::printf("sweep %s: %zu jobs (%lld new) in %s\n", parsed.name.c_str(), added.jobs,
+                  static_cast<long long>(added.report.new_jobs), path.c_str());
       std::fflush(stdout);
       (void)store.retry_sweep(parsed.name, false, broker::unix_now());  // a resumed run re-tries failures too
       install_stop_handlers();

@@ -29,17 +29,19 @@ std::string ask_raw(const std::string& endpoint, const std::string& frame) {
 }
 }  // namespace
 
-TEST_CASE("coordinator restarts after 0.1 s, 0.5 s, 2 s and 8 s: the worker registers again and the sweep completes",
+TEST_CASE("a crash loop: the coordinator killed 7 times, down 0.1 s to 10 s: the workers register again and the "
+          "sweep completes, every job stored once",
           "[cluster][restart]") {
   Cluster c;
-  c.submit(dummy_sweep("outages", 40, 100));  // 40 jobs of 0.5 s on 2 slots: about 10 s of work
+  c.submit(dummy_sweep("outages", 48, 100));  // 48 jobs of 0.5 s on 3 slots: about 8 s of work
   c.start_coordinator({}, "*", 30);           // leases outlive every outage
   REQUIRE_FALSE(c.endpoint().empty());
   const std::string port = port_of(c.endpoint());
   c.start_worker("steady", 2);
+  c.start_worker("single", 1);
   std::int64_t stored = 0;
-  for (const auto downtime : {100ms, 500ms, 2000ms, 8000ms}) {
-    stored += 4;
+  for (const auto downtime : {100ms, 300ms, 1000ms, 2000ms, 4000ms, 6000ms, 10000ms}) {
+    stored += 3;
     REQUIRE(eventually([&] { return c.count(kResults) >= stored; }, 60s));  // work goes on after each restart
     c.stop_coordinator_hard();
     std::this_thread::sleep_for(downtime);
@@ -47,10 +49,11 @@ TEST_CASE("coordinator restarts after 0.1 s, 0.5 s, 2 s and 8 s: the worker regi
     REQUIRE(c.endpoint() == "tcp://127.0.0.1:" + port);
   }
   REQUIRE(eventually([&] { return c.finished("outages"); }, 90s));
-  CHECK(c.count(kResults) == 40);
-  CHECK(c.count(kDistinctResults) == 40);
-  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 40);
+  CHECK(c.count(kResults) == 48);
+  CHECK(c.count(kDistinctResults) == 48);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'") == 48);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state = 'failed'") == 0);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE attempts > 0") == 0);  // no outage was charged to a job
   CHECK(slurp(c.file("worker-steady.log")).find("lost the connection") != std::string::npos);
 }
 

@@ -1,4 +1,5 @@
 #include "sprout/broker/broker.hpp"
+#include "sprout/broker/sweep_store.hpp"
 
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
@@ -69,12 +70,7 @@ store::NewJob to_new_job(const protocol::JobSpec& spec, const std::string& block
 
 std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion) {
   std::vector<store::NewJob> jobs;
-  for (const auto& j : expansion.jobs) {
-    const auto& first = j.labels.front();
-    jobs.push_back({j.id, j.configuration_id, j.canonical_text, j.spec.env.name,
-                    protocol::algorithm_name(j.spec.algorithm.name), protocol::transfer_method_name(j.spec.transfer.method),
-                    j.spec.seed, first.block, first.assignment});
-  }
+  for (const auto& j : expansion.jobs) jobs.push_back(to_new_job(j));
   return jobs;
 }
 

@@ -145,10 +145,11 @@ void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::siz
       q->bind(7, static_cast<std::int64_t>(job->seed));
       q->bind(8, now);
       q->run();
-      report.new_jobs += db_->changes();
     }
-    std::int64_t key = 0;
-    {
+    const bool inserted = db_->changes() == 1;
+    report.new_jobs += inserted ? 1 : 0;
+    std::int64_t key = inserted ? sqlite3_last_insert_rowid(db_->handle()) : 0;
+    if (!inserted) {  // stored before: by this spec, or a collision to report
       Query q = db_->query("SELECT key, spec FROM jobs WHERE id = ?1");
       q->bind(1, job->id);
       if (!q->step()) db_->fail("job vanished after insert");
@@ -166,7 +167,7 @@ void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::siz
       q->run();
       report.new_memberships += db_->changes();
     }
-    {
+    if (!inserted) {
       Query q = db_->query("UPDATE jobs SET state = 'pending', updated = ?2 WHERE key = ?1 AND state = 'cancelled'");
       q->bind(1, key);
       q->bind(2, now);

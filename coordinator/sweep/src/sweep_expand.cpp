@@ -1,9 +1,12 @@
 // Expansion of a parsed sweep into jobs (the second half of sweep.hpp).
 #include <algorithm>
+#include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "dotted_key.hpp"
 #include "reader.hpp"
@@ -50,6 +53,23 @@ void append_word(std::string& list, const std::string& word) {
 std::string value_text(const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
 std::string hash32(const std::string& text) { return util::sha256_hex(text).substr(0, 32); }
+
+// A job or configuration id (32 hex digits) as 16 bytes: the dedup tables of a million-job sweep stay small.
+struct IdKey {
+  std::uint64_t high = 0, low = 0;
+  bool operator==(const IdKey&) const = default;
+};
+struct IdKeyHash {
+  std::size_t operator()(const IdKey& k) const noexcept { return static_cast<std::size_t>(k.low); }  // sha-256 bits
+};
+IdKey id_key(const std::string& id) {
+  return {std::stoull(id.substr(0, 16), nullptr, 16), std::stoull(id.substr(16, 16), nullptr, 16)};
+}
+
+// Where a job was first seen, and the last block that counted it.
+struct Seen {
+  std::uint32_t index = 0, block = 0;
+};
 
 Combination assemble(const SweepFile& sweep, const Block& block, const std::vector<std::size_t>& axis_index,
                      std::size_t plan_index, const SeedList* seeds, std::size_t seed_index) {
@@ -201,7 +221,8 @@ std::string configuration_id(const protocol::JobSpec& spec) {
   return protocol::job_id(s);
 }
 
-Expansion expand(const SweepFile& sweep) {
+Expansion expand_each(const SweepFile& sweep, const std::function<void(ExpandedJob&&)>& on_job,
+                      const std::function<void(std::size_t, const JobLabel&)>& on_repeat) {
   // The size first: nothing is built for a grid that is too large.
   std::size_t total = 0;
   for (const auto& block : sweep.grid) {
@@ -215,8 +236,8 @@ Expansion expand(const SweepFile& sweep) {
   }
 
   Expansion out;
-  std::unordered_map<std::string, std::size_t> index_of;  // job id -> index in out.jobs
-  std::set<std::string> configurations;
+  std::unordered_map<IdKey, Seen, IdKeyHash> seen;  // job id -> where it was first seen
+  std::unordered_set<IdKey, IdKeyHash> configurations;
   std::vector<ExclusionUse> file_uses;
   for (const auto& e : sweep.exclude) file_uses.push_back({&e, std::vector<bool>(e.keys.size(), false)});
 
@@ -233,7 +254,7 @@ Expansion expand(const SweepFile& sweep) {
     count.plans = block.plans.options.size();
     count.plans_generated = block.plans.generation.has_value();
     if (count.plans_generated) out.plans_generated += count.plans;
-    std::set<std::string> block_ids;
+    const auto block_number = static_cast<std::uint32_t>(out.blocks.size() + 1);
 
     // The odometer: one digit per axis, then the plan, then the seed (fastest).
     std::vector<std::size_t> sizes;
@@ -241,6 +262,10 @@ Expansion expand(const SweepFile& sweep) {
     sizes.push_back(std::max<std::size_t>(1, block.plans.options.size()));
     sizes.push_back(seeds ? seeds->seeds.size() : 1);
     std::vector<std::size_t> index(sizes.size(), 0);
+    // Combinations that differ only in their seed (the fastest digit) share a configuration id: it is computed
+    // once per run of seeds, not once per job.
+    std::vector<std::size_t> config_of_index;
+    std::string config_cached;
     do {
       ++count.combinations;
       const std::vector<std::size_t> axis_index(index.begin(), index.end() - 2);
@@ -264,23 +289,28 @@ Expansion expand(const SweepFile& sweep) {
       // canonical_text(spec) and job_id(spec), from the canonical JSON computed once (PROTOCOL.md 1.4).
       std::string text = protocol::canonical_dump(canonical);
       std::string id = hash32(text);
-      canonical["seed"] = 0;
-      std::string config = hash32(protocol::canonical_dump(canonical));
+      if (!std::equal(index.begin(), index.end() - 1, config_of_index.begin(), config_of_index.end())) {
+        config_of_index.assign(index.begin(), index.end() - 1);
+        canonical["seed"] = 0;
+        config_cached = hash32(protocol::canonical_dump(canonical));
+      }
+      std::string config = config_cached;
       const JobLabel label{block.name, c.assignment};
-      block_ids.insert(id);
-      const auto [it, fresh] = index_of.emplace(id, out.jobs.size());
+      const auto [it, fresh] = seen.try_emplace(id_key(id), Seen{static_cast<std::uint32_t>(seen.size()), 0});
+      if (it->second.block != block_number) {
+        it->second.block = block_number;
+        ++count.jobs;
+      }
       if (fresh) {
         ++count.new_jobs;
-        configurations.insert(config);
-        out.jobs.push_back({std::move(id), std::move(spec), std::move(text), std::move(config), {label}});
-      } else {
-        auto& labels = out.jobs[it->second].labels;
-        if (std::find(labels.begin(), labels.end(), label) == labels.end()) labels.push_back(label);
+        configurations.insert(id_key(config));
+        on_job({std::move(id), std::move(spec), std::move(text), std::move(config), {label}});
+      } else if (on_repeat) {
+        on_repeat(it->second.index, label);
       }
     } while (next_index(index, sizes));
 
     for (const auto& u : block_uses) check_resolved(u, sweep.source, "block \"" + block.name + "\"");
-    count.jobs = block_ids.size();
     if (count.jobs == 0)
       throw util::InputError("block \"" + block.name + "\" has no job left after its exclusions",
                              {sweep.source, block.path, "", "at least one job per block (" +
@@ -289,6 +319,18 @@ Expansion expand(const SweepFile& sweep) {
   }
   for (const auto& u : file_uses) check_resolved(u, sweep.source, "the sweep");
   out.configurations = configurations.size();
+  return out;
+}
+
+Expansion expand(const SweepFile& sweep) {
+  std::vector<ExpandedJob> jobs;
+  Expansion out = expand_each(
+      sweep, [&](ExpandedJob&& job) { jobs.push_back(std::move(job)); },
+      [&](std::size_t index, const JobLabel& label) {
+        auto& labels = jobs[index].labels;
+        if (std::find(labels.begin(), labels.end(), label) == labels.end()) labels.push_back(label);
+      });
+  out.jobs = std::move(jobs);
   return out;
 }
 

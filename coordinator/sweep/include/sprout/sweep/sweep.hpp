@@ -6,6 +6,7 @@
 // util::InputError naming the file, the JSON path in it, the value and what was expected.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -139,6 +140,14 @@ SweepFile parse_sweep(const nlohmann::json& document, const std::string& source)
 // kMaxCombinations combinations; nothing is returned then. Deterministic: the same file gives the same jobs in
 // the same order. Thread-safe.
 Expansion expand(const SweepFile& sweep);
+
+// expand() as a stream, for sweeps too big to hold: `on_job` gets each distinct job once, at its first
+// appearance (its labels hold that first label), and `on_repeat` (optional) the index of an earlier job (in the
+// order of on_job calls) that a later combination produced again, with that combination's label. Memory is a
+// few dozen bytes per job. Returns the counts, with `jobs` empty. Throws as expand() does, possibly after calls
+// to on_job: a caller storing the jobs as they come does so inside a transaction.
+Expansion expand_each(const SweepFile& sweep, const std::function<void(ExpandedJob&&)>& on_job,
+                      const std::function<void(std::size_t, const JobLabel&)>& on_repeat = nullptr);
 
 // The configuration id of a spec: protocol::job_id of the spec with its seed set to 0 (so jobs differing only in
 // their seed share it, and the seed-0 job's id equals it).
