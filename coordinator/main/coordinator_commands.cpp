@@ -128,7 +128,9 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
                       static_cast<long long>(stored.report.new_memberships));
           return kExitOk;
         }
-        const auto reply = ask(*target, protocol::make_message(protocol::msg::kSubmit, {{"sweep", sweep}, {"source", *file}}));
+        const auto reply = ask(*target, protocol::make_message(protocol::msg::kSubmit,
+                                                               {{"text", util::read_text_file(*file, "the sweep file")},
+                                                                {"source", *file}}));
         std::printf("sweep %s: %lld jobs, %lld new, %lld new memberships\n", reply.string_field("sweep").c_str(),
                     static_cast<long long>(reply.int_field("jobs")), static_cast<long long>(reply.int_field("new_jobs")),
                     static_cast<long long>(reply.int_field("new_memberships")));

@@ -27,9 +27,10 @@ TEST_CASE("status, submit and cancel through the coordinator, and drain stops a 
   std::string out;
   // Submit a second sweep through the coordinator: one slow job.
   const std::string slow = c.file("slow.json");
-  std::ofstream(slow) << dummy_sweep("slow", 3, 300).dump();
+  std::ofstream(slow) << "// the file's text, comments included, is kept\n" << dummy_sweep("slow", 3, 300).dump();
   REQUIRE(sprout_cli(c, {"submit", slow, "-c", c.endpoint()}, &out) == 0);
   CHECK(out.find("3 new") != std::string::npos);
+  CHECK(c.count("SELECT COUNT(*) FROM sweeps WHERE name = 'slow' AND source LIKE '// the file''s text, comments%'") == 1);
   Process& worker = c.start_worker("drained");
   REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased'") == 1; }, 10s));
   REQUIRE(sprout_cli(c, {"status", "-c", c.endpoint(), "--json"}, &out) == 0);

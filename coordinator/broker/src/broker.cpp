@@ -11,6 +11,7 @@
 #include <random>
 
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/util/error.hpp"
 
@@ -624,8 +625,14 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
   Submission s;
   s.peer = peer;
   s.request_id = m.string_field("request_id");
-  s.file = sweep::parse_sweep(m.object_field("sweep"), m.body.value("source", "<submitted sweep>"));
-  s.text = m.object_field("sweep").dump();
+  const std::string source = m.body.contains("source") ? m.string_field("source") : "<submitted sweep>";
+  if (m.body.contains("text")) {  // the sweep file as written, comments included: kept in sweeps.source
+    s.text = m.string_field("text");
+    s.file = sweep::parse_sweep(protocol::parse_json(s.text, {source, "a JSON object (comments allowed)", true}), source);
+  } else {
+    s.file = sweep::parse_sweep(m.object_field("sweep"), source);
+    s.text = m.object_field("sweep").dump();
+  }
   s.expansion = std::async(std::launch::async, [file = s.file] { return to_new_jobs(sweep::expand(file)); });
   submissions_.push_back(std::move(s));
 }
