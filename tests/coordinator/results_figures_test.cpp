@@ -38,7 +38,7 @@ TEST_CASE("docs/results: every committed figure is rebuilt byte for byte from th
     CHECK(read_all(e.path()) == read_all(committed));
     ++rebuilt;
   }
-  CHECK(rebuilt >= 24);  // 4 panels and 4 other figures, 3 files each
+  CHECK(rebuilt >= 30);  // 4 panels and 6 other figures, 3 files each
   // And nothing committed beside them is left unexplained: each figure folder's files all come from the script.
   for (const auto& e : fs::directory_iterator(out))
     for (const auto& f : fs::directory_iterator(results / e.path().filename()))

@@ -633,7 +633,13 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
     s.file = sweep::parse_sweep(m.object_field("sweep"), source);
     s.text = m.object_field("sweep").dump();
   }
-  s.expansion = std::async(std::launch::async, [file = s.file] { return to_new_jobs(sweep::expand(file)); });
+  // Expanded whole before anything is stored (an invalid sweep stores nothing), as rows only: the expansion's
+  // job specs are not kept beside them.
+  s.expansion = std::async(std::launch::async, [file = s.file] {
+    std::vector<store::NewJob> jobs;
+    sweep::expand_each(file, [&](sweep::ExpandedJob&& job) { jobs.push_back(to_new_job(job)); });
+    return jobs;
+  });
   submissions_.push_back(std::move(s));
 }
 
