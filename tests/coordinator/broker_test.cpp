@@ -3,6 +3,9 @@
 // and only under the job its spec hashes to.
 #include <catch2/catch.hpp>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
 #include "broker_fixture.hpp"
 
 using namespace sprout;
@@ -416,4 +419,25 @@ TEST_CASE("a big SUBMIT is stored in chunks while heartbeats are answered - a ba
   CHECK(error->string_field("request_id") == "s3");
   CHECK(error->string_field("message").find("sleep_ms") != std::string::npos);
   CHECK_FALSE(rig.store().progress("bad"));
+}
+
+TEST_CASE("a flood of bad frames logs a few warnings a second and counts the rest", "[broker]") {
+  auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
+  const auto before = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("flood", ring));
+  {
+    Rig rig(1);
+    auto flooder = rig.peer();
+    for (int i = 0; i < 100; ++i) flooder->send_raw("not json " + std::to_string(i));
+    rig.pump(*flooder, 1500ms);  // every frame answered, and a second passes for the count
+  }
+  spdlog::set_default_logger(before);
+  int malformed = 0;
+  std::string counted;
+  for (const auto& line : ring->last_formatted()) {
+    if (line.find("malformed message") != std::string::npos) ++malformed;
+    if (line.find("not logged") != std::string::npos) counted = line;
+  }
+  CHECK(malformed == broker::kRejectionLogsPerSecond);
+  CHECK_THAT(counted, Catch::Contains(std::to_string(100 - broker::kRejectionLogsPerSecond) + " more rejected"));
 }

@@ -201,7 +201,7 @@ void Broker::handle(const channel::Incoming& in) {
   try {
     m = protocol::decode(in.frame);
   } catch (const std::exception& e) {
-    spdlog::warn("malformed message: {}", bounded(e.what()));
+    if (log_rejection()) spdlog::warn("malformed message: {}", bounded(e.what()));
     urgent_ = true;
     return reply_error(in.peer, e.what());
   }
@@ -217,7 +217,7 @@ void Broker::handle(const channel::Incoming& in) {
   } catch (const std::exception& e) {
     // A bad message (InputError, or a JSON type error from a field deep inside it); store failures propagate.
     if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
-    spdlog::warn("rejected {} message: {}", bounded(m.type, 64), bounded(e.what()));
+    if (log_rejection()) spdlog::warn("rejected {} message: {}", bounded(m.type, 64), bounded(e.what()));
     reply_error(in.peer, e.what(), m.body);
   }
 }
@@ -440,7 +440,7 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
     }
   } catch (const std::exception& e) {
     if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
-    spdlog::warn("rejected result of job {}: {}", bounded(job_id, 64), bounded(e.what()));
+    if (log_rejection()) spdlog::warn("rejected result of job {}: {}", bounded(job_id, 64), bounded(e.what()));
   }
   ack(peer, job_id, outcome);
 }
@@ -522,6 +522,27 @@ void Broker::store_renewals(double before) {
   }
 }
 
+bool Broker::log_rejection() {
+  const auto now = Clock::now();
+  if (now - rejection_second_ >= std::chrono::seconds(1)) {
+    log_suppressed();
+    rejection_second_ = now;
+    rejections_logged_ = 0;
+  }
+  if (rejections_logged_ < kRejectionLogsPerSecond) {
+    ++rejections_logged_;
+    return true;
+  }
+  ++rejections_suppressed_;
+  return false;
+}
+
+void Broker::log_suppressed() {
+  if (rejections_suppressed_ == 0) return;
+  spdlog::warn("{} more rejected message(s) not logged", rejections_suppressed_);
+  rejections_suppressed_ = 0;
+}
+
 std::string Broker::new_lease_id() { return lease_prefix_ + "-" + std::to_string(++next_lease_); }
 
 void Broker::periodic() {
@@ -544,6 +565,7 @@ void Broker::periodic() {
     forget_job(id);
   }
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
+  if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();
   for (auto it = workers_.begin(); it != workers_.end();) {
     const auto next = std::next(it);
     Worker& w = it->second;

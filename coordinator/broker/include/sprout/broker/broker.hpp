@@ -65,6 +65,10 @@ int heartbeat_ms_for(const BrokerOptions& options, std::size_t workers);
 // (at the interval of `workers` workers), then its longest reconnect backoff (10 s times a jitter of up to 1.5).
 double restart_grace_s(const BrokerOptions& options, std::size_t workers);
 
+// How many warnings about peers' bad messages are logged a second: a peer that sends nothing but bad frames must not
+// fill the disk. The rest are counted, and the count is logged once a second.
+inline constexpr int kRejectionLogsPerSecond = 10;
+
 class Broker {
  public:
   // Binds the ROUTER; extends every running lease by restart_grace_s (restart grace). Throws
@@ -148,6 +152,9 @@ class Broker {
   std::optional<int> new_heartbeat_ms(const Worker& w) const;
   void hold(const std::string& job_id, const std::string& worker_id, const std::string& lease_id, double expiry);
   std::string new_lease_id();
+  // Whether a warning about a rejected message may be logged now (kRejectionLogsPerSecond); counts it when not.
+  bool log_rejection();
+  void log_suppressed();
 
   store::Store& store_;
   BrokerOptions options_;
@@ -167,6 +174,9 @@ class Broker {
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
   bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker
   bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting
+  std::chrono::steady_clock::time_point rejection_second_;
+  int rejections_logged_ = 0;
+  std::int64_t rejections_suppressed_ = 0;
 };
 
 }  // namespace sprout::broker
