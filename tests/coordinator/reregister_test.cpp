@@ -3,6 +3,8 @@
 // sockets on the loopback.
 #include <catch2/catch.hpp>
 
+#include <functional>
+
 #include <zmq.hpp>
 
 #include "cli_fixture.hpp"
@@ -57,77 +59,82 @@ TEST_CASE("a crash loop: the coordinator killed 7 times, down 0.1 s to 10 s: the
   CHECK(slurp(c.file("worker-steady.log")).find("lost the connection") != std::string::npos);
 }
 
+namespace {
+namespace protocol = sprout::protocol;
+
+// A hand-written coordinator for one real `sprout-worker connect`: a ROUTER on the loopback that answers each
+// message with what `answer` returns (null: nothing), until `done` or 20 s.
+class FakeCoordinator {
+ public:
+  FakeCoordinator() : router_(context_, zmq::socket_type::router) {
+    router_.set(zmq::sockopt::linger, 0);
+    router_.bind("tcp://127.0.0.1:*");
+  }
+  std::string endpoint() { return router_.get(zmq::sockopt::last_endpoint); }
+  void serve(const std::function<nlohmann::json(const protocol::Message&)>& answer, const std::function<bool()>& done) {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    while (!done() && std::chrono::steady_clock::now() < deadline) {
+      zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
+      if (zmq::poll(&item, 1, 100ms) == 0) continue;
+      zmq::message_t peer, frame;
+      (void)router_.recv(peer, zmq::recv_flags::none);
+      (void)router_.recv(frame, zmq::recv_flags::none);
+      const nlohmann::json reply = answer(protocol::decode(frame.to_string_view()));
+      if (reply.is_null()) continue;
+      router_.send(peer, zmq::send_flags::sndmore);
+      router_.send(zmq::buffer(protocol::encode(reply)), zmq::send_flags::none);
+    }
+  }
+
+ private:
+  zmq::context_t context_{1};
+  zmq::socket_t router_;
+};
+
+nlohmann::json welcome(int heartbeat_ms, int liveness) {
+  return protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", heartbeat_ms}, {"liveness", liveness},
+                                                          {"lease_s", 30}, {"keep", nlohmann::json::array()},
+                                                          {"drop", nlohmann::json::array()}});
+}
+}  // namespace
+
 TEST_CASE("a worker answered ERROR unknown worker sends READY again on the same connection", "[cluster][restart]") {
-  namespace protocol = sprout::protocol;
   Cluster c;
   // A coordinator that forgot the worker right after welcoming it: every heartbeat gets the restart's answer.
-  zmq::context_t context(1);
-  zmq::socket_t router(context, zmq::socket_type::router);
-  router.set(zmq::sockopt::linger, 0);
-  router.bind("tcp://127.0.0.1:*");
-  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", router.get(zmq::sockopt::last_endpoint), "--id",
-                  "forgotten"},
+  FakeCoordinator fake;
+  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "forgotten"},
                  c.file("worker-forgotten.log"));
   int readies = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 20s;
-  while (readies < 2 && std::chrono::steady_clock::now() < deadline) {
-    zmq::pollitem_t item{router.handle(), 0, ZMQ_POLLIN, 0};
-    if (zmq::poll(&item, 1, 100ms) == 0) continue;
-    zmq::message_t peer, frame;
-    (void)router.recv(peer, zmq::recv_flags::none);
-    (void)router.recv(frame, zmq::recv_flags::none);
-    const protocol::Message m = protocol::decode(frame.to_string_view());
-    nlohmann::json reply;
-    if (m.type == protocol::msg::kReady && ++readies == 1)
-      reply = protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", 200}, {"liveness", 5}, {"lease_s", 30},
-                                                               {"keep", nlohmann::json::array()},
-                                                               {"drop", nlohmann::json::array()}});
-    else if (m.type == protocol::msg::kHeartbeat)
-      reply = protocol::make_message(protocol::msg::kError, {{"message", "unknown worker: send READY first"}});
-    if (reply.is_null()) continue;
-    router.send(peer, zmq::send_flags::sndmore);
-    router.send(zmq::buffer(protocol::encode(reply)), zmq::send_flags::none);
-  }
+  fake.serve(
+      [&](const protocol::Message& m) -> nlohmann::json {
+        if (m.type == protocol::msg::kReady && ++readies == 1) return welcome(200, 5);
+        if (m.type == protocol::msg::kHeartbeat)
+          return protocol::make_message(protocol::msg::kError, {{"message", "unknown worker: send READY first"}});
+        return nullptr;
+      },
+      [&] { return readies >= 2; });
   CHECK(readies == 2);
   CHECK_THAT(worker.log(), Catch::Contains("registering again"));
 }
 
 TEST_CASE("a worker heartbeats at the interval a HEARTBEAT answer gives, and ignores a forged one",
           "[cluster][heartbeat]") {
-  namespace protocol = sprout::protocol;
   Cluster c;
-  zmq::context_t context(1);
-  zmq::socket_t router(context, zmq::socket_type::router);
-  router.set(zmq::sockopt::linger, 0);
-  router.bind("tcp://127.0.0.1:*");
-  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", router.get(zmq::sockopt::last_endpoint), "--id",
-                  "told"},
+  FakeCoordinator fake;
+  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "told"},
                  c.file("worker-told.log"));
   // WELCOME at 100 ms; the third heartbeat's answer says 700 ms, every later answer forges 0 ms.
   std::vector<std::chrono::steady_clock::time_point> beats;
-  const auto deadline = std::chrono::steady_clock::now() + 20s;
-  while (beats.size() < 7 && std::chrono::steady_clock::now() < deadline) {
-    zmq::pollitem_t item{router.handle(), 0, ZMQ_POLLIN, 0};
-    if (zmq::poll(&item, 1, 100ms) == 0) continue;
-    zmq::message_t peer, frame;
-    (void)router.recv(peer, zmq::recv_flags::none);
-    (void)router.recv(frame, zmq::recv_flags::none);
-    const protocol::Message m = protocol::decode(frame.to_string_view());
-    nlohmann::json reply;
-    if (m.type == protocol::msg::kReady) {
-      reply = protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", 100}, {"liveness", 50}, {"lease_s", 30},
-                                                               {"keep", nlohmann::json::array()},
-                                                               {"drop", nlohmann::json::array()}});
-    } else if (m.type == protocol::msg::kHeartbeat) {
-      beats.push_back(std::chrono::steady_clock::now());
-      reply = beats.size() == 3   ? protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 700}})
-              : beats.size() > 3 ? protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 0}})
-                                 : protocol::make_message(protocol::msg::kHeartbeat);
-    }
-    if (reply.is_null()) continue;
-    router.send(peer, zmq::send_flags::sndmore);
-    router.send(zmq::buffer(protocol::encode(reply)), zmq::send_flags::none);
-  }
+  fake.serve(
+      [&](const protocol::Message& m) -> nlohmann::json {
+        if (m.type == protocol::msg::kReady) return welcome(100, 50);
+        if (m.type != protocol::msg::kHeartbeat) return nullptr;
+        beats.push_back(std::chrono::steady_clock::now());
+        if (beats.size() == 3) return protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 700}});
+        if (beats.size() > 3) return protocol::make_message(protocol::msg::kHeartbeat, {{"heartbeat_ms", 0}});
+        return protocol::make_message(protocol::msg::kHeartbeat);
+      },
+      [&] { return beats.size() >= 7; });
   REQUIRE(beats.size() == 7);
   CHECK(beats[2] - beats[1] < 400ms);  // told 100 ms
   for (std::size_t i = 4; i < beats.size(); ++i) CHECK(beats[i] - beats[i - 1] > 500ms);  // told 700 ms, then 0 ignored
