@@ -8,7 +8,9 @@
 #include <zmq.hpp>
 
 #include "cli_fixture.hpp"
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
+#include "sprout/sweep/sweep.hpp"
 
 using namespace sprout::cluster_test;
 
@@ -139,6 +141,43 @@ TEST_CASE("a worker heartbeats at the interval a HEARTBEAT answer gives, and ign
   CHECK(beats[2] - beats[1] < 400ms);  // told 100 ms
   for (std::size_t i = 4; i < beats.size(); ++i) CHECK(beats[i] - beats[i - 1] > 500ms);  // told 700 ms, then 0 ignored
   CHECK_THAT(worker.log(), Catch::Contains("heartbeat_ms"));
+}
+
+TEST_CASE("a worker leased a job it is already running goes on under the new lease, without a HANDBACK",
+          "[cluster][lease]") {
+  Cluster c;
+  FakeCoordinator fake;
+  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "again"},
+                 c.file("worker-again.log"));
+  const auto expansion = sprout::sweep::expand(sprout::sweep::parse_sweep(dummy_sweep("again", 1, 150, 8), "again"));
+  const auto& job = expansion.jobs.at(0);
+  const auto lease = [&](const std::string& lease_id) {
+    return protocol::make_message(protocol::msg::kLease, {{"job_id", job.id}, {"lease_id", lease_id}, {"expires_in_s", 30},
+                                                          {"spec", protocol::to_json(job.spec)}});
+  };
+  bool leased_again = false, handed_back = false, heartbeat_under_new = false;
+  std::string result_lease;
+  fake.serve(
+      [&](const protocol::Message& m) -> nlohmann::json {
+        if (m.type == protocol::msg::kReady) return welcome(100, 50);
+        if (m.type == protocol::msg::kHandback) handed_back = true;
+        if (m.type == protocol::msg::kResult) result_lease = m.string_field("lease_id");
+        if (m.type != protocol::msg::kHeartbeat) return nullptr;
+        const auto& jobs = m.array_field("jobs");
+        if (jobs.empty() && !leased_again) return lease("first");
+        if (!jobs.empty() && jobs[0].value("lease_id", "") == "first" && !leased_again) {
+          leased_again = true;
+          return lease("second");
+        }
+        if (!jobs.empty() && jobs[0].value("lease_id", "") == "second") heartbeat_under_new = true;
+        return protocol::make_message(protocol::msg::kHeartbeat);
+      },
+      [&] { return !result_lease.empty(); });
+  CHECK(leased_again);
+  CHECK(heartbeat_under_new);
+  CHECK_FALSE(handed_back);
+  CHECK(result_lease == "second");
+  CHECK_THAT(worker.log(), Catch::Contains("leased again while running"));
 }
 
 TEST_CASE("a READY nested 100000 levels deep gets an ERROR naming the limit and the coordinator stays up",

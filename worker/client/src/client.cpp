@@ -177,7 +177,14 @@ class Client {
       for (const auto& [id, message] : unacked_) send(message);  // results the coordinator has not acknowledged
     } else if (m.type == msg::kLease) {
       const std::string job_id = m.string_field("job_id"), lease_id = m.string_field("lease_id");
-      if (draining_ || static_cast<int>(jobs_.size()) >= options_.slots || jobs_.count(job_id)) {
+      if (const auto running = jobs_.find(job_id); running != jobs_.end()) {
+        // Its earlier lease expired while it ran (a lost connection, a restart past the grace): the run is still
+        // this job's, so it goes on under the new lease rather than starting again somewhere.
+        spdlog::info("job {} leased again while running: continuing under lease {}", job_id, lease_id);
+        running->second->renew_lease(lease_id);
+        return;
+      }
+      if (draining_ || static_cast<int>(jobs_.size()) >= options_.slots) {
         send(protocol::make_message(msg::kHandback, {{"worker_id", worker_id_}, {"job_ids", {job_id}}}));
         return;
       }

@@ -21,6 +21,8 @@ class JobProcess {
 
   const std::string& job_id() const { return job_id_; }
   const std::string& lease_id() const { return lease_id_; }
+  // The coordinator leased the running job again (its earlier lease expired): the run goes on under the new one.
+  void renew_lease(std::string lease_id) { lease_id_ = std::move(lease_id); }
   // The read end of the pipe, for poll().
   int fd() const { return fd_; }
   // Reads what the child wrote so far (non-blocking).
