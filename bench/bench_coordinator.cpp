@@ -18,7 +18,8 @@
 //   restart_s           100,000 jobs (1,000 of them leased) in the file: Store::open + Broker construction (with
 //                       grace_all_leases) until a READY gets its WELCOME
 //   submit_s            a SUBMIT of `submit_jobs` dummy jobs over the wire, until SUBMITTED, while a worker
-//                       heartbeats every 50 ms: heartbeat_gap_max_ms is the longest wait for a heartbeat's answer
+//                       heartbeats every 50 ms: heartbeat_gap_max_ms is the longest wait for a heartbeat's answer,
+//                       submit_peak_rss_mb the coordinator's peak resident set
 // Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
 //                                                  [submit_jobs (200000)]
 #include <algorithm>
@@ -206,6 +207,13 @@ struct BrokerProcess {
       if (i == 15) stime = std::stoull(field);
     }
     return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+  }
+  // The process's peak resident set (VmHWM), in MiB.
+  double peak_rss_mb() const {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(status, line);)
+      if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    return -1;
   }
 };
 
@@ -528,7 +536,7 @@ double restart(const std::string& db) {
 // --- a big SUBMIT while a worker heartbeats ----------------------------------------------------------------------
 
 struct Submit {
-  double submit_s = 0, heartbeat_gap_max_ms = 0;
+  double submit_s = 0, heartbeat_gap_max_ms = 0, peak_rss_mb = 0;
   std::int64_t heartbeats = 0;
 };
 
@@ -563,6 +571,7 @@ Submit submit(const std::string& db, int jobs) {
     if (const auto m = client.receive(std::chrono::milliseconds(0))) {
       if (m->type != msg::kSubmitted) die("submit: " + m->body.dump());
       out.submit_s = seconds(Clock::now() - t0);
+      out.peak_rss_mb = coordinator.peak_rss_mb();
       return out;
     }
   }
@@ -620,6 +629,7 @@ int main(int argc, char** argv) {
                         {"restart_s", restart_s},
                         {"submit_jobs", submit_jobs},
                         {"submit_s", sub.submit_s},
+                        {"submit_peak_rss_mb", sub.peak_rss_mb},
                         {"submit_heartbeats_answered", sub.heartbeats},
                         {"heartbeat_gap_max_ms", sub.heartbeat_gap_max_ms}};
   std::printf("%s\n", out.dump().c_str());

@@ -1,6 +1,10 @@
 // A sweep streamed into the store (broker::store_sweep): the same jobs, labels and counts as expand() and the
-// whole-vector add_sweep, the file's text kept, and nothing stored when a late block is invalid.
+// whole-vector add_sweep, the file's text kept, and nothing stored when a late block is invalid; and the
+// coordinator's SweepStream, checked first and then handed over in chunks.
 #include <catch2/catch.hpp>
+
+#include <chrono>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -72,4 +76,43 @@ TEST_CASE("a sweep whose last block is invalid stores nothing, though earlier ch
   CHECK(testing::count(store, "SELECT COUNT(*) FROM jobs") == 0);
   CHECK(testing::count(store, "SELECT COUNT(*) FROM sweeps") == 0);
   CHECK(testing::count(store, "SELECT COUNT(*) FROM sweep_jobs") == 0);
+}
+
+namespace {
+// Waits for the stream to leave `checking` (the check runs on the stream's thread).
+broker::SweepStream::State settled(broker::SweepStream& stream) {
+  for (int i = 0; i < 2000 && stream.state() == broker::SweepStream::State::checking; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return stream.state();
+}
+}  // namespace
+
+TEST_CASE("a sweep stream hands over every job in chunks, a few ahead, and nothing for an invalid sweep",
+          "[sweep][store]") {
+  const auto file = parse(kSweep);
+  const auto whole = broker::to_new_jobs(sweep::expand(file));
+  broker::SweepStream stream(file, 1000);
+  REQUIRE(settled(stream) == broker::SweepStream::State::streaming);
+  CHECK(stream.jobs() == whole.size());
+  std::vector<store::NewJob> got;
+  for (int i = 0; i < 4000 && stream.state() != broker::SweepStream::State::finished; ++i) {
+    if (auto chunk = stream.next_chunk()) {
+      CHECK(chunk->size() <= 1000);
+      got.insert(got.end(), chunk->begin(), chunk->end());
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+  REQUIRE(got.size() == whole.size());
+  for (std::size_t i = 0; i < got.size(); ++i) CHECK((got[i].id == whole[i].id && got[i].label == whole[i].label));
+
+  std::string text = kSweep;
+  text.replace(text.find("[2, 3]"), 6, "[2, -3]");
+  broker::SweepStream bad(parse(text), 1000);
+  CHECK(settled(bad) == broker::SweepStream::State::invalid);
+  CHECK_THAT(bad.error(), Catch::Contains("streamed.json"));
+  CHECK_FALSE(bad.next_chunk());
+
+  // Destroyed with chunks waiting and more to come: its thread ends, nothing hangs.
+  { broker::SweepStream abandoned(file, 10); }
 }

@@ -655,39 +655,33 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
     s.file = sweep::parse_sweep(m.object_field("sweep"), source);
     s.text = m.object_field("sweep").dump();
   }
-  // Expanded whole before anything is stored (an invalid sweep stores nothing), as rows only: the expansion's
-  // job specs are not kept beside them.
-  s.expansion = std::async(std::launch::async, [file = s.file] {
-    std::vector<store::NewJob> jobs;
-    sweep::expand_each(file, [&](sweep::ExpandedJob&& job) { jobs.push_back(to_new_job(job)); });
-    return jobs;
-  });
+  s.stream = std::make_unique<SweepStream>(s.file, kSubmitChunkJobs);
   submissions_.push_back(std::move(s));
 }
 
 void Broker::advance_submission() {
   Submission& s = submissions_.front();
+  const SweepStream::State state = s.stream->state();
+  if (state == SweepStream::State::checking) return;
+  if (state == SweepStream::State::invalid) {
+    spdlog::warn("rejected SUBMIT: {}", bounded(s.stream->error()));
+    reply_error(s.peer, s.stream->error(), {{"request_id", s.request_id}});
+    submissions_.pop_front();
+    return;
+  }
   if (!s.opened) {
-    if (s.expansion.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
-    try {
-      s.jobs = s.expansion.get();
-    } catch (const util::InputError& e) {
-      spdlog::warn("rejected SUBMIT: {}", bounded(e.what()));
-      reply_error(s.peer, e.what(), {{"request_id", s.request_id}});
-      submissions_.pop_front();
-      return;
-    }
     s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now());
     s.opened = true;
   }
-  const std::size_t n = std::min(kSubmitChunkJobs, s.jobs.size() - s.stored);
-  store_.add_sweep_jobs(s.file.name, s.jobs.data() + s.stored, n, unix_now(), s.report);
-  s.stored += n;
-  dispatch_due_ = true;
-  if (s.stored < s.jobs.size()) return;
+  if (auto chunk = s.stream->next_chunk()) {
+    store_.add_sweep_jobs(s.file.name, chunk->data(), chunk->size(), unix_now(), s.report);
+    s.stored += chunk->size();
+    dispatch_due_ = true;
+  }
+  if (s.stream->state() != SweepStream::State::finished) return;
   store_.finish_sweep(s.file.name, unix_now(), s.report);
-  spdlog::info("sweep {} submitted: {} jobs, {} new", s.file.name, s.jobs.size(), s.report.new_jobs);
-  nlohmann::json reply = protocol::make_message(msg::kSubmitted, {{"sweep", s.file.name}, {"jobs", s.jobs.size()},
+  spdlog::info("sweep {} submitted: {} jobs, {} new", s.file.name, s.stored, s.report.new_jobs);
+  nlohmann::json reply = protocol::make_message(msg::kSubmitted, {{"sweep", s.file.name}, {"jobs", s.stored},
                                                                   {"new_jobs", s.report.new_jobs},
                                                                   {"new_memberships", s.report.new_memberships}});
   reply["request_id"] = s.request_id;

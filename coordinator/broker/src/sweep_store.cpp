@@ -32,4 +32,85 @@ StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, cons
   return out;
 }
 
+SweepStream::SweepStream(sweep::SweepFile file, std::size_t chunk_jobs)
+    : thread_([this, file = std::move(file), chunk_jobs] { produce(file, chunk_jobs); }) {}
+
+SweepStream::~SweepStream() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  room_.notify_all();
+  thread_.join();
+}
+
+namespace {
+// Thrown inside the expansion's callback to end it early when the stream is destroyed.
+struct Stopped {};
+}  // namespace
+
+void SweepStream::produce(const sweep::SweepFile& file, std::size_t chunk_jobs) {
+  std::size_t jobs = 0;
+  try {
+    (void)sweep::expand_each(file, [&](sweep::ExpandedJob&&) { ++jobs; });
+  } catch (const std::exception& e) {
+    std::lock_guard lock(mutex_);
+    state_ = State::invalid;
+    error_ = e.what();
+    return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    jobs_ = jobs;
+    state_ = State::streaming;
+  }
+  std::vector<store::NewJob> chunk;
+  const auto hand_over = [&] {
+    std::unique_lock lock(mutex_);
+    room_.wait(lock, [&] { return stopping_ || chunks_.size() < kStreamAhead; });
+    if (stopping_) throw Stopped{};
+    chunks_.push_back(std::move(chunk));
+    chunk.clear();
+  };
+  try {
+    (void)sweep::expand_each(file, [&](sweep::ExpandedJob&& job) {
+      chunk.push_back(to_new_job(job));
+      if (chunk.size() == chunk_jobs) hand_over();
+    });
+    if (!chunk.empty()) hand_over();
+  } catch (const Stopped&) {
+    return;
+  }
+  std::lock_guard lock(mutex_);
+  produced_all_ = true;
+}
+
+SweepStream::State SweepStream::state() {
+  std::lock_guard lock(mutex_);
+  if (state_ == State::streaming && produced_all_ && chunks_.empty()) return State::finished;
+  return state_;
+}
+
+const std::string& SweepStream::error() {
+  std::lock_guard lock(mutex_);
+  return error_;
+}
+
+std::size_t SweepStream::jobs() {
+  std::lock_guard lock(mutex_);
+  return jobs_;
+}
+
+std::optional<std::vector<store::NewJob>> SweepStream::next_chunk() {
+  std::optional<std::vector<store::NewJob>> out;
+  {
+    std::lock_guard lock(mutex_);
+    if (chunks_.empty()) return out;
+    out = std::move(chunks_.front());
+    chunks_.pop_front();
+  }
+  room_.notify_all();
+  return out;
+}
+
 }  // namespace sprout::broker

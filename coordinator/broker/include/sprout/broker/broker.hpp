@@ -11,7 +11,6 @@
 #include <atomic>
 #include <chrono>
 #include <deque>
-#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -24,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 
+#include "sprout/broker/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
@@ -103,14 +103,14 @@ class Broker {
     double expiry = 0, stored_expiry = 0;
   };
 
-  // A SUBMIT in progress: expanded on a thread of its own, then stored a chunk per step, between the other
-  // messages (heartbeats are answered meanwhile); SUBMITTED goes out once every job is stored.
+  // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored
+  // a chunk per step, between the other messages (heartbeats are answered meanwhile); SUBMITTED goes out once
+  // every job is stored.
   struct Submission {
     std::string peer, request_id;
     sweep::SweepFile file;
     std::string text;  // the sweep document, for sweeps.source
-    std::future<std::vector<store::NewJob>> expansion;
-    std::vector<store::NewJob> jobs;
+    std::unique_ptr<SweepStream> stream;
     std::size_t stored = 0;
     bool opened = false;
     store::AddSweepReport report;

@@ -1,7 +1,12 @@
 #pragma once
 // A sweep into the store as it is expanded: a million-job sweep never exists in memory whole.
+#include <condition_variable>
 #include <cstddef>
+#include <deque>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sprout/store/store.hpp"
@@ -24,5 +29,39 @@ inline constexpr std::size_t kStoreChunkJobs = 4096;
 // Expands `sweep` and adds it (with `source`, the sweep file's text, as sweeps.source) to `store` in one
 // transaction, kStoreChunkJobs jobs at a time. Nothing is stored when the expansion fails (util::InputError).
 StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, const std::string& source, double now);
+
+// A sweep expanded on a thread of its own for a consumer that stores it a chunk at a time (the coordinator,
+// between its other messages). The sweep is expanded once to check it, so an invalid sweep hands over nothing,
+// then again as chunks of `chunk_jobs`, at most kStreamAhead chunks ahead of the consumer: memory stays a few
+// chunks whatever the sweep's size, at twice the expansion's CPU.
+class SweepStream {
+ public:
+  enum class State { checking, invalid, streaming, finished };
+  static constexpr std::size_t kStreamAhead = 4;
+
+  SweepStream(sweep::SweepFile file, std::size_t chunk_jobs);
+  ~SweepStream();  // stops the thread at its next chunk
+  SweepStream(const SweepStream&) = delete;
+  SweepStream& operator=(const SweepStream&) = delete;
+
+  // finished: the check passed and every chunk was taken.
+  State state();
+  const std::string& error();  // the InputError's text, when invalid
+  std::size_t jobs();          // the sweep's distinct jobs, once the check passed
+  // The next chunk when one is ready.
+  std::optional<std::vector<store::NewJob>> next_chunk();
+
+ private:
+  void produce(const sweep::SweepFile& file, std::size_t chunk_jobs);
+
+  std::mutex mutex_;
+  std::condition_variable room_;  // the consumer took a chunk, or the stream is stopping
+  std::deque<std::vector<store::NewJob>> chunks_;
+  State state_ = State::checking;
+  bool produced_all_ = false, stopping_ = false;
+  std::string error_;
+  std::size_t jobs_ = 0;
+  std::thread thread_;
+};
 
 }  // namespace sprout::broker
