@@ -441,3 +441,21 @@ TEST_CASE("a flood of bad frames logs a few warnings a second and counts the res
   CHECK(malformed == broker::kRejectionLogsPerSecond);
   CHECK_THAT(counted, Catch::Contains(std::to_string(100 - broker::kRejectionLogsPerSecond) + " more rejected"));
 }
+
+TEST_CASE("READYs under made-up ids stop registering at max_workers; a known worker still re-registers", "[broker]") {
+  broker::BrokerOptions o;
+  o.max_workers = 2;
+  Rig rig(5, o);
+  auto a = rig.peer(), b = rig.peer(), c = rig.peer();
+  a->send(ready("a"));
+  REQUIRE(rig.await(*a, msg::kWelcome));
+  b->send(ready("b"));
+  REQUIRE(rig.await(*b, msg::kWelcome));
+  c->send(ready("c"));
+  const auto refused = rig.await(*c, msg::kError);
+  REQUIRE(refused);
+  CHECK_THAT(refused->string_field("message"), Catch::Contains("maximum of 2 workers"));
+  CHECK(rig.count("SELECT COUNT(*) FROM workers") == 2);
+  a->send(ready("a"));  // a restart under the same id is not a new worker
+  CHECK(rig.await(*a, msg::kWelcome));
+}

@@ -328,6 +328,10 @@ void Broker::hand_back_unclaimed(const std::string& worker_id, const std::set<st
 
 void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
   const Ready r = parse_ready(m, options_.max_slots);
+  if (!workers_.count(r.worker_id) && workers_.size() >= options_.max_workers)
+    throw util::InputError("bad READY: the coordinator has its maximum of " + std::to_string(options_.max_workers) +
+                               " workers registered",
+                           {"message", "/worker_id", bounded(r.worker_id, 80), "a registered worker's id, or fewer workers"});
   Worker& w = register_worker(peer, r.worker_id, r.slots, r.info);
   const double now = unix_now();
   nlohmann::json keep = nlohmann::json::array(), drop = nlohmann::json::array();

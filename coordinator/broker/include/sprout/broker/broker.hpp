@@ -41,6 +41,9 @@ struct BrokerOptions {
   double lease_s = 30.0;
   int max_attempts = 3;
   int max_slots = 1024;  // a READY asking for more is rejected: one peer cannot take the whole queue
+  // A READY under a new worker id beyond this many registered workers is rejected: a peer sending READYs under
+  // made-up ids cannot grow the coordinator's memory without bound.
+  std::size_t max_workers = 100000;
   bool insecure = false;  // allow a non-loopback bind without CURVE
   std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
 };
