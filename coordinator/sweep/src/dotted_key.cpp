@@ -2,6 +2,8 @@
 
 #include <cctype>
 
+#include "sprout/util/error.hpp"
+
 namespace sprout::sweep::detail {
 
 std::vector<std::string> split_dotted_key(const std::string& key, const At& at) {
@@ -43,10 +45,11 @@ void assign_dotted(json& doc, const std::string& key, const json& value, const A
     const std::size_t dot = key.find('.', start);
     const std::string segment = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     if (node->is_null()) *node = json::object();
-    if (!node->is_object())
-      fail(at, *node, "cannot set \"" + key + "\": the job spec node " + (walked.empty() ? "/" : walked) +
-                          " is not an object",
-           "an object or null at " + (walked.empty() ? "/" : walked));
+    if (!node->is_object()) {
+      const std::string where = walked.empty() ? "/" : util::shorten(walked);  // keys can be any size
+      fail(at, *node, "cannot set \"" + util::shorten(key) + "\": the job spec node " + where + " is not an object",
+           "an object or null at " + where);
+    }
     walked += "/" + segment;
     if (dot == std::string::npos) {
       (*node)[segment] = value;

@@ -80,11 +80,11 @@ Combination assemble(const SweepFile& sweep, const Block& block, const std::vect
   return c;
 }
 
-// The context of a job in error messages: block "dl" (transfer.ewc.beta=0.1 seed=0).
+// The context of a job in error messages: block "dl" (transfer.ewc.beta=0.1 seed=0). Values can be any size.
 std::string job_context(const Block& block, const Combination& c) {
   std::string what = c.assignment;
   if (!c.seed_text.empty()) append_word(what, c.seed_text);
-  return "block \"" + block.name + "\"" + (what.empty() ? "" : " (" + what + ")");
+  return "block \"" + block.name + "\"" + (what.empty() ? "" : " (" + util::shorten(what) + ")");
 }
 
 // Re-throws a job spec error at the sweep file path that set the offending node.
@@ -115,7 +115,7 @@ std::string job_context(const Block& block, const Combination& c) {
     path = node.empty() ? block.path : "/base" + node;
   }
   const std::string message = e.message() + " [in " + job_context(block, c) + ", job spec field " +
-                              (p.empty() ? "/" : p) + "]";
+                              (p.empty() ? "/" : util::shorten(p)) + "]";
   throw util::InputError(message, {sweep.source, path, e.context().value, e.context().expected});
 }
 
@@ -135,7 +135,8 @@ void check_generated_groups(const SweepFile& sweep, const Block& block, const Co
       all += (all.empty() ? "" : ", ") + g.name;
     }
     if (!known)
-      throw util::InputError("unknown limb group \"" + group + "\" for env " + env + " [in " + job_context(block, c) + "]",
+      throw util::InputError("unknown limb group \"" + util::shorten(group) + "\" for env " + env + " [in " +
+                                 job_context(block, c) + "]",
                              {sweep.source, block.plans.path + "/generate/groups/" + std::to_string(i),
                               json(group).dump(), all.empty() ? "an env with limb groups" : "one of " + all});
   }

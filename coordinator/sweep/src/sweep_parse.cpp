@@ -205,8 +205,8 @@ void check_overlaps(const std::vector<KeyUse>& uses, const std::string& source) 
     for (std::size_t j = 0; j < i; ++j)
       if (detail::pointer_is_prefix(uses[i].pointer, uses[j].pointer) ||
           detail::pointer_is_prefix(uses[j].pointer, uses[i].pointer))
-        throw util::InputError("key \"" + uses[i].key + "\" overlaps \"" + uses[j].key + "\" (set at " + uses[j].path +
-                                   ")",
+        throw util::InputError("key \"" + util::shorten(uses[i].key) + "\" overlaps \"" + util::shorten(uses[j].key) +
+                                   "\" (set at " + util::shorten(uses[j].path) + ")",
                                {source, uses[i].path, json(uses[i].key).dump(),
                                 "keys of one block that do not contain one another"});
 }

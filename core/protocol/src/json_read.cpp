@@ -28,14 +28,14 @@ void append_bounded(const json& value, std::string& out, std::size_t limit) {
       if (!first) out += ',';
       first = false;
       if (object) {
-        append_bounded(json(it.key().substr(0, limit)), out, limit);
+        append_bounded(json(std::string(util::utf8_prefix(it.key(), limit))), out, limit);
         out += ':';
       }
       append_bounded(*it, out, limit);
     }
     out += object ? '}' : ']';
   } else if (value.is_string()) {
-    out += json(value.get_ref<const std::string&>().substr(0, limit + 1)).dump();
+    out += json(std::string(util::utf8_prefix(value.get_ref<const std::string&>(), limit + 1))).dump();
   } else {
     out += value.dump();
   }

@@ -97,7 +97,7 @@ ResolvedPlan resolve_plan(const JobSpec& spec, const std::string& source) {
       for (const auto& g : entry->limb_groups)
         if (g.name == e.group) group = &g;
       if (!group)
-        throw InputError("unknown limb group \"" + e.group + "\" for env " + entry->name,
+        throw InputError("unknown limb group \"" + util::shorten(e.group) + "\" for env " + entry->name,
                          {source, path, quoted(stage_entry_text(e)), group_list(*entry)});
       const int stage = static_cast<int>(k);
       auto& p = parts[e.group];

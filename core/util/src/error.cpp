@@ -2,9 +2,15 @@
 
 namespace sprout::util {
 
+std::string_view utf8_prefix(std::string_view text, std::size_t limit) {
+  if (text.size() <= limit) return text;
+  while (limit > 0 && (static_cast<unsigned char>(text[limit]) & 0xC0) == 0x80) --limit;  // a continuation byte
+  return text.substr(0, limit);
+}
+
 std::string shorten(std::string_view text, std::size_t limit) {
   if (text.size() <= limit) return std::string(text);
-  return std::string(text.substr(0, limit > 3 ? limit - 3 : 0)) + "...";
+  return std::string(utf8_prefix(text, limit > 3 ? limit - 3 : 0)) + "...";
 }
 
 std::string format_error(const std::string& message, const ErrorContext& c) {

@@ -36,8 +36,11 @@ class InputError : public Error {
 
 // Error messages quote input, and input can be any size: what they quote is cut to this many characters.
 inline constexpr std::size_t kMaxQuoted = 200;
-// `text` cut to `limit` characters, the cut marked with "...".
+// `text` cut to at most `limit` bytes, the cut marked with "..." and never inside a UTF-8 character.
 std::string shorten(std::string_view text, std::size_t limit = kMaxQuoted);
+// The longest prefix of `text` of at most `limit` bytes that does not end inside a UTF-8 character: a JSON string
+// cut inside one cannot be written as JSON.
+std::string_view utf8_prefix(std::string_view text, std::size_t limit);
 
 // Formats "file: path: message (got VALUE, expected EXPECTED)" from the parts that are present; the path and the
 // value shortened.
