@@ -432,14 +432,16 @@ TEST_CASE("a flood of bad frames logs a few warnings a second and counts the res
     rig.pump(*flooder, 1500ms);  // every frame answered, and a second passes for the count
   }
   spdlog::set_default_logger(before);
-  int malformed = 0;
-  std::string counted;
+  int malformed = 0, counted = 0;
   for (const auto& line : ring->last_formatted()) {
     if (line.find("malformed message") != std::string::npos) ++malformed;
-    if (line.find("not logged") != std::string::npos) counted = line;
+    const auto at = line.find(" more rejected message(s) not logged");
+    if (at != std::string::npos) counted += std::stoi(line.substr(line.rfind(' ', at - 1) + 1));
   }
-  CHECK(malformed == broker::kRejectionLogsPerSecond);
-  CHECK_THAT(counted, Catch::Contains(std::to_string(100 - broker::kRejectionLogsPerSecond) + " more rejected"));
+  // The burst takes one window, or two on a loaded machine: a few lines each, and every other frame counted.
+  CHECK(malformed >= broker::kRejectionLogsPerSecond);
+  CHECK(malformed <= 2 * broker::kRejectionLogsPerSecond);
+  CHECK(malformed + counted == 100);
 }
 
 TEST_CASE("READYs under made-up ids stop registering at max_workers; a known worker still re-registers", "[broker]") {
