@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sprout/nn/state_io.hpp"
 #include "sprout/util/seed.hpp"
 
 namespace sprout::agents {
@@ -168,6 +169,63 @@ void ActorAgent::actor_step(double batch_size) {
 void ActorAgent::load_actor(const nn::MlpState& state) {
   actor_.set_state(state);
   acting_.copy_from(actor_);
+}
+
+namespace {
+void save_diverged(util::StateWriter& out, const std::optional<std::string>& diverged) {
+  out.flag("diverged", diverged.has_value());
+  out.str("diverged_reason", diverged.value_or(""));
+}
+std::optional<std::string> load_diverged(util::StateReader& in) {
+  const bool diverged = in.flag("diverged");
+  std::string reason = in.str("diverged_reason");
+  return diverged ? std::optional(std::move(reason)) : std::nullopt;
+}
+}  // namespace
+
+// pi+ and the plan come from the job; obs_ and action_ are the last step's, rewritten before they are read.
+void ActorAgent::save(util::StateWriter& out) const {
+  out.begin("actor_agent");
+  util::save_section(out, "init_rng", init_rng_);
+  util::save_section(out, "explore_rng", explore_rng_);
+  util::save_section(out, "actor", actor_);
+  util::save_section(out, "acting", acting_);
+  util::save_section(out, "actor_adam", actor_adam_);
+  out.flag("has_development", development_.has_value());
+  if (development_) util::save_section(out, "development", *development_);
+  out.flag("has_ewc", ewc_.has_value());
+  if (ewc_) util::save_section(out, "ewc", *ewc_);
+  out.reals<nn::Scalar>("last_episode_obs", last_episode_obs_);
+  out.f64("discounted_return", discounted_return_);
+  out.f64("discount", discount_);
+  out.i64("learning_episode", learning_episode_);
+  save_diverged(out, diverged_);
+  out.end();
+  out.begin("algorithm");
+  save_algorithm(out);
+  out.end();
+}
+
+void ActorAgent::load(util::StateReader& in) {
+  in.begin("actor_agent");
+  util::load_section(in, "init_rng", init_rng_);
+  util::load_section(in, "explore_rng", explore_rng_);
+  util::load_section(in, "actor", actor_);
+  util::load_section(in, "acting", acting_);
+  util::load_section(in, "actor_adam", actor_adam_);
+  if (in.flag("has_development") != development_.has_value()) in.fail("the development plan differs from this job's");
+  if (development_) util::load_section(in, "development", *development_);
+  if (in.flag("has_ewc") != ewc_.has_value()) in.fail("EWC differs from this job's");
+  if (ewc_) util::load_section(in, "ewc", *ewc_);
+  last_episode_obs_ = in.reals<nn::Scalar>("last_episode_obs");
+  discounted_return_ = in.f64("discounted_return");
+  discount_ = in.f64("discount");
+  learning_episode_ = static_cast<int>(in.i64("learning_episode"));
+  diverged_ = load_diverged(in);
+  in.end();
+  in.begin("algorithm");
+  load_algorithm(in);
+  in.end();
 }
 
 }  // namespace sprout::agents

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sprout/util/seed.hpp"
+#include "sprout/util/state_archive.hpp"
 
 namespace sprout::agents {
 
@@ -115,6 +116,29 @@ void Ddpg::on_transfer() {
   gate_q_input(target_critic_);
   if (spec_.transfer.reset_adam) critic_adam_.reset();
   if (params_.reset_replay_at_transfer) replay_.clear();
+}
+
+// The update buffers are scratch: every round overwrites them before reading.
+void Ddpg::save_algorithm(util::StateWriter& out) const {
+  util::save_section(out, "minibatch_rng", minibatch_rng_);
+  util::save_section(out, "critic", critic_);
+  util::save_section(out, "target_actor", target_actor_);
+  util::save_section(out, "target_critic", target_critic_);
+  util::save_section(out, "critic_adam", critic_adam_);
+  util::save_section(out, "replay", replay_);
+  out.reals<double>("ou_state", ou_state_);
+  out.i64("updates", updates_);
+}
+
+void Ddpg::load_algorithm(util::StateReader& in) {
+  util::load_section(in, "minibatch_rng", minibatch_rng_);
+  util::load_section(in, "critic", critic_);
+  util::load_section(in, "target_actor", target_actor_);
+  util::load_section(in, "target_critic", target_critic_);
+  util::load_section(in, "critic_adam", critic_adam_);
+  util::load_section(in, "replay", replay_);
+  in.reals<double>("ou_state", ou_state_);
+  updates_ = in.i64("updates");
 }
 
 }  // namespace sprout::agents

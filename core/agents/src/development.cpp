@@ -2,6 +2,8 @@
 
 #include <numeric>
 
+#include "sprout/nn/state_io.hpp"
+
 namespace sprout::agents {
 
 bool intrinsic_motivation_fires(const std::vector<double>& scores, int sm, int wi) {
@@ -58,6 +60,24 @@ void Development::transfer() {
   ++counter_;
   ++transfers_;
   scores_.clear();
+}
+
+void Development::save(util::StateWriter& out) const {
+  nn::save_vector(out, "state_theta", state_theta_);
+  nn::save_vector(out, "action_theta", action_theta_);
+  out.reals<double>("scores", scores_);
+  out.i64("counter", counter_);
+  out.i64("transfers", transfers_);
+  out.flag("started", started_);
+}
+
+void Development::load(util::StateReader& in) {
+  nn::load_vector(in, "state_theta", state_theta_);
+  nn::load_vector(in, "action_theta", action_theta_);
+  scores_ = in.reals<double>("scores");
+  counter_ = static_cast<int>(in.i64("counter"));
+  transfers_ = static_cast<int>(in.i64("transfers"));
+  started_ = in.flag("started");
 }
 
 }  // namespace sprout::agents

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "sprout/util/state_archive.hpp"
+
 namespace sprout::agents {
 
 DummyAgent::DummyAgent(const protocol::JobSpec& spec, int obs_dim, int action_dim)
@@ -29,6 +31,24 @@ void DummyAgent::begin_episode(std::span<const double>, double, bool learning) {
 
 void DummyAgent::end_episode() {
   if (learning_) ++learning_episode_;
+}
+
+// The actions are recomputed at every begin_episode and the actor never changes.
+void DummyAgent::save(util::StateWriter& out) const {
+  out.begin("dummy_agent");
+  out.i64("learning_episode", learning_episode_);
+  out.flag("diverged", diverged_.has_value());
+  out.str("diverged_reason", diverged_.value_or(""));
+  out.end();
+}
+
+void DummyAgent::load(util::StateReader& in) {
+  in.begin("dummy_agent");
+  learning_episode_ = static_cast<int>(in.i64("learning_episode"));
+  const bool diverged = in.flag("diverged");
+  std::string reason = in.str("diverged_reason");
+  diverged_ = diverged ? std::optional(std::move(reason)) : std::nullopt;
+  in.end();
 }
 
 }  // namespace sprout::agents

@@ -1,5 +1,7 @@
 #include "sprout/agents/ewc.hpp"
 
+#include "sprout/nn/state_io.hpp"
+
 namespace sprout::agents {
 
 using nn::Scalar;
@@ -42,6 +44,31 @@ void Ewc::add_penalty(nn::Vector& grad, const nn::Vector& params) const {
 
 void Ewc::end_learning_episode() {
   if (config_.eta >= 0.0) multiplier_ *= config_.eta;
+}
+
+void Ewc::save(util::StateWriter& out) const {
+  nn::save_vector(out, "fisher_sum", fisher_sum_);
+  nn::save_vector(out, "fisher", fisher_);
+  nn::save_vector(out, "source", source_);
+  nn::save_vector(out, "best_params", best_params_);
+  out.f64("fisher_count", fisher_count_);
+  out.flag("has_best_score", best_score_.has_value());
+  out.f64("best_score", best_score_.value_or(0.0));
+  out.f64("multiplier", multiplier_);
+  out.flag("active", active_);
+}
+
+void Ewc::load(util::StateReader& in) {
+  nn::load_vector(in, "fisher_sum", fisher_sum_);
+  nn::load_vector(in, "fisher", fisher_);
+  nn::load_resized(in, "source", source_);
+  nn::load_resized(in, "best_params", best_params_);
+  fisher_count_ = in.f64("fisher_count");
+  const bool has_best_score = in.flag("has_best_score");
+  const double best_score = in.f64("best_score");
+  best_score_ = has_best_score ? std::optional(best_score) : std::nullopt;
+  multiplier_ = in.f64("multiplier");
+  active_ = in.flag("active");
 }
 
 }  // namespace sprout::agents

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <functional>
 
+#include "sprout/nn/state_io.hpp"
+#include "sprout/util/state_archive.hpp"
+
 namespace sprout::agents {
 
 using nn::Matrix;
@@ -144,6 +147,21 @@ void Nfac::update_critic() {
 void Nfac::on_transfer() {
   gate_v_input(critic_);
   if (spec_.transfer.reset_adam) critic_adam_.reset();
+}
+
+// The episode's transitions and policy_action_ are cleared or rewritten when the next learning episode starts.
+void Nfac::save_algorithm(util::StateWriter& out) const {
+  util::save_section(out, "critic", critic_);
+  util::save_section(out, "critic_adam", critic_adam_);
+  nn::save_vector(out, "playing_params", playing_params_);
+  out.i64("last_positive", last_positive_);
+}
+
+void Nfac::load_algorithm(util::StateReader& in) {
+  util::load_section(in, "critic", critic_);
+  util::load_section(in, "critic_adam", critic_adam_);
+  nn::load_resized(in, "playing_params", playing_params_);
+  last_positive_ = static_cast<int>(in.i64("last_positive"));
 }
 
 }  // namespace sprout::agents

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "sprout/util/state_archive.hpp"
+
 namespace sprout::agents {
 
 using nn::Scalar;
@@ -52,6 +54,32 @@ void ReplayBuffer::sample(util::Rng& rng, int n, nn::Matrix& obs, nn::Matrix& ac
     reward[k] = reward_[static_cast<std::size_t>(i)];
     not_absorbing[k] = not_absorbing_[static_cast<std::size_t>(i)];
   }
+}
+
+void ReplayBuffer::save(util::StateWriter& out) const {
+  out.i64("size", size_);
+  out.i64("next", next_);
+  out.reals<Scalar>("obs", obs_);
+  out.reals<Scalar>("action", action_);
+  out.reals<Scalar>("reward", reward_);
+  out.reals<Scalar>("next_obs", next_obs_);
+  out.reals<Scalar>("not_absorbing", not_absorbing_);
+}
+
+void ReplayBuffer::load(util::StateReader& in) {
+  size_ = in.i64("size");
+  next_ = in.i64("next");
+  obs_ = in.reals<Scalar>("obs");
+  action_ = in.reals<Scalar>("action");
+  reward_ = in.reals<Scalar>("reward");
+  next_obs_ = in.reals<Scalar>("next_obs");
+  not_absorbing_ = in.reals<Scalar>("not_absorbing");
+  const auto n = static_cast<std::size_t>(size_);
+  if (size_ < 0 || size_ > capacity_ || next_ < 0 || next_ >= std::max(capacity_, 1L) || obs_.size() != n * obs_dim_ ||
+      next_obs_.size() != n * obs_dim_ || action_.size() != n * action_dim_ || reward_.size() != n ||
+      not_absorbing_.size() != n)
+    in.fail("the replay buffer's sizes are inconsistent with this job's", std::to_string(size_) + " transitions",
+            "at most " + std::to_string(capacity_));
 }
 
 }  // namespace sprout::agents

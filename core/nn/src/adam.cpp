@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sprout/nn/state_io.hpp"
+
 namespace sprout::nn {
 
 Adam::Adam(Eigen::Index num_params, AdamConfig config)
@@ -25,6 +27,18 @@ void Adam::reset() {
   m_.setZero();
   v_.setZero();
   t_ = 0;
+}
+
+void Adam::save(util::StateWriter& out) const {
+  save_vector(out, "m", m_);
+  save_vector(out, "v", v_);
+  out.i64("t", t_);
+}
+
+void Adam::load(util::StateReader& in) {
+  load_vector(in, "m", m_);
+  load_vector(in, "v", v_);
+  t_ = in.i64("t");
 }
 
 }  // namespace sprout::nn

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "sprout/nn/state_io.hpp"
+
 namespace sprout::nn {
 
 BatchNorm::BatchNorm(int dim) : mean_sum_(Vector::Zero(dim)), var_sum_(Vector::Zero(dim)) {}
@@ -75,6 +77,18 @@ void BatchNorm::reset_running() {
   count_ = 0;
   mean_sum_.setZero();
   var_sum_.setZero();
+}
+
+void BatchNorm::save(util::StateWriter& out) const {
+  out.f64("count", static_cast<double>(count_));
+  save_vector(out, "mean_sum", mean_sum_);
+  save_vector(out, "var_sum", var_sum_);
+}
+
+void BatchNorm::load(util::StateReader& in) {
+  count_ = static_cast<Scalar>(in.f64("count"));
+  load_vector(in, "mean_sum", mean_sum_);
+  load_vector(in, "var_sum", var_sum_);
 }
 
 }  // namespace sprout::nn

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "sprout/nn/state_io.hpp"
+
 namespace sprout::nn {
 
 Mlp::Mlp(const MlpShape& shape)
@@ -132,6 +134,26 @@ void Mlp::set_state(const MlpState& s) {
   if (shape_.input_batch_norm) bn_.set_running(s.bn_count, s.bn_mean_sum, s.bn_var_sum);
   input_dl_.set_theta(s.input_theta);
   output_dl_.set_theta(s.output_theta);
+}
+
+void Mlp::save(util::StateWriter& out) const {
+  save_vector(out, "params", params_);
+  save_vector(out, "grads", grads_);
+  save_vector(out, "input_theta", input_dl_.theta());
+  save_vector(out, "output_theta", output_dl_.theta());
+  util::save_section(out, "batch_norm", bn_);
+}
+
+void Mlp::load(util::StateReader& in) {
+  load_vector(in, "params", params_);
+  load_vector(in, "grads", grads_);
+  Vector theta = input_dl_.theta();
+  load_vector(in, "input_theta", theta);
+  input_dl_.set_theta(theta);
+  theta = output_dl_.theta();
+  load_vector(in, "output_theta", theta);
+  output_dl_.set_theta(theta);
+  util::load_section(in, "batch_norm", bn_);
 }
 
 }  // namespace sprout::nn

@@ -1,5 +1,6 @@
 #include "sprout/util/files.hpp"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -45,6 +46,17 @@ void check_output_file(const std::string& path) {
     throw InputError("cannot write in the output's directory", {path, "", "", "a file in a writable directory"});
 }
 
+namespace {
+// fsync of a file or directory: what the rename publishes is on disk, so a crash leaves the old file or the new one.
+bool sync_to_disk(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  return ok;
+}
+}  // namespace
+
 void write_file_atomically(const std::string& path, const std::string& text, bool owner_only) {
   check_output_file(path);
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
@@ -60,7 +72,14 @@ void write_file_atomically(const std::string& path, const std::string& text, boo
       throw Error("cannot write the file", {path, "", "", "a writable path with free space"});
     }
   }
+  if (!sync_to_disk(tmp)) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error("cannot write the file (fsync failed)", {path, "", "", "a writable path with free space"});
+  }
   fs::rename(tmp, path);
+  const fs::path parent = fs::path(path).parent_path();
+  sync_to_disk(parent.empty() ? "." : parent.string());  // the rename itself; best effort
 }
 
 std::string find_program(const std::string& program) {

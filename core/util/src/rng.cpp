@@ -3,6 +3,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "sprout/util/state_archive.hpp"
+
 namespace sprout::util {
 namespace {
 constexpr unsigned __int128 kMultiplier =
@@ -99,6 +101,30 @@ double Rng::truncated_normal(double mean, double std, double lo, double hi) {
   const double z = standard_truncated((lo - mean) / std, (hi - mean) / std);
   const double x = mean + std * z;
   return x < lo ? lo : (x > hi ? hi : x);
+}
+
+namespace {
+std::uint64_t high(unsigned __int128 x) { return static_cast<std::uint64_t>(x >> 64); }
+std::uint64_t low(unsigned __int128 x) { return static_cast<std::uint64_t>(x); }
+unsigned __int128 join(std::uint64_t hi, std::uint64_t lo) { return (static_cast<unsigned __int128>(hi) << 64) | lo; }
+}  // namespace
+
+void Rng::save(StateWriter& out) const {
+  out.u64("state_hi", high(state_));
+  out.u64("state_lo", low(state_));
+  out.u64("increment_hi", high(increment_));
+  out.u64("increment_lo", low(increment_));
+  out.flag("has_cached_normal", has_cached_normal_);
+  out.f64("cached_normal", cached_normal_);
+}
+
+void Rng::load(StateReader& in) {
+  const std::uint64_t state_hi = in.u64("state_hi");
+  state_ = join(state_hi, in.u64("state_lo"));
+  const std::uint64_t increment_hi = in.u64("increment_hi");
+  increment_ = join(increment_hi, in.u64("increment_lo"));
+  has_cached_normal_ = in.flag("has_cached_normal");
+  cached_normal_ = in.f64("cached_normal");
 }
 
 }  // namespace sprout::util

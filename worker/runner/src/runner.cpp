@@ -2,13 +2,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "sprout/agents/factory.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/plan.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/files.hpp"
 #include "sprout/util/seed.hpp"
+#include "sprout/util/state_archive.hpp"
 
 namespace sprout::runner {
 
@@ -90,28 +93,166 @@ nn::MlpState from_snapshot(const protocol::ActorSnapshot& snap) {
   return s;
 }
 
+namespace {
+
+// A job between learning episodes: all that a checkpoint holds. The env holds nothing: it is rebuilt from the job
+// at every reset, and its per-episode seeds come from env_rng.
+struct JobState {
+  explicit JobState(const protocol::JobSpec& spec)
+      : env(envs::make_env(spec.env.name, spec.env.params)), env_rng(util::stream_rng(spec.seed, util::stream::kEnv)) {
+    const auto& info = env->info();
+    const protocol::ResolvedPlan plan = protocol::resolve_plan(spec);
+    agent = agents::make_agent(spec, info.obs_dim, info.action_dim, {plan.state_stage, plan.action_stage});
+    result.job_id = protocol::job_id(spec);
+    result.build_id = util::build_id();
+    result.spec = protocol::canonicalize(spec);
+  }
+
+  std::unique_ptr<envs::Env> env;
+  std::unique_ptr<agents::Agent> agent;
+  util::Rng env_rng;
+  protocol::JobResult result;  // the curves so far
+  double best_test = -std::numeric_limits<double>::infinity();
+  int next_episode = 0;
+  double elapsed_before = 0.0;  // wall time of the runs before a resume
+};
+
+// A struct field of every row, as doubles (the ints of a curve are exact in a double).
+template <class Row, class Field>
+std::vector<double> column(const std::vector<Row>& rows, Field Row::*field) {
+  std::vector<double> values;
+  values.reserve(rows.size());
+  for (const auto& row : rows) values.push_back(static_cast<double>(row.*field));
+  return values;
+}
+
+template <class Row, class Field>
+void read_column(util::StateReader& in, std::string_view name, std::vector<Row>& rows, Field Row::*field) {
+  const std::vector<double> values = in.reals<double>(name);
+  if (values.size() != rows.size())
+    in.fail("a curve's columns differ in length", std::to_string(values.size()), std::to_string(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) rows[i].*field = static_cast<Field>(values[i]);
+}
+
+void save_curves(util::StateWriter& out, const protocol::JobResult& r) {
+  using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
+  out.u64("learning_episodes", r.learning.size());
+  out.reals<double>("learning_episode", column(r.learning, &LearningEpisode::episode));
+  out.reals<double>("learning_steps", column(r.learning, &LearningEpisode::steps));
+  out.reals<double>("learning_return", column(r.learning, &LearningEpisode::return_));
+  out.reals<double>("learning_discounted", column(r.learning, &LearningEpisode::discounted_return));
+  out.reals<double>("learning_stage", column(r.learning, &LearningEpisode::stage));
+  out.u64("test_episodes", r.tests.size());
+  out.reals<double>("test_episode", column(r.tests, &TestEpisode::episode));
+  out.reals<double>("test_index", column(r.tests, &TestEpisode::index));
+  out.reals<double>("test_steps", column(r.tests, &TestEpisode::steps));
+  out.reals<double>("test_return", column(r.tests, &TestEpisode::return_));
+  out.reals<double>("test_discounted", column(r.tests, &TestEpisode::discounted_return));
+  out.u64("transfers", r.transfers.size());
+  out.reals<double>("transfer_episode", column(r.transfers, &Transfer::episode));
+  out.reals<double>("transfer_stage", column(r.transfers, &Transfer::stage));
+  out.reals<double>("best_actor_parameters", r.best_actor.parameters);
+  out.reals<double>("best_actor_bn_running", r.best_actor.bn_running);
+  out.reals<double>("best_actor_state_mask", r.best_actor.state_mask);
+  out.reals<double>("best_actor_action_mask", r.best_actor.action_mask);
+  out.i64("best_actor_episode", r.best_actor.episode);
+}
+
+void load_curves(util::StateReader& in, protocol::JobResult& r) {
+  using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
+  r.learning.resize(in.u64("learning_episodes"));
+  read_column(in, "learning_episode", r.learning, &LearningEpisode::episode);
+  read_column(in, "learning_steps", r.learning, &LearningEpisode::steps);
+  read_column(in, "learning_return", r.learning, &LearningEpisode::return_);
+  read_column(in, "learning_discounted", r.learning, &LearningEpisode::discounted_return);
+  read_column(in, "learning_stage", r.learning, &LearningEpisode::stage);
+  r.tests.resize(in.u64("test_episodes"));
+  read_column(in, "test_episode", r.tests, &TestEpisode::episode);
+  read_column(in, "test_index", r.tests, &TestEpisode::index);
+  read_column(in, "test_steps", r.tests, &TestEpisode::steps);
+  read_column(in, "test_return", r.tests, &TestEpisode::return_);
+  read_column(in, "test_discounted", r.tests, &TestEpisode::discounted_return);
+  r.transfers.resize(in.u64("transfers"));
+  read_column(in, "transfer_episode", r.transfers, &Transfer::episode);
+  read_column(in, "transfer_stage", r.transfers, &Transfer::stage);
+  r.best_actor.parameters = in.reals<double>("best_actor_parameters");
+  r.best_actor.bn_running = in.reals<double>("best_actor_bn_running");
+  r.best_actor.state_mask = in.reals<double>("best_actor_state_mask");
+  r.best_actor.action_mask = in.reals<double>("best_actor_action_mask");
+  r.best_actor.episode = static_cast<int>(in.i64("best_actor_episode"));
+}
+
+void save_checkpoint(const std::string& path, const JobState& job, double elapsed_s) {
+  util::StateWriter out;
+  out.begin("job");
+  out.str("job_id", job.result.job_id);
+  out.str("build_id", job.result.build_id);
+  out.i64("next_episode", job.next_episode);
+  out.f64("elapsed_s", elapsed_s);
+  out.f64("best_test", job.best_test);
+  out.end();
+  util::save_section(out, "env_rng", job.env_rng);
+  out.begin("curves");
+  save_curves(out, job.result);
+  out.end();
+  out.begin("agent");
+  job.agent->save(out);
+  out.end();
+  util::write_state_file(path, out);
+}
+
+// Another build may compute other numbers, so only this build's checkpoints of this job are resumed.
+void load_checkpoint(const std::string& path, const protocol::JobSpec& spec, JobState& job) {
+  util::StateReader in = util::read_state_file(path);
+  in.begin("job");
+  const std::string job_id = in.str("job_id");
+  if (job_id != job.result.job_id) in.fail("the checkpoint is of another job", job_id, job.result.job_id);
+  const std::string build_id = in.str("build_id");
+  if (build_id != job.result.build_id) in.fail("the checkpoint was written by another build", build_id, job.result.build_id);
+  job.next_episode = static_cast<int>(in.i64("next_episode"));
+  if (job.next_episode < 0 || job.next_episode > spec.budget.learning_episodes)
+    in.fail("the checkpoint's episode is outside the budget", std::to_string(job.next_episode),
+            "at most " + std::to_string(spec.budget.learning_episodes));
+  job.elapsed_before = in.f64("elapsed_s");
+  job.best_test = in.f64("best_test");
+  in.end();
+  util::load_section(in, "env_rng", job.env_rng);
+  in.begin("curves");
+  load_curves(in, job.result);
+  in.end();
+  in.begin("agent");
+  job.agent->load(in);
+  in.end();
+  in.finish();
+}
+
+}  // namespace
+
+std::string checkpoint_path(const std::string& dir, const std::string& job_id) {
+  return (std::filesystem::path(dir) / (job_id + ".state")).string();
+}
+
 protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  auto env = envs::make_env(spec.env.name, spec.env.params);
-  const auto& info = env->info();
-  const protocol::ResolvedPlan plan = protocol::resolve_plan(spec);
-  auto agent = agents::make_agent(spec, info.obs_dim, info.action_dim, {plan.state_stage, plan.action_stage});
-  util::Rng env_rng = util::stream_rng(spec.seed, util::stream::kEnv);
+  JobState job(spec);
+  if (!options.resume_from.empty()) load_checkpoint(options.resume_from, spec, job);
+  const auto elapsed = [&] {
+    return job.elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const bool checkpointing = !options.checkpoint_dir.empty() && options.checkpoint_every > 0;
+  const std::string checkpoint = checkpointing ? checkpoint_path(options.checkpoint_dir, job.result.job_id) : "";
+  if (checkpointing) util::check_output_file(checkpoint);  // before the job, not after its first K episodes
+  envs::Env& env = *job.env;
+  agents::Agent& agent = *job.agent;
+  protocol::JobResult& result = job.result;
   const double gamma = job_gamma(spec);
-
-  protocol::JobResult result;
-  result.job_id = protocol::job_id(spec);
-  result.build_id = util::build_id();
-  result.spec = protocol::canonicalize(spec);
-  double best_test = -std::numeric_limits<double>::infinity();
   Progress progress;
   progress.total = spec.budget.learning_episodes;
-  for (int episode = 0; episode < spec.budget.learning_episodes; ++episode) {
-    const int stage_before = agent->stage();
-    const EpisodeOutcome learned = play_episode(*env, *agent, env_rng.next_u64(), true, gamma);
-    if (agent->stage() != stage_before) result.transfers.push_back({episode, agent->stage()});
-    result.learning.push_back({episode, learned.steps, learned.return_, learned.discounted_return, agent->stage()});
+  for (int episode = job.next_episode; episode < spec.budget.learning_episodes; ++episode) {
+    const int stage_before = agent.stage();
+    const EpisodeOutcome learned = play_episode(env, agent, job.env_rng.next_u64(), true, gamma);
+    if (agent.stage() != stage_before) result.transfers.push_back({episode, agent.stage()});
+    result.learning.push_back({episode, learned.steps, learned.return_, learned.discounted_return, agent.stage()});
     if (learned.diverged) {
       result.status = protocol::JobStatus::diverged;
       result.diverged_episode = episode;
@@ -120,7 +261,7 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
     }
     progress.test_return = std::numeric_limits<double>::quiet_NaN();
     for (int k = 0; k < spec.budget.test_episodes; ++k) {
-      const EpisodeOutcome tested = play_episode(*env, *agent, env_rng.next_u64(), false, gamma);
+      const EpisodeOutcome tested = play_episode(env, agent, job.env_rng.next_u64(), false, gamma);
       result.tests.push_back({episode, k, tested.steps, tested.return_, tested.discounted_return});
       progress.test_return = tested.return_;
       if (tested.diverged) {
@@ -129,25 +270,31 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
         result.diverged_reason = *tested.diverged;
         break;
       }
-      if (tested.discounted_return > best_test) {
-        best_test = tested.discounted_return;
-        result.best_actor = to_snapshot(agent->actor_state(), episode);
+      if (tested.discounted_return > job.best_test) {
+        job.best_test = tested.discounted_return;
+        result.best_actor = to_snapshot(agent.actor_state(), episode);
       }
     }
     if (result.status == protocol::JobStatus::diverged) break;
+    job.next_episode = episode + 1;
+    progress.checkpoint.clear();
+    if (checkpointing && job.next_episode % options.checkpoint_every == 0 && job.next_episode < progress.total) {
+      save_checkpoint(checkpoint, job, elapsed());
+      progress.checkpoint = checkpoint;
+    }
     if (options.on_progress) {
       progress.episode = episode + 1;
-      progress.stage = agent->stage();
+      progress.stage = agent.stage();
       progress.train_return = learned.return_;
-      progress.best_test_discounted = best_test;
+      progress.best_test_discounted = job.best_test;
       progress.elapsed_s = elapsed();
       options.on_progress(progress);
     }
   }
-  result.final_actor = to_snapshot(agent->actor_state(), static_cast<int>(result.learning.size()) - 1);
+  result.final_actor = to_snapshot(agent.actor_state(), static_cast<int>(result.learning.size()) - 1);
   if (result.best_actor.parameters.empty()) result.best_actor = result.final_actor;
   result.wall_time_s = elapsed();
-  return result;
+  return std::move(result);
 }
 
 }  // namespace sprout::runner

@@ -27,6 +27,8 @@ class ActorAgent : public Agent {
   std::optional<std::string> diverged() const final { return diverged_; }
   nn::MlpState actor_state() const final { return acting_.state(); }
   void load_actor(const nn::MlpState& state) final;
+  void save(util::StateWriter& out) const final;
+  void load(util::StateReader& in) final;
 
   // For tests and analysis.
   const nn::Mlp& actor() const { return actor_; }
@@ -52,6 +54,9 @@ class ActorAgent : public Agent {
   virtual void on_end_learning_episode() = 0;
   // After the actor's gates changed at a transfer: gate the critics and targets the same way.
   virtual void on_transfer() = 0;
+  // The subclass's own state, after the shared state in a checkpoint.
+  virtual void save_algorithm(util::StateWriter& out) const = 0;
+  virtual void load_algorithm(util::StateReader& in) = 0;
 
   // Applies the development gates to a network's DL layers (actor-like: DL_s in, DL_a out).
   void gate_actor_like(nn::Mlp& net) const;

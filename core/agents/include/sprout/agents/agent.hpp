@@ -13,6 +13,11 @@
 
 #include "sprout/nn/mlp.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::agents {
 
 class Agent {
@@ -32,6 +37,12 @@ class Agent {
   virtual nn::MlpState actor_state() const = 0;
   // Replaces the actor (learner and acting copy) by a saved one, for eval.
   virtual void load_actor(const nn::MlpState& state) = 0;
+
+  // The whole learning state between episodes (after end_episode), for checkpoints: load() into an agent built
+  // from the same job spec and env continues exactly as the saved agent would. load() throws util::InputError
+  // when the archive holds another agent's state.
+  virtual void save(util::StateWriter& out) const = 0;
+  virtual void load(util::StateReader& in) = 0;
 };
 
 }  // namespace sprout::agents

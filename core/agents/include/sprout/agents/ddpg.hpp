@@ -33,6 +33,8 @@ class Ddpg final : public ActorAgent {
   void on_begin_learning_episode() override;
   void on_end_learning_episode() override;
   void on_transfer() override;
+  void save_algorithm(util::StateWriter& out) const override;
+  void load_algorithm(util::StateReader& in) override;
   bool ready() const;
   void run_rounds(int rounds);
   void concat(const nn::Matrix& s, const nn::Matrix& a, nn::Matrix& out) const;

@@ -5,6 +5,11 @@
 
 #include "sprout/nn/types.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::agents {
 
 // For each obs dim and action dim, the stage at which it is enabled (0 = from the start).
@@ -47,6 +52,9 @@ class Development {
   const nn::Vector& state_theta() const { return state_theta_; }
   const nn::Vector& action_theta() const { return action_theta_; }
   const std::vector<double>& scores() const { return scores_; }
+  // The stage, the gates and the trigger's scores, for checkpoints (dims and trigger come from the job).
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
 
  private:
   void enable_up_to(int stage);

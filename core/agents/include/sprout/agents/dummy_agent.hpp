@@ -20,6 +20,8 @@ class DummyAgent final : public Agent {
   std::optional<std::string> diverged() const override { return diverged_; }
   nn::MlpState actor_state() const override { return actor_.state(); }
   void load_actor(const nn::MlpState& state) override { actor_.set_state(state); }
+  void save(util::StateWriter& out) const override;
+  void load(util::StateReader& in) override;
 
  private:
   protocol::DummyAgentSpec knobs_;

@@ -9,6 +9,11 @@
 
 #include "sprout/nn/types.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::agents {
 
 struct EwcConfig {
@@ -40,6 +45,9 @@ class Ewc {
   const nn::Vector& fisher_sum() const { return fisher_sum_; }
   const nn::Vector& source() const { return source_; }
   const EwcConfig& config() const { return config_; }
+  // Everything but the config, for checkpoints.
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
 
  private:
   EwcConfig config_;

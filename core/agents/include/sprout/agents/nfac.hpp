@@ -39,6 +39,8 @@ class Nfac final : public ActorAgent {
   void on_begin_learning_episode() override;
   void on_end_learning_episode() override;
   void on_transfer() override;
+  void save_algorithm(util::StateWriter& out) const override;
+  void load_algorithm(util::StateReader& in) override;
   void update_actor();
   void update_critic();
   nn::Vector temporal_differences();

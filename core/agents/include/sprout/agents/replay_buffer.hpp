@@ -6,6 +6,11 @@
 #include "sprout/nn/types.hpp"
 #include "sprout/util/rng.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::agents {
 
 class ReplayBuffer {
@@ -15,6 +20,9 @@ class ReplayBuffer {
   void add(const nn::Scalar* obs, const nn::Scalar* action, double reward, const nn::Scalar* next_obs, bool absorbing);
   long size() const { return size_; }
   void clear();
+  // The transitions and the write position, for checkpoints (obs_dim * capacity values for obs alone at capacity).
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
   // Fills a batch of n transitions drawn uniformly with replacement (matrices are resized; one per column).
   void sample(util::Rng& rng, int n, nn::Matrix& obs, nn::Matrix& action, nn::Vector& reward, nn::Matrix& next_obs,
               nn::Vector& not_absorbing) const;

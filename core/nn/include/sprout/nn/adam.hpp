@@ -4,6 +4,11 @@
 // Defaults b1 = 0, b2 = 0.999, eps = 1e-8. The state is aligned with a network's flat parameter layout.
 #include "sprout/nn/types.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::nn {
 
 struct AdamConfig {
@@ -25,6 +30,9 @@ class Adam {
   const Vector& first_moment() const { return m_; }
   const Vector& second_moment() const { return v_; }
   const AdamConfig& config() const { return config_; }
+  // m, v and t, for checkpoints (the config comes from the job).
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
 
  private:
   AdamConfig config_;

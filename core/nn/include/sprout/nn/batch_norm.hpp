@@ -6,6 +6,11 @@
 // The statistics are never optimised (they are not network parameters).
 #include "sprout/nn/types.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::nn {
 
 class BatchNorm {
@@ -33,6 +38,9 @@ class BatchNorm {
   const Vector& var_sum() const { return var_sum_; }
   void set_running(Scalar count, const Vector& mean_sum, const Vector& var_sum);
   void reset_running();
+  // The running sums, for checkpoints (the per-batch buffers are rebuilt by the next training forward).
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
 
  private:
   // y = (x - mean_B) / sqrt(var_B + eps); keeps what backward needs.

@@ -17,6 +17,11 @@
 #include "sprout/nn/types.hpp"
 #include "sprout/util/rng.hpp"
 
+namespace sprout::util {
+class StateReader;
+class StateWriter;
+}  // namespace sprout::util
+
 namespace sprout::nn {
 
 struct MlpShape {
@@ -90,6 +95,9 @@ class Mlp {
   MlpState state() const;
   // Restores a saved state; throws std::invalid_argument on a size mismatch.
   void set_state(const MlpState& state);
+  // Everything mutable but the per-forward buffers (parameters, last gradient, DL theta, BN sums), for checkpoints.
+  void save(util::StateWriter& out) const;
+  void load(util::StateReader& in);
 
  private:
   // x gated by DL_in and normalised with the running statistics (the first layer's input in Mode::infer).

@@ -15,7 +15,7 @@ std::string read_text_file(const std::string& path, const std::string& what);
 // before any long work whose result goes there.
 void check_output_file(const std::string& path);
 
-// Writes `text` to a temporary file beside `path`, then renames it over `path`. `owner_only` creates it with mode
+// Writes `text` to a temporary file beside `path`, syncs it to disk, then renames it over `path`. `owner_only` creates it with mode
 // 0600 (secret keys). Throws util::InputError when check_output_file refuses `path` or the file cannot be created,
 // util::Error when writing fails (a full disk); the temporary file is removed either way.
 void write_file_atomically(const std::string& path, const std::string& text, bool owner_only = false);

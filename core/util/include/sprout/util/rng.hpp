@@ -5,6 +5,9 @@
 
 namespace sprout::util {
 
+class StateReader;
+class StateWriter;
+
 // PCG-XSL-RR 128/64 (O'Neill): 128-bit LCG state, 64-bit output.
 class Rng {
  public:
@@ -25,6 +28,10 @@ class Rng {
   // N(mean, std) truncated to [lo, hi] (lo < hi), exact: Robert's (1995) mixture of normal,
   // uniform and exponential rejection samplers, efficient even far in the tails.
   double truncated_normal(double mean, double std, double lo, double hi);
+
+  // The whole state (the LCG, its increment and the cached normal), for checkpoints.
+  void save(StateWriter& out) const;
+  void load(StateReader& in);
 
  private:
   double standard_truncated(double a, double b);

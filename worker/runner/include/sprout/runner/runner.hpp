@@ -18,16 +18,29 @@ struct Progress {
   double train_return = 0.0;   // of the last learning episode (undiscounted)
   double test_return = 0.0;    // of the last test episode (undiscounted), NaN without tests
   double best_test_discounted = 0.0;
-  double elapsed_s = 0.0;
+  double elapsed_s = 0.0;     // of the whole job, the runs before a resume included
+  std::string checkpoint;      // the checkpoint written after this episode, or empty
 };
 
 struct RunOptions {
   std::function<void(const Progress&)> on_progress;  // may be empty
+  // With a directory and checkpoint_every > 0: after every checkpoint_every-th learning episode (its update and
+  // its test episodes done, the budget's last one aside) the job's whole state replaces
+  // checkpoint_path(checkpoint_dir, job id), atomically.
+  std::string checkpoint_dir;
+  int checkpoint_every = 0;
+  // A checkpoint of this job (same spec and build) to continue from instead of starting: the result is the one
+  // of an uninterrupted run, bit for bit, but for its wall time.
+  std::string resume_from;
 };
 
-// Runs the job to its budget (or its divergence). Throws util::InputError for an invalid spec and lets the
-// agent's or env's exceptions through (a failed job); a divergence is a status in the result, not an error.
+// Runs the job to its budget (or its divergence). Throws util::InputError for an invalid spec or a checkpoint that
+// cannot be resumed and lets the agent's or env's exceptions through (a failed job); a divergence is a status in
+// the result, not an error.
 protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& options = {});
+
+// Where run_job writes the checkpoints of job `job_id` in `dir`.
+std::string checkpoint_path(const std::string& dir, const std::string& job_id);
 
 // One episode's outcome.
 struct EpisodeOutcome {
