@@ -13,6 +13,7 @@
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/runner/runner.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 
 namespace sprout::worker {
@@ -22,6 +23,10 @@ struct RunOptions {
   std::string job_path;  // the job spec (JSON)
   std::string out_path;  // where the result goes (JSON)
   bool quiet = false;    // no progress lines
+  std::string checkpoint_dir;  // where checkpoints go (one file per job, replaced each time)
+  int checkpoint_every = 0;    // learning episodes between checkpoints; 0: none
+  double checkpoint_every_s = 0.0;  // seconds between checkpoints; 0: none
+  std::string resume_path;     // a checkpoint to continue from
 };
 
 // One progress line on stderr: rewritten in place on a terminal, every 10 % otherwise.
@@ -62,12 +67,19 @@ void print_curve_summary(const protocol::JobResult& r) {
 }
 
 int run_job_command(const RunOptions& o) {
+  if (!o.checkpoint_dir.empty() && o.checkpoint_every == 0 && o.checkpoint_every_s == 0.0)
+    throw util::InputError("--checkpoint-dir needs an interval", {"", "", "", "--checkpoint-every or --checkpoint-every-s"});
   const protocol::JobSpec spec = protocol::load_job_spec(o.job_path);
   util::check_output_file(o.out_path);  // before the job, not after it
   spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   runner::RunOptions options;
   if (!o.quiet) options.on_progress = [tty](const runner::Progress& p) { show_progress(p, tty); };
+  options.checkpoint_dir = o.checkpoint_dir;
+  options.checkpoint_every = o.checkpoint_every;
+  options.checkpoint_every_s = o.checkpoint_every_s;
+  options.resume_from = o.resume_path;
+  if (!o.resume_path.empty()) spdlog::info("resuming from {}", o.resume_path);
   const protocol::JobResult result = runner::run_job(spec, options);
   util::write_file_atomically(o.out_path, protocol::to_json(result).dump() + "\n");
   const bool diverged = result.status == protocol::JobStatus::diverged;
@@ -91,6 +103,18 @@ void add_run_command(CLI::App& app, Action& action) {
   run->add_option("JOB", o->job_path, "the job spec (JSON)")->required();
   run->add_option("--out,-o", o->out_path, "where to write the result (JSON)")->required();
   run->add_flag("--quiet,-q", o->quiet, "no progress lines");
+  auto* dir = run->add_option("--checkpoint-dir", o->checkpoint_dir,
+                              "write the job's whole state to DIR/JOB_ID.state (replaced each time), to resume from")
+                  ->check(CLI::ExistingDirectory);
+  run->add_option("--checkpoint-every", o->checkpoint_every, "learning episodes between checkpoints")
+      ->check(CLI::PositiveNumber)
+      ->needs(dir);
+  run->add_option("--checkpoint-every-s", o->checkpoint_every_s, "seconds between checkpoints (at the next episode end)")
+      ->check(CLI::PositiveNumber)
+      ->needs(dir);
+  run->add_option("--resume", o->resume_path,
+                  "continue the job from a checkpoint of it (same job and build): the result is the uninterrupted one's")
+      ->check(CLI::ExistingFile);
   run->callback([o, &action] { action = [o] { return run_job_command(*o); }; });
 }
 

@@ -45,6 +45,22 @@ std::string tag_name(char tag) {
 
 // ---- writer
 
+StateWriter::StateWriter() : bytes_(kHeaderSize, '\0') {}
+
+std::string_view StateWriter::payload() const { return std::string_view(bytes_).substr(kHeaderSize); }
+
+std::string StateWriter::file() && {
+  const std::string checksum = sha256_hex(payload());
+  const std::uint32_t version = kStateFormatVersion;
+  const std::uint64_t size = bytes_.size() - kHeaderSize;
+  char* header = bytes_.data();
+  std::memcpy(header, kMagic.data(), kMagic.size());
+  std::memcpy(header + kMagic.size(), &version, sizeof version);
+  std::memcpy(header + kMagic.size() + sizeof version, &size, sizeof size);
+  bytes_.append(checksum);
+  return std::move(bytes_);
+}
+
 void StateWriter::raw(const void* data, std::size_t size) { bytes_.append(static_cast<const char*>(data), size); }
 
 void StateWriter::header(char tag, std::string_view name) {
@@ -129,8 +145,9 @@ void StateReader::header(char tag, std::string_view name) {
   std::string found(length, '\0');
   raw(found.data(), length);
   if (found_tag != tag || found != name)
-    fail("the file's fields differ from this job's state (another build or algorithm?)",
-         tag_name(found_tag) + " '" + found + "'", tag_name(tag) + " '" + std::string(name) + "'");
+    throw InputError("checkpoint: the file's fields differ from this job's state (another algorithm or plan?)",
+                     {source_, field_path(name), tag_name(found_tag) + " '" + found + "'",
+                      tag_name(tag) + " '" + std::string(name) + "'"});
 }
 
 std::uint64_t StateReader::u64(std::string_view name) {
@@ -218,18 +235,8 @@ void StateReader::finish() const {
 
 // ---- files
 
-void write_state_file(const std::string& path, const StateWriter& writer) {
-  const std::string& payload = writer.bytes();
-  std::string file;
-  file.reserve(kHeaderSize + payload.size() + kChecksumSize);
-  file.append(kMagic);
-  const std::uint32_t version = kStateFormatVersion;
-  file.append(reinterpret_cast<const char*>(&version), sizeof version);
-  const std::uint64_t size = payload.size();
-  file.append(reinterpret_cast<const char*>(&size), sizeof size);
-  file.append(payload);
-  file.append(sha256_hex(payload));
-  write_file_atomically(path, file);
+void write_state_file(const std::string& path, StateWriter&& writer) {
+  write_file_atomically(path, std::move(writer).file());
 }
 
 StateReader read_state_file(const std::string& path) {

@@ -198,7 +198,7 @@ void save_checkpoint(const std::string& path, const JobState& job, double elapse
   out.begin("agent");
   job.agent->save(out);
   out.end();
-  util::write_state_file(path, out);
+  util::write_state_file(path, std::move(out));
 }
 
 // Another build may compute other numbers, so only this build's checkpoints of this job are resumed.
@@ -239,7 +239,14 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
   const auto elapsed = [&] {
     return job.elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  const bool checkpointing = !options.checkpoint_dir.empty() && options.checkpoint_every > 0;
+  const bool checkpointing =
+      !options.checkpoint_dir.empty() && (options.checkpoint_every > 0 || options.checkpoint_every_s > 0.0);
+  double last_checkpoint_s = elapsed();
+  const auto checkpoint_due = [&](int episodes_done) {
+    if (!checkpointing || episodes_done >= spec.budget.learning_episodes) return false;
+    if (options.checkpoint_every > 0 && episodes_done % options.checkpoint_every == 0) return true;
+    return options.checkpoint_every_s > 0.0 && elapsed() - last_checkpoint_s >= options.checkpoint_every_s;
+  };
   const std::string checkpoint = checkpointing ? checkpoint_path(options.checkpoint_dir, job.result.job_id) : "";
   if (checkpointing) util::check_output_file(checkpoint);  // before the job, not after its first K episodes
   envs::Env& env = *job.env;
@@ -278,8 +285,9 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
     if (result.status == protocol::JobStatus::diverged) break;
     job.next_episode = episode + 1;
     progress.checkpoint.clear();
-    if (checkpointing && job.next_episode % options.checkpoint_every == 0 && job.next_episode < progress.total) {
-      save_checkpoint(checkpoint, job, elapsed());
+    if (checkpoint_due(job.next_episode)) {
+      last_checkpoint_s = elapsed();
+      save_checkpoint(checkpoint, job, last_checkpoint_s);
       progress.checkpoint = checkpoint;
     }
     if (options.on_progress) {

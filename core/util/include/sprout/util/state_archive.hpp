@@ -18,6 +18,7 @@ inline constexpr std::uint32_t kStateFormatVersion = 1;
 
 class StateWriter {
  public:
+  StateWriter();
   void u64(std::string_view name, std::uint64_t value);
   void i64(std::string_view name, std::int64_t value);
   void f64(std::string_view name, double value);
@@ -31,12 +32,14 @@ class StateWriter {
   void end();
 
   // The payload so far.
-  const std::string& bytes() const { return bytes_; }
+  std::string_view payload() const;
+  // The whole file (header, payload, checksum), built in place: a replay buffer of hundreds of MB is not copied.
+  std::string file() &&;
 
  private:
   void header(char tag, std::string_view name);
   void raw(const void* data, std::size_t size);
-  std::string bytes_;
+  std::string bytes_;  // a placeholder for the header, then the payload
   int open_sections_ = 0;
 };
 
@@ -88,9 +91,8 @@ void load_section(StateReader& in, std::string_view name, Part& part) {
   in.end();
 }
 
-// Writes the writer's payload to `path` with the header and checksum, atomically (write_file_atomically).
-// Throws as write_file_atomically does.
-void write_state_file(const std::string& path, const StateWriter& writer);
+// Writes the writer's file to `path` atomically (write_file_atomically). Throws as write_file_atomically does.
+void write_state_file(const std::string& path, StateWriter&& writer);
 // Opens a state file: throws util::InputError naming `path` and what is wrong when it cannot be read, is not a
 // state file, has another format version, is truncated or fails its checksum.
 StateReader read_state_file(const std::string& path);

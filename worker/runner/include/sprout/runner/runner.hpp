@@ -24,11 +24,13 @@ struct Progress {
 
 struct RunOptions {
   std::function<void(const Progress&)> on_progress;  // may be empty
-  // With a directory and checkpoint_every > 0: after every checkpoint_every-th learning episode (its update and
-  // its test episodes done, the budget's last one aside) the job's whole state replaces
-  // checkpoint_path(checkpoint_dir, job id), atomically.
+  // With a directory: after every checkpoint_every-th learning episode (when > 0), and after the first one that
+  // ends checkpoint_every_s seconds or more after the last checkpoint (when > 0), its update and test episodes
+  // done, the job's whole state replaces checkpoint_path(checkpoint_dir, job id), atomically. The budget's last
+  // episode is never followed by one.
   std::string checkpoint_dir;
   int checkpoint_every = 0;
+  double checkpoint_every_s = 0.0;
   // A checkpoint of this job (same spec and build) to continue from instead of starting: the result is the one
   // of an uninterrupted run, bit for bit, but for its wall time.
   std::string resume_from;

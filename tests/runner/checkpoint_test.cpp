@@ -1,0 +1,141 @@
+// Checkpoints (issue 12): a job resumed from a checkpoint gives the result of an uninterrupted run, bit for bit
+// (wall time aside), for DDPG and NFAC with DL and EWC, resumed early, around the transfer and late; checkpointing
+// changes nothing; a bad or foreign checkpoint is rejected naming the file.
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "../agents/job_fixture.hpp"
+#include "sprout/protocol/result_json.hpp"
+#include "sprout/runner/runner.hpp"
+#include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
+
+namespace fs = std::filesystem;
+using namespace sprout;
+using sprout::testing::hide_dims_23;
+using sprout::testing::point_mass_job;
+
+namespace {
+struct Dir {
+  fs::path path;
+  Dir() {
+    std::string pattern = (fs::temp_directory_path() / "sprout-checkpoint-XXXXXX").string();
+    path = ::mkdtemp(pattern.data());
+  }
+  ~Dir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+// The result JSON without its wall time: what must be identical.
+std::string result_text(protocol::JobResult r) {
+  r.wall_time_s = 0.0;
+  return protocol::to_json(r).dump();
+}
+
+// Runs `spec` with a checkpoint after every learning episode, kept as DIR/after-N.state (N episodes done).
+protocol::JobResult run_keeping_checkpoints(const protocol::JobSpec& spec, const Dir& dir) {
+  runner::RunOptions options;
+  options.checkpoint_dir = dir.path.string();
+  options.checkpoint_every = 1;
+  options.on_progress = [&](const runner::Progress& p) {
+    if (!p.checkpoint.empty()) fs::copy_file(p.checkpoint, dir.file("after-" + std::to_string(p.episode) + ".state"));
+  };
+  return runner::run_job(spec, options);
+}
+
+protocol::JobResult resume(const protocol::JobSpec& spec, const std::string& checkpoint) {
+  runner::RunOptions options;
+  options.resume_from = checkpoint;
+  return runner::run_job(spec, options);
+}
+
+// Every DL and EWC path: BN restarted and Adam reset at the transfer, DDPG's replay wrapping around.
+nlohmann::json with_transfer_resets(nlohmann::json patch) {
+  patch["transfer"]["reset_batch_norm"] = true;
+  patch["transfer"]["reset_adam"] = true;
+  return patch;
+}
+
+void check_resumes_identically(const protocol::JobSpec& spec) {
+  const protocol::JobResult uninterrupted = runner::run_job(spec);
+  REQUIRE(uninterrupted.status == protocol::JobStatus::completed);
+  REQUIRE(uninterrupted.transfers.size() == 1);
+  const int transfer = uninterrupted.transfers[0].episode;  // the first learning episode with the new stage
+  Dir dir;
+  const protocol::JobResult checkpointed = run_keeping_checkpoints(spec, dir);
+  CHECK(result_text(checkpointed) == result_text(uninterrupted));
+  // Resumed before the first update, just before the transfer (it happens in the first resumed episode), just after
+  // it, and late.
+  const int budget = spec.budget.learning_episodes;
+  for (int done : std::set<int>{2, transfer - 1, transfer, transfer + 1, budget - 1}) {
+    INFO("resumed after " << done << " episodes (transfer at episode " << transfer << ")");
+    const protocol::JobResult resumed = resume(spec, dir.file("after-" + std::to_string(done) + ".state"));
+    CHECK(result_text(resumed) == result_text(uninterrupted));
+    CHECK(resumed == [&] {
+      auto r = uninterrupted;
+      r.wall_time_s = resumed.wall_time_s;
+      return r;
+    }());
+  }
+}
+}  // namespace
+
+TEST_CASE("a DDPG job with DL and EWC resumed from a checkpoint gives the uninterrupted result bit for bit", "[runner]") {
+  nlohmann::json patch = with_transfer_resets(hide_dims_23("ewc", 8));
+  patch["algorithm"]["params"] = {{"replay_capacity", 400}, {"warmup", 100}, {"noise", "ou"}};
+  patch["budget"] = {{"learning_episodes", 14}};
+  check_resumes_identically(point_mass_job("ddpg", patch));
+}
+
+TEST_CASE("an NFAC job with DL and EWC resumed from a checkpoint gives the uninterrupted result bit for bit", "[runner]") {
+  // The intrinsic-motivation trigger: its scores are part of the state.
+  nlohmann::json patch = with_transfer_resets(hide_dims_23("ewc", 0));
+  patch["development"]["trigger"] = {{"kind", "intrinsic_motivation"}, {"sm", 2}, {"wi", 3}};
+  patch["budget"] = {{"learning_episodes", 20}};
+  check_resumes_identically(point_mass_job("nfac", patch));
+}
+
+TEST_CASE("a job checkpoints only at its every K-th episode, and resumes from the last checkpoint", "[runner]") {
+  const auto spec = point_mass_job("nfac", {{"budget", {{"learning_episodes", 7}}}});
+  Dir dir;
+  runner::RunOptions options;
+  options.checkpoint_dir = dir.path.string();
+  options.checkpoint_every = 3;
+  std::vector<int> at;
+  options.on_progress = [&](const runner::Progress& p) {
+    if (!p.checkpoint.empty()) at.push_back(p.episode);
+  };
+  const auto full = runner::run_job(spec, options);
+  CHECK(at == std::vector<int>{3, 6});
+  const std::string path = runner::checkpoint_path(dir.path.string(), full.job_id);
+  CHECK(path == dir.file(full.job_id + ".state"));
+  CHECK(result_text(resume(spec, path)) == result_text(full));
+}
+
+TEST_CASE("a truncated, corrupt or foreign checkpoint is rejected naming the file", "[runner]") {
+  const auto spec = point_mass_job("ddpg", {{"budget", {{"learning_episodes", 3}}}});
+  Dir dir;
+  run_keeping_checkpoints(spec, dir);
+  const std::string good = dir.file("after-1.state"), bad = dir.file("bad.state");
+  const std::string bytes = util::read_text_file(good, "the checkpoint");
+  const auto write = [&](const std::string& text) { std::ofstream(bad, std::ios::binary) << text; };
+  write(bytes.substr(0, bytes.size() - 100));
+  CHECK_THROWS_AS(resume(spec, bad), util::InputError);
+  CHECK_THROWS_WITH(resume(spec, bad), Catch::Contains(bad) && Catch::Contains("truncated"));
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x10);
+  write(flipped);
+  CHECK_THROWS_WITH(resume(spec, bad), Catch::Contains(bad) && Catch::Contains("corrupt"));
+  auto other = spec;
+  other.seed = 1;
+  CHECK_THROWS_WITH(resume(other, good), Catch::Contains(good) && Catch::Contains("another job"));
+  CHECK_THROWS_WITH(resume(spec, dir.file("missing.state")), Catch::Contains("missing.state"));
+}
