@@ -1,7 +1,7 @@
 // bench_checkpoint: the size and the cost of a checkpoint of the largest state, a Half-Cheetah DDPG job with its
 // replay buffer at capacity (1e6 transitions by default). Prints one JSON object: the file's size, the agent's
-// state without the replay, and the seconds to serialise, to checksum and write (with fsync), and to read, verify
-// and load it back. The replay is a standalone buffer filled with random transitions (filling the agent's own
+// state without the replay, and the seconds to serialise, to checksum (CRC-32C), to write (with fsync), and to
+// read and verify and load it back. The replay is a standalone buffer filled with random transitions (filling the agent's own
 // would take a million update rounds); its bytes are the same.
 // Usage: bench_checkpoint [CAPACITY]
 #include <unistd.h>
@@ -20,6 +20,7 @@
 #include "sprout/envs/env.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/files.hpp"
 #include "sprout/util/state_archive.hpp"
 
 using namespace sprout;
@@ -61,7 +62,10 @@ int main(int argc, char** argv) {
   const double serialize_s = seconds_since(start);
   const std::string path = (std::filesystem::temp_directory_path() / ("bench_checkpoint." + std::to_string(::getpid()) + ".state")).string();
   start = std::chrono::steady_clock::now();
-  util::write_state_file(path, std::move(out));
+  const std::string file = std::move(out).file();
+  const double checksum_s = seconds_since(start);
+  start = std::chrono::steady_clock::now();
+  util::write_file_atomically(path, file);  // as write_state_file does
   const double write_s = seconds_since(start);
   const auto file_bytes = std::filesystem::file_size(path);
 
@@ -84,7 +88,8 @@ int main(int argc, char** argv) {
                                  {"file_mb", static_cast<double>(file_bytes) / (1 << 20)},
                                  {"agent_without_replay_kb", static_cast<double>(agent_bytes) / 1024},
                                  {"serialize_s", serialize_s},
-                                 {"checksum_and_write_s", write_s},
+                                 {"checksum_s", checksum_s},
+                                 {"write_and_fsync_s", write_s},
                                  {"read_and_verify_s", read_s},
                                  {"load_s", load_s}};
   std::printf("%s\n", result.dump(2).c_str());

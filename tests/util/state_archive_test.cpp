@@ -77,6 +77,13 @@ TEST_CASE("a state file round-trips every field type bit for bit", "[util]") {
   r.finish();
 }
 
+TEST_CASE("the state file checksum is CRC-32C", "[util]") {
+  CHECK(util::crc32c("123456789") == 0xE3069283u);
+  CHECK(util::crc32c("") == 0u);
+  const std::string long_text(1000, 'x');
+  CHECK(util::crc32c(long_text) != util::crc32c(long_text.substr(1)));
+}
+
 TEST_CASE("a state reader names the field path where the file differs from what is read", "[util]") {
   util::StateReader r(std::string(sample().payload()), "x.state");
   r.u64("count");

@@ -24,6 +24,14 @@ std::string read_text_file(const std::string& path, const std::string& what) {
   if (fs::is_directory(path, ec)) throw InputError("cannot read " + what + ": it is a directory", {path, "", "", "a file"});
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + what, {path, "", "", "a readable file"});
+  if (fs::is_regular_file(path, ec)) {  // read in place: a checkpoint can be hundreds of MB
+    std::string text(fs::file_size(path, ec), '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    if (!ec && in.gcount() == static_cast<std::streamsize>(text.size()) && in.peek() == std::ifstream::traits_type::eof())
+      return text;
+    in.clear();
+    in.seekg(0);
+  }
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InputError("cannot read " + what, {path, "", "", "a readable file"});

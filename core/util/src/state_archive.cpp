@@ -1,12 +1,13 @@
 #include "sprout/util/state_archive.hpp"
 
+#include <array>
 #include <bit>
+#include <cstdio>
 #include <cstring>
 #include <type_traits>
 
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
-#include "sprout/util/sha256.hpp"
 
 namespace sprout::util {
 
@@ -15,11 +16,34 @@ static_assert(std::endian::native == std::endian::little, "state files are littl
 namespace {
 constexpr std::string_view kMagic = "SPROUTST";
 constexpr std::size_t kHeaderSize = kMagic.size() + sizeof(std::uint32_t) + sizeof(std::uint64_t);
-constexpr std::size_t kChecksumSize = 64;  // hex SHA-256
+constexpr std::size_t kChecksumSize = 8;  // hex CRC-32C
 
 // One tag byte per field type.
 constexpr char kU64 = 'u', kI64 = 'i', kF64 = 'r', kFlag = 'b', kStr = 's', kDoubles = 'D', kFloats = 'F',
                kBegin = '{', kEnd = '}';
+
+// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), eight bytes per table round: a checksum against truncation
+// and bit rot at about a GB/s, where SHA-256 would take seconds for a full replay buffer.
+using CrcTables = std::array<std::array<std::uint32_t, 256>, 8>;
+
+constexpr CrcTables make_crc_tables() {
+  CrcTables t{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int bit = 0; bit < 8; ++bit) c = (c & 1u) ? (c >> 1) ^ 0x82F63B78u : c >> 1;
+    t[0][i] = c;
+  }
+  for (std::size_t k = 1; k < 8; ++k)
+    for (std::size_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xFFu];
+  return t;
+}
+constexpr CrcTables kCrc = make_crc_tables();
+
+std::uint32_t load32(const unsigned char* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 
 template <class Real>
 constexpr char reals_tag() {
@@ -43,6 +67,28 @@ std::string tag_name(char tag) {
 }
 }  // namespace
 
+std::uint32_t crc32c(std::string_view data) {
+  std::uint32_t crc = ~0u;
+  const auto* p = reinterpret_cast<const unsigned char*>(data.data());
+  std::size_t n = data.size();
+  for (; n >= 8; n -= 8, p += 8) {
+    crc ^= load32(p);
+    const std::uint32_t hi = load32(p + 4);
+    crc = kCrc[7][crc & 0xFFu] ^ kCrc[6][(crc >> 8) & 0xFFu] ^ kCrc[5][(crc >> 16) & 0xFFu] ^ kCrc[4][crc >> 24] ^
+          kCrc[3][hi & 0xFFu] ^ kCrc[2][(hi >> 8) & 0xFFu] ^ kCrc[1][(hi >> 16) & 0xFFu] ^ kCrc[0][hi >> 24];
+  }
+  for (; n > 0; --n, ++p) crc = (crc >> 8) ^ kCrc[0][(crc ^ *p) & 0xFFu];
+  return ~crc;
+}
+
+namespace {
+std::string checksum_of(std::string_view payload) {
+  char hex[9];
+  std::snprintf(hex, sizeof hex, "%08x", crc32c(payload));
+  return std::string(hex, 8);
+}
+}  // namespace
+
 // ---- writer
 
 StateWriter::StateWriter() : bytes_(kHeaderSize, '\0') {}
@@ -50,7 +96,7 @@ StateWriter::StateWriter() : bytes_(kHeaderSize, '\0') {}
 std::string_view StateWriter::payload() const { return std::string_view(bytes_).substr(kHeaderSize); }
 
 std::string StateWriter::file() && {
-  const std::string checksum = sha256_hex(payload());
+  const std::string checksum = checksum_of(payload());
   const std::uint32_t version = kStateFormatVersion;
   const std::uint64_t size = bytes_.size() - kHeaderSize;
   char* header = bytes_.data();
@@ -123,8 +169,9 @@ StateReader::StateReader(std::string payload, std::string source) : payload_(std
 
 std::string StateReader::field_path(std::string_view name) const {
   std::string path;
-  for (const auto& s : sections_) path += "/" + s;
-  return path + "/" + std::string(name);
+  for (const auto& s : sections_) path.append("/").append(s);
+  if (!name.empty()) path.append("/").append(name);
+  return path.empty() ? "/" : path;
 }
 
 void StateReader::fail(const std::string& message, const std::string& value, const std::string& expected) const {
@@ -260,7 +307,7 @@ StateReader read_state_file(const std::string& path) {
   const std::string checksum = bytes.substr(kHeaderSize + size);
   bytes.resize(kHeaderSize + size);
   bytes.erase(0, kHeaderSize);
-  if (sha256_hex(bytes) != checksum) bad("corrupt: the checksum does not match the contents", "", "");
+  if (checksum_of(bytes) != checksum) bad("corrupt: the checksum does not match the contents", "", "");
   return StateReader(std::move(bytes), path);
 }
 

@@ -4,8 +4,8 @@
 // in the same order it reads them; the reader checks every field's type and name, so a file from other code or
 // another job fails on the first field that differs, with the field's path in the error.
 //
-// The file: magic "SPROUTST", format version (u32), payload size (u64), the payload, the payload's SHA-256 (64
-// hex characters). Numbers are little-endian and reals keep their bits (NaN and -0 included).
+// The file: magic "SPROUTST", format version (u32), payload size (u64), the payload, the payload's CRC-32C (8 hex
+// characters). Numbers are little-endian and reals keep their bits (NaN and -0 included).
 #include <cstdint>
 #include <span>
 #include <string>
@@ -76,6 +76,9 @@ class StateReader {
   std::size_t pos_ = 0;
   std::vector<std::string> sections_;
 };
+
+// CRC-32C (Castagnoli) of `data`: the file's checksum.
+std::uint32_t crc32c(std::string_view data);
 
 // part.save(out) / part.load(in) inside a section `name`.
 template <class Part>
