@@ -103,6 +103,18 @@ TEST_CASE("an NFAC job with DL and EWC resumed from a checkpoint gives the unint
   check_resumes_identically(point_mass_job("nfac", patch));
 }
 
+// The ODE env: nothing of its physics may outlive an episode.
+TEST_CASE("a Half-Cheetah DDPG job with DL and EWC resumed from a checkpoint gives the uninterrupted result", "[runner]") {
+  const auto spec = protocol::parse_job_spec(
+      {{"env", {{"name", "half_cheetah"}, {"params", {{"max_steps", 40}}}}},
+       {"algorithm", {{"name", "ddpg"}, {"params", {{"warmup", 64}, {"replay_capacity", 100}}}}},
+       {"development", {{"plan", {{"thighs"}, {"knees"}}}, {"trigger", {{"kind", "fixed_episodes"}, {"episodes", {3}}}}}},
+       {"transfer", {{"method", "ewc"}, {"reset_batch_norm", true}}},
+       {"budget", {{"learning_episodes", 6}, {"test_episodes", 1}}}},
+      "half_cheetah job");
+  check_resumes_identically(spec);
+}
+
 TEST_CASE("a job checkpoints only at its every K-th episode, and resumes from the last checkpoint", "[runner]") {
   const auto spec = point_mass_job("nfac", {{"budget", {{"learning_episodes", 7}}}});
   Dir dir;
