@@ -24,12 +24,12 @@ std::string read_text_file(const std::string& path, const std::string& what) {
   if (fs::is_directory(path, ec)) throw InputError("cannot read " + what + ": it is a directory", {path, "", "", "a file"});
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + what, {path, "", "", "a readable file"});
-  if (fs::is_regular_file(path, ec)) {  // read in place: a checkpoint can be hundreds of MB
-    std::string text(fs::file_size(path, ec), '\0');
-    in.read(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!ec && in.gcount() == static_cast<std::streamsize>(text.size()) && in.peek() == std::ifstream::traits_type::eof())
-      return text;
-    in.clear();
+  const std::uintmax_t size = fs::is_regular_file(path, ec) ? fs::file_size(path, ec) : 0;
+  if (size > 0 && !ec) {  // read in place, without a copy: a checkpoint can be hundreds of MB
+    std::string text(size, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(size));
+    if (in.gcount() == static_cast<std::streamsize>(size) && in.peek() == std::ifstream::traits_type::eof()) return text;
+    in.clear();  // the file changed size meanwhile: read it as a stream
     in.seekg(0);
   }
   std::ostringstream text;

@@ -126,9 +126,12 @@ std::vector<double> column(const std::vector<Row>& rows, Field Row::*field) {
   return values;
 }
 
+// The first column of a curve sizes its rows; the others must have as many values.
 template <class Row, class Field>
-void read_column(util::StateReader& in, std::string_view name, std::vector<Row>& rows, Field Row::*field) {
+void read_column(util::StateReader& in, std::string_view name, std::vector<Row>& rows, Field Row::*field,
+                 bool first = false) {
   const std::vector<double> values = in.reals<double>(name);
+  if (first) rows.resize(values.size());
   if (values.size() != rows.size())
     in.fail("a curve's columns differ in length", std::to_string(values.size()), std::to_string(rows.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) rows[i].*field = static_cast<Field>(values[i]);
@@ -136,19 +139,16 @@ void read_column(util::StateReader& in, std::string_view name, std::vector<Row>&
 
 void save_curves(util::StateWriter& out, const protocol::JobResult& r) {
   using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
-  out.u64("learning_episodes", r.learning.size());
   out.reals<double>("learning_episode", column(r.learning, &LearningEpisode::episode));
   out.reals<double>("learning_steps", column(r.learning, &LearningEpisode::steps));
   out.reals<double>("learning_return", column(r.learning, &LearningEpisode::return_));
   out.reals<double>("learning_discounted", column(r.learning, &LearningEpisode::discounted_return));
   out.reals<double>("learning_stage", column(r.learning, &LearningEpisode::stage));
-  out.u64("test_episodes", r.tests.size());
   out.reals<double>("test_episode", column(r.tests, &TestEpisode::episode));
   out.reals<double>("test_index", column(r.tests, &TestEpisode::index));
   out.reals<double>("test_steps", column(r.tests, &TestEpisode::steps));
   out.reals<double>("test_return", column(r.tests, &TestEpisode::return_));
   out.reals<double>("test_discounted", column(r.tests, &TestEpisode::discounted_return));
-  out.u64("transfers", r.transfers.size());
   out.reals<double>("transfer_episode", column(r.transfers, &Transfer::episode));
   out.reals<double>("transfer_stage", column(r.transfers, &Transfer::stage));
   out.reals<double>("best_actor_parameters", r.best_actor.parameters);
@@ -160,20 +160,17 @@ void save_curves(util::StateWriter& out, const protocol::JobResult& r) {
 
 void load_curves(util::StateReader& in, protocol::JobResult& r) {
   using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
-  r.learning.resize(in.u64("learning_episodes"));
-  read_column(in, "learning_episode", r.learning, &LearningEpisode::episode);
+  read_column(in, "learning_episode", r.learning, &LearningEpisode::episode, true);
   read_column(in, "learning_steps", r.learning, &LearningEpisode::steps);
   read_column(in, "learning_return", r.learning, &LearningEpisode::return_);
   read_column(in, "learning_discounted", r.learning, &LearningEpisode::discounted_return);
   read_column(in, "learning_stage", r.learning, &LearningEpisode::stage);
-  r.tests.resize(in.u64("test_episodes"));
-  read_column(in, "test_episode", r.tests, &TestEpisode::episode);
+  read_column(in, "test_episode", r.tests, &TestEpisode::episode, true);
   read_column(in, "test_index", r.tests, &TestEpisode::index);
   read_column(in, "test_steps", r.tests, &TestEpisode::steps);
   read_column(in, "test_return", r.tests, &TestEpisode::return_);
   read_column(in, "test_discounted", r.tests, &TestEpisode::discounted_return);
-  r.transfers.resize(in.u64("transfers"));
-  read_column(in, "transfer_episode", r.transfers, &Transfer::episode);
+  read_column(in, "transfer_episode", r.transfers, &Transfer::episode, true);
   read_column(in, "transfer_stage", r.transfers, &Transfer::stage);
   r.best_actor.parameters = in.reals<double>("best_actor_parameters");
   r.best_actor.bn_running = in.reals<double>("best_actor_bn_running");
