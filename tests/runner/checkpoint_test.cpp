@@ -115,7 +115,7 @@ TEST_CASE("a Half-Cheetah DDPG job with DL and EWC resumed from a checkpoint giv
   check_resumes_identically(spec);
 }
 
-TEST_CASE("a job checkpoints only at its every K-th episode, and resumes from the last checkpoint", "[runner]") {
+TEST_CASE("a job checkpoints at its every K-th episode or after T seconds, and resumes from the last checkpoint", "[runner]") {
   const auto spec = point_mass_job("nfac", {{"budget", {{"learning_episodes", 7}}}});
   Dir dir;
   runner::RunOptions options;
@@ -130,6 +130,12 @@ TEST_CASE("a job checkpoints only at its every K-th episode, and resumes from th
   const std::string path = runner::checkpoint_path(dir.path.string(), full.job_id);
   CHECK(path == dir.file(full.job_id + ".state"));
   CHECK(result_text(resume(spec, path)) == result_text(full));
+  // A time interval that every episode outlasts: a checkpoint after each but the last.
+  options.checkpoint_every = 0;
+  options.checkpoint_every_s = 1e-9;
+  at.clear();
+  runner::run_job(spec, options);
+  CHECK(at == std::vector<int>{1, 2, 3, 4, 5, 6});
 }
 
 TEST_CASE("a truncated, corrupt or foreign checkpoint is rejected naming the file", "[runner]") {

@@ -20,13 +20,13 @@ namespace sprout::worker {
 namespace {
 
 struct RunOptions {
-  std::string job_path;  // the job spec (JSON)
-  std::string out_path;  // where the result goes (JSON)
-  bool quiet = false;    // no progress lines
-  std::string checkpoint_dir;  // where checkpoints go (one file per job, replaced each time)
-  int checkpoint_every = 0;    // learning episodes between checkpoints; 0: none
+  std::string job_path;             // the job spec (JSON)
+  std::string out_path;             // where the result goes (JSON)
+  bool quiet = false;               // no progress lines
+  std::string checkpoint_dir;       // where checkpoints go (one file per job, replaced each time)
+  int checkpoint_every = 0;         // learning episodes between checkpoints; 0: none
   double checkpoint_every_s = 0.0;  // seconds between checkpoints; 0: none
-  std::string resume_path;     // a checkpoint to continue from
+  std::string resume_path;          // a checkpoint to continue from
 };
 
 // One progress line on stderr: rewritten in place on a terminal, every 10 % otherwise.
