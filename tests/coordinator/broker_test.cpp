@@ -444,7 +444,7 @@ TEST_CASE("a flood of bad frames logs a few warnings a second and counts the res
   CHECK(malformed + counted == 100);
 }
 
-TEST_CASE("READYs under made-up ids stop registering at max_workers; a known worker still re-registers", "[broker]") {
+TEST_CASE("READYs under made-up ids stop registering at max_workers, and a known worker still re-registers", "[broker]") {
   broker::BrokerOptions o;
   o.max_workers = 2;
   Rig rig(5, o);
