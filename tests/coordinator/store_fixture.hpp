@@ -7,30 +7,9 @@
 
 #include "sprout/protocol/result.hpp"
 #include "sprout/store/store.hpp"
+#include "../temp_dir.hpp"
 
 namespace sprout::testing {
-
-// A fresh directory under the system temp dir, removed with everything in it on destruction.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("sprout_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
 
 // A job of configuration `config` with `seed`; its id and spec are derived from both.
 inline store::NewJob make_job(const std::string& config, std::uint64_t seed, const std::string& block = "grid") {

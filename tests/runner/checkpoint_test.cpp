@@ -14,6 +14,7 @@
 #include "sprout/runner/runner.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
+#include "../temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace sprout;
@@ -21,18 +22,7 @@ using sprout::testing::hide_dims_23;
 using sprout::testing::point_mass_job;
 
 namespace {
-struct Dir {
-  fs::path path;
-  Dir() {
-    std::string pattern = (fs::temp_directory_path() / "sprout-checkpoint-XXXXXX").string();
-    path = ::mkdtemp(pattern.data());
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using Dir = sprout::testing::TempDir;
 
 // The result JSON without its wall time: what must be identical.
 std::string result_text(protocol::JobResult r) {
@@ -43,7 +33,7 @@ std::string result_text(protocol::JobResult r) {
 // Runs `spec` with a checkpoint after every learning episode, kept as DIR/after-N.state (N episodes done).
 protocol::JobResult run_keeping_checkpoints(const protocol::JobSpec& spec, const Dir& dir) {
   runner::RunOptions options;
-  options.checkpoint_dir = dir.path.string();
+  options.checkpoint_dir = dir.path().string();
   options.checkpoint_every = 1;
   options.on_progress = [&](const runner::Progress& p) {
     if (!p.checkpoint.empty()) fs::copy_file(p.checkpoint, dir.file("after-" + std::to_string(p.episode) + ".state"));
@@ -119,7 +109,7 @@ TEST_CASE("a job checkpoints at its every K-th episode or after T seconds, and r
   const auto spec = point_mass_job("nfac", {{"budget", {{"learning_episodes", 7}}}});
   Dir dir;
   runner::RunOptions options;
-  options.checkpoint_dir = dir.path.string();
+  options.checkpoint_dir = dir.path().string();
   options.checkpoint_every = 3;
   std::vector<int> at;
   options.on_progress = [&](const runner::Progress& p) {
@@ -127,7 +117,7 @@ TEST_CASE("a job checkpoints at its every K-th episode or after T seconds, and r
   };
   const auto full = runner::run_job(spec, options);
   CHECK(at == std::vector<int>{3, 6});
-  const std::string path = runner::checkpoint_path(dir.path.string(), full.job_id);
+  const std::string path = runner::checkpoint_path(dir.path().string(), full.job_id);
   CHECK(path == dir.file(full.job_id + ".state"));
   CHECK(result_text(resume(spec, path)) == result_text(full));
   // A time interval that every episode outlasts: a checkpoint after each but the last.

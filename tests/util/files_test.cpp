@@ -10,23 +10,13 @@
 
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
+#include "../temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace sprout;
 
 namespace {
-struct Dir {
-  fs::path path;
-  Dir() {
-    std::string pattern = (fs::temp_directory_path() / "sprout-files-XXXXXX").string();
-    path = ::mkdtemp(pattern.data());
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using Dir = sprout::testing::TempDir;
 }  // namespace
 
 TEST_CASE("write_file_atomically replaces a regular file and refuses a pipe, a directory or a missing directory",
@@ -42,14 +32,14 @@ TEST_CASE("write_file_atomically replaces a regular file and refuses a pipe, a d
   CHECK_THROWS_AS(util::write_file_atomically(d.file("dir"), "x"), util::InputError);
   CHECK_THROWS_AS(util::write_file_atomically(d.file("missing/a.txt"), "x"), util::InputError);
   std::size_t entries = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(d.path)) ++entries;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(d.path())) ++entries;
   CHECK(entries == 3);  // a.txt, pipe, dir: no temporary file left behind
 }
 
 TEST_CASE("read_text_file says a directory is a directory", "[util]") {
   Dir d;
   try {
-    (void)util::read_text_file(d.path.string(), "the sweep file");
+    (void)util::read_text_file(d.path().string(), "the sweep file");
     FAIL("a directory was read");
   } catch (const util::InputError& e) {
     CHECK_THAT(e.what(), Catch::Contains("cannot read the sweep file: it is a directory"));

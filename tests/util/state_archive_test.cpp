@@ -13,23 +13,13 @@
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 #include "sprout/util/state_archive.hpp"
+#include "../temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace sprout;
 
 namespace {
-struct Dir {
-  fs::path path;
-  Dir() {
-    std::string pattern = (fs::temp_directory_path() / "sprout-state-XXXXXX").string();
-    path = ::mkdtemp(pattern.data());
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using Dir = sprout::testing::TempDir;
 
 util::StateWriter sample() {
   util::StateWriter w;
