@@ -93,6 +93,12 @@ class FakeCoordinator {
   zmq::socket_t router_;
 };
 
+// A real `sprout-worker connect` to `fake`, logging to the cluster folder's worker-ID.log.
+Process connect_worker(Cluster& c, FakeCoordinator& fake, const std::string& id) {
+  return Process({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", id},
+                 c.file("worker-" + id + ".log"));
+}
+
 nlohmann::json welcome(int heartbeat_ms, int liveness) {
   return protocol::make_message(protocol::msg::kWelcome, {{"heartbeat_ms", heartbeat_ms}, {"liveness", liveness},
                                                           {"lease_s", 30}, {"keep", nlohmann::json::array()},
@@ -104,8 +110,7 @@ TEST_CASE("a worker answered ERROR unknown worker sends READY again on the same 
   Cluster c;
   // A coordinator that forgot the worker right after welcoming it: every heartbeat gets the restart's answer.
   FakeCoordinator fake;
-  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "forgotten"},
-                 c.file("worker-forgotten.log"));
+  Process worker = connect_worker(c, fake, "forgotten");
   int readies = 0;
   fake.serve(
       [&](const protocol::Message& m) -> nlohmann::json {
@@ -123,8 +128,7 @@ TEST_CASE("a worker heartbeats at the interval a HEARTBEAT answer gives, and ign
           "[cluster][heartbeat]") {
   Cluster c;
   FakeCoordinator fake;
-  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "told"},
-                 c.file("worker-told.log"));
+  Process worker = connect_worker(c, fake, "told");
   // WELCOME at 100 ms; the third heartbeat's answer says 700 ms, every later answer forges 0 ms.
   std::vector<std::chrono::steady_clock::time_point> beats;
   fake.serve(
@@ -147,8 +151,7 @@ TEST_CASE("a worker leased a job it is already running goes on under the new lea
           "[cluster][lease]") {
   Cluster c;
   FakeCoordinator fake;
-  Process worker({SPROUT_WORKER_EXE, "--log-level", "info", "connect", fake.endpoint(), "--id", "again"},
-                 c.file("worker-again.log"));
+  Process worker = connect_worker(c, fake, "again");
   const auto expansion = sprout::sweep::expand(sprout::sweep::parse_sweep(dummy_sweep("again", 1, 150, 8), "again"));
   const auto& job = expansion.jobs.at(0);
   const auto lease = [&](const std::string& lease_id) {
