@@ -98,9 +98,9 @@ class Broker {
     bool accepting = true;  // false after HANDBACK or DRAIN until the next READY
   };
 
-  // A lease this process granted or kept. Heartbeats renew it here; its expiry is written to the store only when
-  // the stored one is about to pass (and when its worker is lost), so a lease costs one write per lease_s instead
-  // of one per heartbeat.
+  // A lease this process granted or kept. Heartbeats renew it here; its expiry is written to the store only by the
+  // renewal pass, when the stored one has under half a lease left (and when its worker is lost), so a lease costs
+  // a write every half lease or so instead of one per heartbeat.
   struct Held {
     std::string worker_id, lease_id;
     double expiry = 0, stored_expiry = 0;
