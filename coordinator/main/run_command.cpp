@@ -1,4 +1,4 @@
-// `sprout run FILE [--db FILE] [--workers N]`: the embedded default. Queues the sweep in a local database, serves
+// `sprout run FILE [--db FILE] [--workers N] [--checkpoint-dir DIR]`: the embedded default. Queues the sweep in a local database, serves
 // it from an in-process coordinator on a loopback port to N local `sprout-worker connect` processes, shows a
 // progress bar, then a summary table. Resumable: run it again after Ctrl-C and only unfinished jobs run.
 #include <signal.h>
@@ -27,9 +27,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int index) {
+// Where the local workers keep their checkpoints (`sprout-worker connect --checkpoint-*`); no directory: none.
+struct Checkpoints {
+  std::string dir;
+  int every = 0;
+  double every_s = 300.0;
+};
+
+pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int index, const Checkpoints& checkpoints) {
   const std::string id = "local-" + std::to_string(::getpid()) + "-" + std::to_string(index);
   std::vector<std::string> args = {exe, "--log-level", "error", "connect", endpoint, "--slots", "1", "--id", id};
+  if (!checkpoints.dir.empty())
+    args.insert(args.end(), {"--checkpoint-dir", checkpoints.dir, "--checkpoint-every", std::to_string(checkpoints.every),
+                             "--checkpoint-every-s", std::to_string(checkpoints.every_s)});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -86,8 +96,18 @@ void register_run_command(CLI::App& app, Action& action) {
   cmd->add_option("FILE", *file, "the sweep file")->required();
   cmd->add_option("--db", *db, "the database (default: <sweep name>.sprout.db here)");
   cmd->add_option("--workers", *workers, "local worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
-  cmd->callback([&action, file, db, workers] {
-    action = [file, db, workers] {
+  auto checkpoints = std::make_shared<Checkpoints>();
+  auto* dir = cmd->add_option("--checkpoint-dir", checkpoints->dir,
+                              "the workers save each job's state there, so an interrupted run continues its jobs "
+                              "where they were");
+  cmd->add_option("--checkpoint-every", checkpoints->every, "learning episodes between checkpoints (default: by time only)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(dir);
+  cmd->add_option("--checkpoint-every-s", checkpoints->every_s, "seconds between checkpoints (default 300)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(dir);
+  cmd->callback([&action, file, db, workers, checkpoints] {
+    action = [file, db, workers, checkpoints] {
       util::setup_logging("warn");
       const auto parsed = sweep::load_sweep_file(*file);
       const std::string path = db->empty() ? parsed.name + ".sprout.db" : *db;
@@ -106,7 +126,7 @@ void register_run_command(CLI::App& app, Action& action) {
       broker::Broker broker(store, options);
       const std::string exe = find_worker_executable();
       std::vector<pid_t> pids;
-      for (int i = 0; i < *workers; ++i) pids.push_back(spawn_worker(exe, broker.endpoint(), i));
+      for (int i = 0; i < *workers; ++i) pids.push_back(spawn_worker(exe, broker.endpoint(), i, *checkpoints));
       const auto start = std::chrono::steady_clock::now();
       auto last_draw = start - std::chrono::seconds(1);
       nlohmann::json s;

@@ -461,3 +461,55 @@ TEST_CASE("READYs under made-up ids stop registering at max_workers, and a known
   a->send(ready("a"));  // a restart under the same id is not a new worker
   CHECK(rig.await(*a, msg::kWelcome));
 }
+
+// PROTOCOL.md 3.7: the lease holder's reported checkpoint is kept, offered with the job's next lease and forgotten
+// with its result; anyone else's, or a malformed one, changes nothing.
+TEST_CASE("a job leased again comes with its holder's last checkpoint, and a forged or malformed one is not kept",
+          "[broker]") {
+  Rig rig(1);
+  auto holder = rig.peer(), forger = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id"), lease_id = lease.string_field("lease_id");
+  CHECK_FALSE(lease.body.contains("checkpoint"));
+  const auto with_checkpoint = [&](const std::string& worker, const std::string& id, nlohmann::json checkpoint) {
+    nlohmann::json m = heartbeat(worker, job, id);
+    m["jobs"][0]["checkpoint"] = std::move(checkpoint);
+    return m;
+  };
+  const nlohmann::json good = {{"episode", 20}, {"path", "/ck/" + job + ".state"}, {"bytes", 1234}};
+  holder->send(with_checkpoint("holder", lease_id, good));
+  REQUIRE(rig.await(*holder, msg::kHeartbeat));
+  REQUIRE(rig.store().checkpoint_of(job).has_value());
+  CHECK(rig.store().checkpoint_of(job)->episode == 20);
+
+  // Malformed: the whole heartbeat is rejected and the checkpoint stays.
+  for (const nlohmann::json& bad : {nlohmann::json{{"episode", 0}, {"path", "/x.state"}, {"bytes", 1}},
+                                    nlohmann::json{{"episode", 30}, {"path", ""}, {"bytes", 1}},
+                                    nlohmann::json{{"episode", 30}, {"path", std::string(5000, 'a')}, {"bytes", 1}},
+                                    nlohmann::json{{"episode", 30}, {"path", "/x.state"}, {"bytes", -1}},
+                                    nlohmann::json{{"episode", "30"}, {"path", "/x.state"}, {"bytes", 1}},
+                                    nlohmann::json::array({1, 2})}) {
+    INFO(bad.dump().substr(0, 100));
+    holder->send(with_checkpoint("holder", lease_id, bad));
+    CHECK(rig.await(*holder, msg::kError));
+  }
+  // Forged: the holder's ids from another connection, or another lease id.
+  forger->send(with_checkpoint("holder", lease_id, {{"episode", 35}, {"path", "/evil/" + job + ".state"}, {"bytes", 1}}));
+  rig.pump(*forger);
+  holder->send(with_checkpoint("holder", lease_id + "0", {{"episode", 36}, {"path", "/evil.state"}, {"bytes", 1}}));
+  rig.pump(*holder);
+  CHECK(rig.store().checkpoint_of(job)->path == "/ck/" + job + ".state");
+  CHECK(rig.store().checkpoint_of(job)->episode == 20);
+
+  holder->send(handback("holder", job));
+  rig.pump(*holder);
+  auto next = rig.peer();
+  const auto again = lease_to(rig, *next, "next");
+  REQUIRE(again.body.contains("checkpoint"));
+  CHECK(again.body["checkpoint"]["episode"] == 20);
+  CHECK(again.body["checkpoint"]["path"] == "/ck/" + job + ".state");
+  CHECK(again.body["checkpoint"]["worker_id"] == "holder");
+  next->send(result("next", job, result_of(rig.spec(0))));
+  CHECK(outcome_of(rig, *next) == "recorded");
+  CHECK_FALSE(rig.store().checkpoint_of(job).has_value());
+}

@@ -24,9 +24,10 @@ using sprout::testing::point_mass_job;
 namespace {
 using Dir = sprout::testing::TempDir;
 
-// The result JSON without its wall time: what must be identical.
+// The result JSON without its wall time and resumes: what must be identical.
 std::string result_text(protocol::JobResult r) {
   r.wall_time_s = 0.0;
+  r.resumed_from.clear();
   return protocol::to_json(r).dump();
 }
 
@@ -69,9 +70,11 @@ void check_resumes_identically(const protocol::JobSpec& spec) {
     INFO("resumed after " << done << " episodes (transfer at episode " << transfer << ")");
     const protocol::JobResult resumed = resume(spec, dir.file("after-" + std::to_string(done) + ".state"));
     CHECK(result_text(resumed) == result_text(uninterrupted));
+    CHECK(resumed.resumed_from == std::vector<int>{done});
     CHECK(resumed == [&] {
       auto r = uninterrupted;
       r.wall_time_s = resumed.wall_time_s;
+      r.resumed_from = {done};
       return r;
     }());
   }
@@ -146,4 +149,88 @@ TEST_CASE("a truncated, corrupt or foreign checkpoint is rejected naming the fil
   other.seed = 1;
   CHECK_THROWS_WITH(resume(other, good), Catch::Contains(good) && Catch::Contains("another job"));
   CHECK_THROWS_WITH(resume(spec, dir.file("missing.state")), Catch::Contains("missing.state"));
+}
+
+TEST_CASE("a job offered checkpoints skips missing, damaged and foreign ones and continues from the first that loads",
+          "[runner]") {
+  const auto spec = point_mass_job("ddpg", {{"budget", {{"learning_episodes", 6}}}});
+  const protocol::JobResult uninterrupted = runner::run_job(spec);
+  Dir dir;
+  run_keeping_checkpoints(spec, dir);
+  const std::string damaged = dir.file("damaged.state");
+  std::ofstream(damaged, std::ios::binary) << "not a checkpoint";
+  auto other = spec;
+  other.seed = 7;
+  Dir other_dir;
+  run_keeping_checkpoints(other, other_dir);
+  std::vector<std::string> skipped;
+  runner::RunOptions options;
+  options.on_resume_skipped = [&](const std::string& path, const std::string&) { skipped.push_back(path); };
+  options.resume_candidates = {dir.file("missing.state"), damaged, other_dir.file("after-4.state"),
+                               dir.file("after-3.state"), dir.file("after-5.state")};
+  const protocol::JobResult resumed = runner::run_job(spec, options);
+  CHECK(skipped == std::vector<std::string>{damaged, other_dir.file("after-4.state")});  // a missing file is no news
+  CHECK(resumed.resumed_from == std::vector<int>{3});
+  CHECK(result_text(resumed) == result_text(uninterrupted));
+
+  SECTION("none loads: the job starts from episode 0") {
+    options.resume_candidates = {damaged, dir.file("missing.state")};
+    const protocol::JobResult fresh = runner::run_job(spec, options);
+    CHECK(fresh.resumed_from.empty());
+    CHECK(result_text(fresh) == result_text(uninterrupted));
+  }
+}
+
+TEST_CASE("a run resumed twice records both episodes it continued from", "[runner]") {
+  const auto spec = point_mass_job("nfac", {{"budget", {{"learning_episodes", 6}}}});
+  Dir first, second;
+  run_keeping_checkpoints(spec, first);
+  runner::RunOptions options;
+  options.resume_from = first.file("after-2.state");
+  options.checkpoint_dir = second.path().string();
+  options.checkpoint_every = 2;
+  options.on_progress = [&](const runner::Progress& p) {
+    if (p.episode == 4) fs::copy_file(p.checkpoint, second.file("kept.state"));
+  };
+  (void)runner::run_job(spec, options);
+  const protocol::JobResult twice = resume(spec, second.file("kept.state"));
+  CHECK(twice.resumed_from == std::vector<int>{2, 4});
+  CHECK(result_text(twice) == result_text(runner::run_job(spec)));
+}
+
+TEST_CASE("a run continued to a larger budget from the shorter job's last checkpoint equals the longer job's run",
+          "[runner]") {
+  // DDPG with DL and EWC, the transfer (episode 4) within the shorter budget.
+  nlohmann::json patch = with_transfer_resets(hide_dims_23("ewc", 4));
+  patch["algorithm"]["params"] = {{"replay_capacity", 400}, {"warmup", 100}, {"noise", "ou"}};
+  patch["budget"] = {{"learning_episodes", 6}};
+  const auto shorter = point_mass_job("ddpg", patch);
+  patch["budget"] = {{"learning_episodes", 14}};
+  const auto longer = point_mass_job("ddpg", patch);
+  REQUIRE(protocol::job_id(shorter) != protocol::job_id(longer));
+  REQUIRE(protocol::run_id(shorter) == protocol::run_id(longer));
+
+  Dir dir;
+  runner::RunOptions at_end;
+  at_end.checkpoint_dir = dir.path().string();
+  at_end.checkpoint_at_end = true;
+  const protocol::JobResult first = runner::run_job(shorter, at_end);
+  const std::string checkpoint = runner::checkpoint_path(dir.path().string(), protocol::job_id(shorter));
+  REQUIRE(fs::exists(checkpoint));
+  const protocol::JobResult continued = resume(longer, checkpoint);
+  const protocol::JobResult from_start = runner::run_job(longer);
+  CHECK(continued.job_id == protocol::job_id(longer));
+  CHECK(continued.resumed_from == std::vector<int>{6});
+  CHECK(result_text(continued) == result_text(from_start));
+  CHECK(continued.transfers.size() == 1);
+  // The shorter job's result is the longer one's first 6 episodes.
+  REQUIRE(first.learning.size() == 6);
+  CHECK(std::equal(first.learning.begin(), first.learning.end(), from_start.learning.begin()));
+
+  // A checkpoint beyond the budget, or of another run, does not continue it.
+  CHECK_THROWS_WITH(resume(point_mass_job("ddpg", {{"budget", {{"learning_episodes", 4}}}}), checkpoint),
+                    Catch::Contains("another job"));
+  nlohmann::json cut = patch;
+  cut["budget"] = {{"learning_episodes", 5}};
+  CHECK_THROWS_WITH(resume(point_mass_job("ddpg", cut), checkpoint), Catch::Contains("outside the budget"));
 }

@@ -1,5 +1,5 @@
 // `sprout-worker run --checkpoint-dir DIR --checkpoint-every K` and `--resume FILE`: the resumed result equals the
-// uninterrupted one but for its wall time; a checkpoint directory without an interval and a truncated checkpoint
+// uninterrupted one but for its wall time and the episode it resumed from; a checkpoint directory without an interval and a truncated checkpoint
 // are input errors (exit 2) naming what is wrong.
 #include <catch2/catch.hpp>
 
@@ -38,7 +38,10 @@ TEST_CASE("sprout-worker run resumed from a checkpoint writes the uninterrupted 
   const Run resumed = run_worker(dir, {"run", "job.json", "--out", "resumed.json", "--quiet", "--resume", files[0]});
   INFO(resumed.err);
   REQUIRE(resumed.exit_code == 0);
-  CHECK(result_without_wall_time(dir.file("resumed.json")) == result_without_wall_time(dir.file("full.json")));
+  nlohmann::json resumed_result = result_without_wall_time(dir.file("resumed.json"));
+  CHECK(resumed_result["resumed_from"] == nlohmann::json::array({6}));  // the result says where it continued
+  resumed_result.erase("resumed_from");
+  CHECK(resumed_result == result_without_wall_time(dir.file("full.json")));
   CHECK(result_without_wall_time(dir.file("ck.json")) == result_without_wall_time(dir.file("full.json")));
 
   const std::string bytes = read_file(files[0]);

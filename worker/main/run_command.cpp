@@ -26,6 +26,7 @@ struct RunOptions {
   std::string checkpoint_dir;       // where checkpoints go (one file per job, replaced each time)
   int checkpoint_every = 0;         // learning episodes between checkpoints; 0: none
   double checkpoint_every_s = 0.0;  // seconds between checkpoints; 0: none
+  bool checkpoint_at_end = false;   // also after the last episode, to continue the run to a larger budget
   std::string resume_path;          // a checkpoint to continue from
 };
 
@@ -67,8 +68,9 @@ void print_curve_summary(const protocol::JobResult& r) {
 }
 
 int run_job_command(const RunOptions& o) {
-  if (!o.checkpoint_dir.empty() && o.checkpoint_every == 0 && o.checkpoint_every_s == 0.0)
-    throw util::InputError("--checkpoint-dir needs an interval", {"", "", "", "--checkpoint-every or --checkpoint-every-s"});
+  if (!o.checkpoint_dir.empty() && o.checkpoint_every == 0 && o.checkpoint_every_s == 0.0 && !o.checkpoint_at_end)
+    throw util::InputError("--checkpoint-dir needs an interval",
+                           {"", "", "", "--checkpoint-every, --checkpoint-every-s or --checkpoint-at-end"});
   const protocol::JobSpec spec = protocol::load_job_spec(o.job_path);
   util::check_output_file(o.out_path);  // before the job, not after it
   spdlog::info("job {} ({} episodes) on {}", protocol::job_id(spec), spec.budget.learning_episodes, util::build_id());
@@ -78,6 +80,7 @@ int run_job_command(const RunOptions& o) {
   options.checkpoint_dir = o.checkpoint_dir;
   options.checkpoint_every = o.checkpoint_every;
   options.checkpoint_every_s = o.checkpoint_every_s;
+  options.checkpoint_at_end = o.checkpoint_at_end;
   options.resume_from = o.resume_path;
   if (!o.resume_path.empty()) spdlog::info("resuming from {}", o.resume_path);
   const protocol::JobResult result = runner::run_job(spec, options);
@@ -112,8 +115,13 @@ void add_run_command(CLI::App& app, Action& action) {
   run->add_option("--checkpoint-every-s", o->checkpoint_every_s, "seconds between checkpoints (at the next episode end)")
       ->check(CLI::PositiveNumber)
       ->needs(dir);
+  run->add_flag("--checkpoint-at-end", o->checkpoint_at_end,
+                "also checkpoint after the last episode, so that a job of the same run with a larger budget can "
+                "continue from it (--resume)")
+      ->needs(dir);
   run->add_option("--resume", o->resume_path,
-                  "continue the job from a checkpoint of it (same job and build): the result is the uninterrupted one's")
+                  "continue the job from a checkpoint of it, or of a job of its run with another budget that stopped "
+                  "within this one (same build): the result is the uninterrupted one's")
       ->check(CLI::ExistingFile);
   run->callback([o, &action] { action = [o] { return run_job_command(*o); }; });
 }

@@ -359,6 +359,36 @@ void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
                                                     {"drop", drop}}));
 }
 
+namespace {
+
+constexpr std::size_t kMaxCheckpointPath = 4096;
+
+// A HEARTBEAT's {"episode", "path", "bytes"} of a job's checkpoint (PROTOCOL.md 3.7).
+store::Checkpoint checked_checkpoint(const nlohmann::json& c, const std::string& worker_id) {
+  const auto bad = [&](const char* field, const std::string& expected) {
+    throw util::InputError("bad HEARTBEAT checkpoint",
+                           {"message", std::string("/jobs/checkpoint/") + field, bounded(c.dump(), 128), expected});
+  };
+  if (!c.is_object()) bad("", "an object");
+  const auto integer = [&](const char* key, std::int64_t lo) {
+    const auto v = c.find(key);
+    if (v == c.end() || !v->is_number_integer() || v->get<std::int64_t>() < lo) bad(key, "an integer >= " + std::to_string(lo));
+    return v->get<std::int64_t>();
+  };
+  store::Checkpoint out;
+  out.episode = integer("episode", 1);
+  out.bytes = integer("bytes", 0);
+  const auto path = c.find("path");
+  if (path == c.end() || !path->is_string() || path->get_ref<const std::string&>().empty() ||
+      path->get_ref<const std::string&>().size() > kMaxCheckpointPath)
+    bad("path", "a string of 1 to " + std::to_string(kMaxCheckpointPath) + " bytes");
+  out.path = path->get<std::string>();
+  out.worker_id = worker_id;
+  return out;
+}
+
+}  // namespace
+
 void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
   Worker* w = sender(peer, m);
   if (!w) return reply_error(peer, "unknown worker: send READY first");
@@ -372,6 +402,7 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     const auto lease = job.find("lease_id");
     listed.push_back({job["job_id"].get<std::string>(), m.string_field("worker_id"),
                       lease != job.end() && lease->is_string() ? lease->get<std::string>() : ""});
+    if (job.contains("checkpoint")) (void)checked_checkpoint(job["checkpoint"], m.string_field("worker_id"));
   }
   const double expiry = unix_now() + options_.lease_s;
   std::vector<std::string> lost;
@@ -381,6 +412,13 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     if (held != leases_.end() && held->second.worker_id == lease.worker_id && held->second.lease_id == lease.lease_id) {
       held->second.expiry = expiry;
       w->progress[lease.job_id] = m.body["jobs"][i];
+      if (const auto c = m.body["jobs"][i].find("checkpoint"); c != m.body["jobs"][i].end()) {
+        const store::Checkpoint checkpoint = checked_checkpoint(*c, lease.worker_id);
+        if (checkpoint.episode != held->second.checkpoint_episode) {
+          store_.record_checkpoint(lease.job_id, checkpoint, unix_now());
+          held->second.checkpoint_episode = checkpoint.episode;
+        }
+      }
     } else {
       lost.push_back(lease.job_id);  // done elsewhere, cancelled, re-leased or another lease id: stop it
     }
@@ -595,10 +633,13 @@ void Broker::dispatch() {
       if (!lease) return;  // nothing pending for anyone
       w.jobs.insert(lease->job_id);
       hold(lease->job_id, worker_id, lease->lease_id, lease->expiry);
-      send(w.peer, protocol::make_message(msg::kLease, {{"job_id", lease->job_id},
-                                                                {"lease_id", lease->lease_id},
-                                                                {"expires_in_s", options_.lease_s},
-                                                                {"spec", nlohmann::json::parse(lease->spec)}}));
+      nlohmann::json m = protocol::make_message(msg::kLease, {{"job_id", lease->job_id},
+                                                              {"lease_id", lease->lease_id},
+                                                              {"expires_in_s", options_.lease_s},
+                                                              {"spec", nlohmann::json::parse(lease->spec)}});
+      if (const auto& c = lease->checkpoint)
+        m["checkpoint"] = {{"episode", c->episode}, {"path", c->path}, {"bytes", c->bytes}, {"worker_id", c->worker_id}};
+      send(w.peer, m);
     }
   }
 }

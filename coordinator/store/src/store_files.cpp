@@ -114,8 +114,9 @@ MergeReport Store::merge(const std::string& from_path, UnixSeconds now) {
     if (q->step()) report.kept_ours = q->column_int(0);
   }
   run_counted(*db_,
-      "INSERT INTO main.results (job, build_id, status, diverged_episode, diverged_reason, wall_time_s, received) "
-      "SELECT m.main_key, o.build_id, o.status, o.diverged_episode, o.diverged_reason, o.wall_time_s, o.received "
+      "INSERT INTO main.results (job, build_id, status, diverged_episode, diverged_reason, wall_time_s, received, "
+      "resumed_from) SELECT m.main_key, o.build_id, o.status, o.diverged_episode, o.diverged_reason, o.wall_time_s, "
+      "o.received, o.resumed_from "
       "FROM other.results o JOIN temp.merge_map m ON m.other_key = o.job");
   report.curve_rows = run_counted(*db_,
       "INSERT INTO main.curves (job, episode, test_index, steps, train_return, train_discounted_return, stage, "

@@ -35,8 +35,32 @@ std::optional<Lease> Store::lease_next(const std::string& worker_id, const std::
     while (q->step()) {
     }
   }
+  lease.checkpoint = checkpoint_of(lease.job_id);
   tx.commit();
   return lease;
+}
+
+void Store::record_checkpoint(const std::string& job_id, const Checkpoint& c, UnixSeconds now) {
+  require_writable("record a checkpoint");
+  Query q = db_->query(
+      "INSERT INTO checkpoints (job, episode, path, bytes, worker, reported) SELECT key, ?2, ?3, ?4, ?5, ?6 FROM jobs "
+      "WHERE id = ?1 ON CONFLICT (job) DO UPDATE SET episode = excluded.episode, path = excluded.path, "
+      "bytes = excluded.bytes, worker = excluded.worker, reported = excluded.reported");
+  q->bind(1, job_id);
+  q->bind(2, c.episode);
+  q->bind(3, c.path);
+  q->bind(4, c.bytes);
+  q->bind(5, c.worker_id);
+  q->bind(6, now);
+  q->run();
+}
+
+std::optional<Checkpoint> Store::checkpoint_of(const std::string& job_id) {
+  Query q = db_->query(
+      "SELECT c.episode, c.path, c.bytes, c.worker FROM checkpoints c JOIN jobs j ON j.key = c.job WHERE j.id = ?1");
+  q->bind(1, job_id);
+  if (!q->step()) return std::nullopt;
+  return Checkpoint{q->column_int(0), q->column_text(1), q->column_int(2), q->column_text(3)};
 }
 
 bool Store::renew_lease(const LeaseKey& lease, UnixSeconds expiry) {

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <numeric>
 
+#include <nlohmann/json.hpp>
+
 #include "sprout/store/store.hpp"
 
 namespace sprout::store {
@@ -122,8 +124,8 @@ RecordOutcome Store::record_result(const JobResult& r, UnixSeconds now) {
   const bool diverged = r.status == protocol::JobStatus::diverged;
   {
     Query q = db_->query(
-        "INSERT INTO results (job, build_id, status, diverged_episode, diverged_reason, wall_time_s, received) "
-        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+        "INSERT INTO results (job, build_id, status, diverged_episode, diverged_reason, wall_time_s, received, "
+        "resumed_from) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
     q->bind(1, key);
     q->bind(2, r.build_id);
     q->bind(3, diverged ? "diverged" : "completed");
@@ -133,6 +135,12 @@ RecordOutcome Store::record_result(const JobResult& r, UnixSeconds now) {
     }
     q->bind(6, r.wall_time_s);
     q->bind(7, now);
+    if (!r.resumed_from.empty()) q->bind(8, nlohmann::json(r.resumed_from).dump());
+    q->run();
+  }
+  {
+    Query q = db_->query("DELETE FROM checkpoints WHERE job = ?1");  // a finished job is never resumed
+    q->bind(1, key);
     q->run();
   }
   insert_curves(*db_, key, r);

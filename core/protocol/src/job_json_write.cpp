@@ -115,4 +115,10 @@ std::string canonical_text(const JobSpec& spec) { return canonical_dump(to_json(
 
 std::string job_id(const JobSpec& spec) { return util::sha256_hex(canonical_text(spec)).substr(0, 32); }
 
+std::string run_id(const JobSpec& spec) {
+  JobSpec any_length = spec;
+  any_length.budget.learning_episodes = 100000000;  // the largest valid budget, and a prefix: never a job id
+  return util::sha256_hex("run " + canonical_text(any_length)).substr(0, 32);
+}
+
 }  // namespace sprout::protocol

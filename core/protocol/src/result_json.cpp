@@ -179,6 +179,7 @@ json to_json(const JobResult& r) {
           {"final_actor", write_actor(r.final_actor)},
           {"best_actor", write_actor(r.best_actor)},
           {"wall_time_s", r.wall_time_s}};
+  if (!r.resumed_from.empty()) out["resumed_from"] = r.resumed_from;  // absent for a run never interrupted
   if (r.spec) out["spec"] = to_json(*r.spec);
   return out;
 }
@@ -215,6 +216,11 @@ JobResult parse_job_result(const json& j, const std::string& source_name) {
   out.best_actor = read_actor(r.require("best_actor"), r.at("best_actor"));
   out.wall_time_s = detail::read_real(r.require("wall_time_s"), r.at("wall_time_s"),
                                       {0.0, std::numeric_limits<double>::infinity()});
+  if (const json* resumed = r.find("resumed_from")) {
+    const json& episodes = detail::read_array(*resumed, r.at("resumed_from"));
+    for (std::size_t i = 0; i < episodes.size(); ++i)
+      out.resumed_from.push_back(detail::read_int(episodes[i], r.at("resumed_from") / i, 0, INT_MAX));
+  }
   if (const json* spec = r.find("spec"); spec != nullptr && !spec->is_null())
     out.spec = parse_job_spec(*spec, source_name + " at /spec");
   r.finish("the job result");

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
 #include <cstdlib>
 #include <random>
 #include <string_view>
@@ -17,6 +18,7 @@
 #include "sprout/util/build_info.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/client/job_process.hpp"
+#include "sprout/runner/runner.hpp"
 
 namespace sprout::worker {
 namespace {
@@ -188,10 +190,13 @@ class Client {
         send(protocol::make_message(msg::kHandback, {{"worker_id", worker_id_}, {"job_ids", {job_id}}}));
         return;
       }
+      CheckpointOptions checkpoints = options_.checkpoints;
+      checkpoints.resume_from = checkpoint_files(job_id, m);
       spdlog::info("job {} leased", job_id);
-      jobs_[job_id] = std::make_unique<JobProcess>(job_id, lease_id, m.object_field("spec"));
+      jobs_[job_id] = std::make_unique<JobProcess>(job_id, lease_id, m.object_field("spec"), checkpoints);
+      job_checkpoints_[job_id] = checkpoints.resume_from;
     } else if (m.type == msg::kAck) {
-      unacked_.erase(m.string_field("job_id"));
+      acknowledged(m.string_field("job_id"), m.string_field("outcome"));
     } else if (m.type == msg::kCancel) {
       for (const auto& id : m.string_array_field("job_ids")) cancel(id);
     } else if (m.type == msg::kDrain) {
@@ -221,11 +226,43 @@ class Client {
     return milliseconds(ms);
   }
 
+  // Where a leased job's earlier runs may have left its state: the checkpoint its LEASE names (only a file named
+  // JOB_ID.state, so a forged path cannot make the worker read anything else) and this worker's own.
+  std::vector<std::string> checkpoint_files(const std::string& job_id, const protocol::Message& lease) const {
+    std::vector<std::string> files;
+    if (options_.checkpoints.dir.empty()) return files;
+    const auto named = lease.body.find("checkpoint");
+    if (named != lease.body.end() && named->is_object() && named->contains("path") && (*named)["path"].is_string()) {
+      const std::string path = (*named)["path"].get<std::string>();
+      if (std::filesystem::path(path).filename() == job_id + ".state") files.push_back(path);
+    }
+    const std::string own = runner::checkpoint_path(options_.checkpoints.dir, job_id);
+    if (files.empty() || files.front() != own) files.push_back(own);
+    return files;
+  }
+
+  // The coordinator has the job's RESULT (or FAILED): it may be forgotten, and a finished job's checkpoints too.
+  void acknowledged(const std::string& job_id, const std::string& outcome) {
+    const auto sent = unacked_.find(job_id);
+    const bool finished = sent != unacked_.end() && sent->second.value("type", "") == msg::kResult &&
+                          (outcome == "recorded" || outcome == "duplicate");
+    if (sent != unacked_.end()) unacked_.erase(sent);
+    const auto files = job_checkpoints_.find(job_id);
+    if (files == job_checkpoints_.end() || jobs_.count(job_id)) return;
+    if (finished && !options_.keep_checkpoints)
+      for (const auto& path : files->second) {
+        std::error_code ignored;
+        if (std::filesystem::remove(path, ignored)) spdlog::info("job {}: removed its checkpoint {}", job_id, path);
+      }
+    job_checkpoints_.erase(files);
+  }
+
   void cancel(const std::string& job_id) {
     const auto it = jobs_.find(job_id);
     if (it == jobs_.end()) return;
     it->second->kill();
     jobs_.erase(it);
+    job_checkpoints_.erase(job_id);  // its checkpoint stays: a retried or re-submitted job continues from it
     spdlog::info("job {} cancelled", job_id);
   }
 
@@ -261,6 +298,7 @@ class Client {
       nlohmann::json j = job->progress();
       j["job_id"] = id;
       j["lease_id"] = job->lease_id();
+      if (!job->checkpoint().is_null()) j["checkpoint"] = job->checkpoint();
       jobs.push_back(j);
     }
     send(protocol::make_message(msg::kHeartbeat, {{"worker_id", worker_id_}, {"jobs", jobs}}));
@@ -293,6 +331,7 @@ class Client {
   std::unique_ptr<channel::Dealer> dealer_;
   std::map<std::string, std::unique_ptr<JobProcess>> jobs_;
   std::map<std::string, nlohmann::json> unacked_;
+  std::map<std::string, std::vector<std::string>> job_checkpoints_;  // the checkpoint files of each leased job
   milliseconds heartbeat_{1000};
   int liveness_ = 5;
   Clock::time_point last_heard_, last_heartbeat_, last_ready_;

@@ -9,7 +9,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
+
+#include <spdlog/spdlog.h>
 
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/json_text.hpp"
@@ -32,17 +35,32 @@ void write_all(int fd, const std::string& text) {
 
 double finite_or_null(double v) { return std::isfinite(v) ? v : 0.0; }
 
-[[noreturn]] void run_child(int fd, const nlohmann::json& spec_json) {
+std::int64_t file_size(const std::string& path) {
+  std::error_code error;
+  const auto size = std::filesystem::file_size(path, error);
+  return error ? 0 : static_cast<std::int64_t>(size);
+}
+
+[[noreturn]] void run_child(int fd, const nlohmann::json& spec_json, const CheckpointOptions& checkpoints) {
   nlohmann::json out;
   try {
     const protocol::JobSpec spec = protocol::parse_job_spec(spec_json, "lease");
     runner::RunOptions options;
     options.on_progress = [fd](const runner::Progress& p) {
-      write_all(fd, nlohmann::json{{"progress",
-                                    {{"episode", p.episode}, {"total", p.total}, {"stage", p.stage},
-                                     {"train_return", finite_or_null(p.train_return)},
-                                     {"test_return", finite_or_null(p.test_return)}}}}
-                        .dump() + "\n");
+      nlohmann::json line = {{"progress",
+                              {{"episode", p.episode}, {"total", p.total}, {"stage", p.stage},
+                               {"train_return", finite_or_null(p.train_return)},
+                               {"test_return", finite_or_null(p.test_return)}}}};
+      if (!p.checkpoint.empty())
+        line["checkpoint"] = {{"episode", p.episode}, {"path", p.checkpoint}, {"bytes", file_size(p.checkpoint)}};
+      write_all(fd, line.dump() + "\n");
+    };
+    options.checkpoint_dir = checkpoints.dir;
+    options.checkpoint_every = checkpoints.every;
+    options.checkpoint_every_s = checkpoints.every_s;
+    options.resume_candidates = checkpoints.resume_from;
+    options.on_resume_skipped = [](const std::string& path, const std::string& why) {
+      spdlog::warn("not resuming from {}: {}", path, why);
     };
     out = {{"result", protocol::to_json(runner::run_job(spec, options))}};
   } catch (const util::InputError& e) {
@@ -57,7 +75,8 @@ double finite_or_null(double v) { return std::isfinite(v) ? v : 0.0; }
 
 }  // namespace
 
-JobProcess::JobProcess(std::string job_id, std::string lease_id, const nlohmann::json& spec)
+JobProcess::JobProcess(std::string job_id, std::string lease_id, const nlohmann::json& spec,
+                       const CheckpointOptions& checkpoints)
     : job_id_(std::move(job_id)), lease_id_(std::move(lease_id)) {
   int fds[2];
   if (::pipe(fds) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
@@ -74,7 +93,7 @@ JobProcess::JobProcess(std::string job_id, std::string lease_id, const nlohmann:
     ::signal(SIGTERM, SIG_IGN);
     ::signal(SIGINT, SIG_IGN);
     ::signal(SIGUSR1, SIG_IGN);
-    run_child(fds[1], spec);
+    run_child(fds[1], spec, checkpoints);
   }
   ::close(fds[1]);
   fd_ = fds[0];
@@ -116,6 +135,7 @@ void JobProcess::handle_line(const std::string& line) {
   }
   if (!j.is_object()) return;
   if (j.contains("progress")) progress_ = j["progress"];
+  if (j.contains("checkpoint")) checkpoint_ = j["checkpoint"];
   else if (j.contains("result") || j.contains("error")) final_ = std::move(j);
 }
 

@@ -9,6 +9,7 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/plan.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 #include "sprout/util/seed.hpp"
 #include "sprout/util/state_archive.hpp"
@@ -104,6 +105,7 @@ struct JobState {
     const protocol::ResolvedPlan plan = protocol::resolve_plan(spec);
     agent = agents::make_agent(spec, info.obs_dim, info.action_dim, {plan.state_stage, plan.action_stage});
     result.job_id = protocol::job_id(spec);
+    run_id = protocol::run_id(spec);
     result.build_id = util::build_id();
     result.spec = protocol::canonicalize(spec);
   }
@@ -111,6 +113,7 @@ struct JobState {
   std::unique_ptr<envs::Env> env;
   std::unique_ptr<agents::Agent> agent;
   util::Rng env_rng;
+  std::string run_id;          // protocol::run_id
   protocol::JobResult result;  // the curves so far
   double best_test = -std::numeric_limits<double>::infinity();
   int next_episode = 0;
@@ -183,10 +186,13 @@ void save_checkpoint(const std::string& path, const JobState& job, double elapse
   util::StateWriter out;
   out.begin("job");
   out.str("job_id", job.result.job_id);
+  out.str("run_id", job.run_id);
   out.str("build_id", job.result.build_id);
   out.i64("next_episode", job.next_episode);
   out.f64("elapsed_s", elapsed_s);
   out.f64("best_test", job.best_test);
+  const std::vector<double> resumed(job.result.resumed_from.begin(), job.result.resumed_from.end());
+  out.reals<double>("resumed_from", resumed);
   out.end();
   util::save_section(out, "env_rng", job.env_rng);
   out.begin("curves");
@@ -198,12 +204,15 @@ void save_checkpoint(const std::string& path, const JobState& job, double elapse
   util::write_state_file(path, std::move(out));
 }
 
-// Another build may compute other numbers, so only this build's checkpoints of this job are resumed.
+// Another build may compute other numbers, so only this build's checkpoints of this job are resumed, or of a job of
+// the same run with another budget (a continuation: its curves are a prefix of this job's).
 void load_checkpoint(const std::string& path, const protocol::JobSpec& spec, JobState& job) {
   util::StateReader in = util::read_state_file(path);
   in.begin("job");
   const std::string job_id = in.str("job_id");
-  if (job_id != job.result.job_id) in.fail("the checkpoint is of another job", job_id, job.result.job_id);
+  const std::string run_id = in.str("run_id");
+  if (job_id != job.result.job_id && run_id != job.run_id)
+    in.fail("the checkpoint is of another job", job_id, job.result.job_id + " or a job of its run " + job.run_id);
   const std::string build_id = in.str("build_id");
   if (build_id != job.result.build_id) in.fail("the checkpoint was written by another build", build_id, job.result.build_id);
   job.next_episode = static_cast<int>(in.i64("next_episode"));
@@ -212,6 +221,8 @@ void load_checkpoint(const std::string& path, const protocol::JobSpec& spec, Job
             "at most " + std::to_string(spec.budget.learning_episodes));
   job.elapsed_before = in.f64("elapsed_s");
   job.best_test = in.f64("best_test");
+  for (const double episode : in.reals<double>("resumed_from")) job.result.resumed_from.push_back(static_cast<int>(episode));
+  job.result.resumed_from.push_back(job.next_episode);
   in.end();
   util::load_section(in, "env_rng", job.env_rng);
   in.begin("curves");
@@ -229,18 +240,44 @@ std::string checkpoint_path(const std::string& dir, const std::string& job_id) {
   return (std::filesystem::path(dir) / (job_id + ".state")).string();
 }
 
+namespace {
+
+// The job's state at its start, or continued from options.resume_from (which must load) or else from the first of
+// options.resume_candidates that loads.
+std::unique_ptr<JobState> starting_state(const protocol::JobSpec& spec, const RunOptions& options) {
+  auto job = std::make_unique<JobState>(spec);
+  if (!options.resume_from.empty()) {
+    load_checkpoint(options.resume_from, spec, *job);
+    return job;
+  }
+  for (const std::string& path : options.resume_candidates) {
+    if (!std::filesystem::is_regular_file(path)) continue;
+    auto resumed = std::make_unique<JobState>(spec);  // a failed load leaves its state half-read
+    try {
+      load_checkpoint(path, spec, *resumed);
+      return resumed;
+    } catch (const util::InputError& e) {
+      if (options.on_resume_skipped) options.on_resume_skipped(path, e.what());
+    }
+  }
+  return job;
+}
+
+}  // namespace
+
 protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  JobState job(spec);
-  if (!options.resume_from.empty()) load_checkpoint(options.resume_from, spec, job);
+  const std::unique_ptr<JobState> state = starting_state(spec, options);
+  JobState& job = *state;
   const auto elapsed = [&] {
     return job.elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  const bool checkpointing =
-      !options.checkpoint_dir.empty() && (options.checkpoint_every > 0 || options.checkpoint_every_s > 0.0);
+  const bool checkpointing = !options.checkpoint_dir.empty() && (options.checkpoint_every > 0 ||
+                                                                 options.checkpoint_every_s > 0.0 || options.checkpoint_at_end);
   double last_checkpoint_s = elapsed();
   const auto checkpoint_due = [&](int episodes_done) {
-    if (!checkpointing || episodes_done >= spec.budget.learning_episodes) return false;
+    if (!checkpointing) return false;
+    if (episodes_done >= spec.budget.learning_episodes) return options.checkpoint_at_end;
     if (options.checkpoint_every > 0 && episodes_done % options.checkpoint_every == 0) return true;
     return options.checkpoint_every_s > 0.0 && elapsed() - last_checkpoint_s >= options.checkpoint_every_s;
   };

@@ -104,6 +104,7 @@ class Broker {
   struct Held {
     std::string worker_id, lease_id;
     double expiry = 0, stored_expiry = 0;
+    std::int64_t checkpoint_episode = -1;  // of the last checkpoint stored for it: a repeated report writes nothing
   };
 
   // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored

@@ -42,6 +42,16 @@ struct AddSweepReport {
   std::int64_t requeued = 0;     // cancelled jobs made pending again because this sweep wants them
 };
 
+// A job's state saved by a worker between learning episodes (PROTOCOL.md 3.7).
+struct Checkpoint {
+  std::int64_t episode = 0;  // learning episodes done
+  std::string path;          // on the reporting worker's node, or on a shared filesystem
+  std::int64_t bytes = 0;
+  std::string worker_id;     // who reported it
+
+  bool operator==(const Checkpoint&) const = default;
+};
+
 // A job handed to a worker.
 struct Lease {
   std::string job_id;
@@ -49,6 +59,7 @@ struct Lease {
   std::string spec;         // canonical spec text
   UnixSeconds expiry = 0;
   int attempts = 0;         // attempts charged before this lease
+  std::optional<Checkpoint> checkpoint;  // the last one reported for the job, to continue from
 };
 
 // A lease as a worker names it: only the worker that holds the job's current lease, under that lease's id,
@@ -138,6 +149,9 @@ class Store {
                                                 UnixSeconds now, double lease_seconds);
   // Moves the expiry of the lease. False (nothing changed) unless the job is leased to that worker under that id.
   [[nodiscard]] bool renew_lease(const LeaseKey& lease, UnixSeconds expiry);
+  // The job's last checkpoint, replacing the one before (the caller checked that its reporter holds the lease).
+  void record_checkpoint(const std::string& job_id, const Checkpoint& checkpoint, UnixSeconds now);
+  std::optional<Checkpoint> checkpoint_of(const std::string& job_id);
   // Like renew_lease, and also takes back a pending job whose last lease it was (a worker that re-registers still
   // running a job whose lease expired meanwhile keeps it; the expiry's attempt stays charged). False otherwise.
   [[nodiscard]] bool reclaim_lease(const LeaseKey& lease, UnixSeconds expiry);

@@ -43,6 +43,12 @@ std::string canonical_dump(const nlohmann::json& value);
 // The job id: the first 32 lower-case hex digits of SHA-256(canonical_text(spec)).
 std::string job_id(const JobSpec& spec);
 
+// The id of a job's run whatever its length: 32 hex digits of SHA-256("run " + the canonical text with
+// budget.learning_episodes at its maximum, 10^8). Jobs that differ
+// only in that budget share it, and the shorter one's curves are a prefix of the longer one's (nothing in a run
+// depends on its budget), so a checkpoint of either continues the other (PROTOCOL.md 3.7).
+std::string run_id(const JobSpec& spec);
+
 // Text names of the enums, as they appear in the JSON form.
 const char* algorithm_name(Algorithm a);
 const char* transfer_method_name(TransferMethod m);

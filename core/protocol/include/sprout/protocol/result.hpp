@@ -75,6 +75,7 @@ struct JobResult {
   ActorSnapshot final_actor;
   ActorSnapshot best_actor;             // the acting actor of the test episode with the best discounted return
   double wall_time_s = 0.0;
+  std::vector<int> resumed_from;        // the learning episodes done when the run continued from a checkpoint
   std::optional<JobSpec> spec;          // the job that ran (canonical), so eval needs no job file; optional in JSON
 
   bool operator==(const JobResult&) const = default;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/channel/curve.hpp"
+#include "sprout/client/job_process.hpp"
 
 namespace sprout::worker {
 
@@ -24,6 +25,10 @@ struct ClientOptions {
   bool exit_when_idle = false;              // exit once no job is running and none is offered for idle_exit
   std::chrono::milliseconds idle_exit{3000};
   std::optional<channel::ClientCurve> curve;  // CURVE: the coordinator's public key and this worker's key pair
+  // Checkpoints (PROTOCOL.md 3.7): with a directory, every job saves its state there (resume_from unused) and a
+  // leased job continues from the checkpoint its LEASE names, or from the directory's, when one loads.
+  CheckpointOptions checkpoints;
+  bool keep_checkpoints = false;  // keep a job's checkpoint after its RESULT is acknowledged
 };
 
 // Installs the SIGTERM/SIGINT/SIGUSR1 handlers the client reacts to. Call once before run_client.

@@ -1,20 +1,31 @@
 #pragma once
 // One job in its own process (Debian's ODE keeps collision data global, and a crash or an ODE error must cost
 // one job, not the worker). The child runs the job and writes JSON lines to a pipe: {"progress":{...}} after
-// every learning episode, then {"result":{...}} or {"error":{"class":...,"message":...}}.
+// every learning episode (with "checkpoint": {"episode","path","bytes"} after one that wrote a checkpoint), then
+// {"result":{...}} or {"error":{"class":...,"message":...}}.
 #include <sys/types.h>
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace sprout::worker {
 
+// Where and how often a job saves its state, and where an earlier run of it may have saved one.
+struct CheckpointOptions {
+  std::string dir;                       // empty: no checkpoints
+  int every = 0;                         // learning episodes between checkpoints (0: not by count)
+  double every_s = 0.0;                  // seconds between checkpoints (0: not by time)
+  std::vector<std::string> resume_from;  // checkpoints that may be of this job: the first that loads is continued
+};
+
 class JobProcess {
  public:
   // Forks the child running `spec` (a job spec object). The child dies with the parent (PR_SET_PDEATHSIG).
-  JobProcess(std::string job_id, std::string lease_id, const nlohmann::json& spec);
+  JobProcess(std::string job_id, std::string lease_id, const nlohmann::json& spec,
+             const CheckpointOptions& checkpoints = {});
   ~JobProcess();
   JobProcess(const JobProcess&) = delete;
   JobProcess& operator=(const JobProcess&) = delete;
@@ -31,6 +42,8 @@ class JobProcess {
   bool finished();
   // The last progress object (empty before the first episode).
   const nlohmann::json& progress() const { return progress_; }
+  // The last checkpoint the child wrote, {"episode","path","bytes"}, or null.
+  const nlohmann::json& checkpoint() const { return checkpoint_; }
   // After finished(): {"result": ...} or {"error": {...}}; a child that died without either gives an error of
   // class "crash" (exit status) or "signal" (signal number).
   nlohmann::json outcome() const;
@@ -46,6 +59,7 @@ class JobProcess {
   int wait_status_ = 0;
   std::string buffer_;
   nlohmann::json progress_ = nlohmann::json::object();
+  nlohmann::json checkpoint_;
   std::optional<nlohmann::json> final_;
 };
 

@@ -2,6 +2,8 @@
 // The runner: one job spec in, one result out, locally, with no network. This is where envs and agents meet.
 #include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "sprout/agents/agent.hpp"
 #include "sprout/envs/env.hpp"
@@ -27,13 +29,19 @@ struct RunOptions {
   // With a directory: after every checkpoint_every-th learning episode (when > 0), and after the first one that
   // ends checkpoint_every_s seconds or more after the last checkpoint (when > 0), its update and test episodes
   // done, the job's whole state replaces checkpoint_path(checkpoint_dir, job id), atomically. The budget's last
-  // episode is never followed by one.
+  // episode is followed by one only with checkpoint_at_end (to continue the run to a larger budget).
   std::string checkpoint_dir;
   int checkpoint_every = 0;
   double checkpoint_every_s = 0.0;
-  // A checkpoint of this job (same spec and build) to continue from instead of starting: the result is the one
-  // of an uninterrupted run, bit for bit, but for its wall time.
+  bool checkpoint_at_end = false;
+  // A checkpoint of this job (same spec and build), or of a shorter or longer job of its run (protocol::run_id) that
+  // stopped within this budget, to continue from instead of starting: the result is the one of an uninterrupted
+  // run, bit for bit, but for its wall time and its resumed_from.
   std::string resume_from;
+  // Files that may hold a checkpoint of this job (a lease's, the worker's own): the run continues from the first
+  // that loads. Those that do not (missing, of another job or build, damaged) are skipped and reported.
+  std::vector<std::string> resume_candidates;
+  std::function<void(const std::string& path, const std::string& why)> on_resume_skipped;  // may be empty
 };
 
 // Runs the job to its budget (or its divergence). Throws util::InputError for an invalid spec or a checkpoint that
