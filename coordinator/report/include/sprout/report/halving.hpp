@@ -1,0 +1,50 @@
+#pragma once
+// Seed-aware asynchronous successive halving (issue 12): the decisions of a search over configurations, each run on
+// all its seeds together. A configuration runs its seeds to the first rung's budget; it is ranked by the score of
+// its median curve over its seeds (the scores of `sprout query best`), and the best fraction of those that completed
+// a rung is admitted to the next, where its seeds continue from their checkpoints. As in ASHA, a promotion needs
+// only the configurations completed so far, so no worker waits for a rung to fill. The decisions are a function of
+// the completed rungs' scores alone: recomputed from the stored results, they are the same. Pure computation.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sprout/report/aggregate.hpp"
+
+namespace sprout::report {
+
+// Which score of a median curve ranks configurations (`sprout query best --by`).
+enum class Score { final, max, area };
+
+struct HalvingPlan {
+  std::vector<int> rungs;   // increasing learning-episode budgets; the last one is the full budget
+  double keep = 1.0 / 3.0;  // the fraction of a rung's completed configurations admitted to the next
+  Score score = Score::final;
+};
+
+// One configuration in a search.
+struct Contender {
+  std::string id;              // the configuration id: breaks ties
+  std::vector<double> scores;  // scores[k]: its score at rung k, for every rung its seeds all completed
+  int admitted = 0;            // the highest rung it was admitted to (0: the first)
+};
+
+struct Promotion {
+  std::string id;
+  int rung = 0;  // the rung it is admitted to
+  bool operator==(const Promotion&) const = default;
+};
+
+// The admissions due now: for each rung k below the last, the best floor(n_k × keep) of the n_k contenders that
+// completed rung k (by their score there, higher first, NaN last, then by id), those not yet admitted beyond it.
+std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan);
+
+// A configuration's score at `budget` episodes: its runs' curves cut there, aggregated under the best-so-far
+// metric, ranked.
+double rung_score(const std::vector<Run>& runs, int budget, Score score);
+
+// Checks a plan: at least one rung, increasing positive budgets, keep in (0, 1). Throws util::InputError naming the
+// field of `where`.
+void check_plan(const HalvingPlan& plan, const std::string& where);
+
+}  // namespace sprout::report

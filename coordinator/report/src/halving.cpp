@@ -1,0 +1,50 @@
+#include "sprout/report/halving.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sprout/util/error.hpp"
+
+namespace sprout::report {
+
+std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan) {
+  std::vector<Promotion> out;
+  for (int k = 0; k + 1 < static_cast<int>(plan.rungs.size()); ++k) {
+    std::vector<const Contender*> completed;
+    for (const auto& c : contenders)
+      if (static_cast<int>(c.scores.size()) > k) completed.push_back(&c);
+    std::sort(completed.begin(), completed.end(), [k](const Contender* a, const Contender* b) {
+      const double x = a->scores[k], y = b->scores[k];
+      if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
+      if (x != y && !std::isnan(x)) return x > y;
+      return a->id < b->id;
+    });
+    const auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed.size()) * plan.keep + 1e-9));
+    for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
+      if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
+  }
+  return out;
+}
+
+double rung_score(const std::vector<Run>& runs, int budget, Score score) {
+  const Ranking r = rank(aggregate(runs, Metric::best, static_cast<std::size_t>(budget)).band);
+  switch (score) {
+    case Score::max: return r.max_median;
+    case Score::area: return r.area;
+    case Score::final: break;
+  }
+  return r.final_median;
+}
+
+void check_plan(const HalvingPlan& plan, const std::string& where) {
+  const auto fail = [&](const std::string& field, const std::string& got, const std::string& expected) {
+    throw util::InputError("bad successive-halving search", {where, field, got, expected});
+  };
+  if (plan.rungs.empty()) fail("/rungs", "[]", "at least one rung budget");
+  for (std::size_t k = 0; k < plan.rungs.size(); ++k)
+    if (plan.rungs[k] <= 0 || (k > 0 && plan.rungs[k] <= plan.rungs[k - 1]))
+      fail("/rungs/" + std::to_string(k), std::to_string(plan.rungs[k]), "increasing budgets above 0");
+  if (!(plan.keep > 0.0 && plan.keep < 1.0)) fail("/keep", std::to_string(plan.keep), "a fraction in (0, 1)");
+}
+
+}  // namespace sprout::report
