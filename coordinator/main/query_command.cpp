@@ -81,7 +81,9 @@ int query_seeds(const QueryOptions& o, const std::string& sweep, const std::stri
   const Table t = run(store, std::string(kMembers) +
       "SELECT m.block, m.label, sr.seed, sr.status, sr.final_episode, sr.final_test_return, sr.best_test_return, "
       "sr.best_episode, sr.final_test_discounted_return, sr.best_test_discounted_return, sr.episodes, "
-      "sr.transfers, sr.wall_time_s, sr.build_id, sr.job_id, sr.configuration "
+      "sr.transfers, sr.wall_time_s, "
+      "(SELECT r.resumed_from FROM results r JOIN jobs j ON j.key = r.job WHERE j.id = sr.job_id) AS resumed_from, "
+      "sr.build_id, sr.job_id, sr.configuration "
       "FROM members m JOIN seed_returns sr ON sr.job_id = m.id "
       "WHERE ?2 IS NULL OR m.configuration = ?2 ORDER BY m.block, m.label, m.configuration, sr.seed",
       {sweep, config});

@@ -30,7 +30,7 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"client", {"util", "nn", "protocol", "envs", "agents", "runner", "channel", "client"}},
     {"sweep", {"util", "protocol", "sweep"}},
     {"store", {"util", "protocol", "store"}},
-    {"broker", {"util", "protocol", "channel", "sweep", "store", "broker"}},
+    {"broker", {"util", "protocol", "channel", "sweep", "store", "report", "broker"}},
     {"report", {"util", "protocol", "sweep", "store", "report"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.
     {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker"}}};

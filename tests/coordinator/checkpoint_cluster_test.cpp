@@ -73,6 +73,10 @@ TEST_CASE("kill -9 of a worker with checkpoints: the job continues elsewhere fro
   CHECK(resumed[0].get<std::int64_t>() >= saved);
   CHECK(resumed[0].get<std::int64_t>() < kEpisodes);
   CHECK(stored_returns(c) == uninterrupted_returns(c));
+  // A user sees where it continued: `sprout query seeds` lists it.
+  Process query({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "seeds", "--sweep", "resumed"}, c.file("query.log"));
+  REQUIRE(query.wait_exit(30s) == 0);
+  CHECK_THAT(query.log(), Catch::Contains("\"resumed_from\":\"" + resumed.dump() + "\""));
   // Finished: the coordinator forgot the checkpoint and the worker removed its file.
   CHECK(c.count("SELECT COUNT(*) FROM checkpoints") == 0);
   CHECK(eventually([&] { return fs::is_empty(dir); }, 5s));

@@ -36,7 +36,9 @@ Run run_with(std::vector<double> test) {
 }  // namespace
 
 TEST_CASE("halving admits the best third of the configurations that completed a rung, asynchronously", "[report]") {
+  // Nine configurations, three still running their first rung.
   std::vector<Contender> cs = {at_first_rung("a", 5), at_first_rung("b", 9)};
+  for (const char* id : {"g", "h", "i"}) cs.push_back({id, {}, 0});
   CHECK(promotions(cs, kPlan).empty());  // 2 completed: a third of them is none yet
   cs.push_back(at_first_rung("c", 1));
   CHECK(promotions(cs, kPlan) == std::vector<Promotion>{{"b", 1}});  // 3 completed: the best goes on at once
@@ -45,11 +47,13 @@ TEST_CASE("halving admits the best third of the configurations that completed a 
   // Three more complete, one better than b: the quota is now 2, so it goes on too, without waiting for the rest.
   for (auto [id, score] : {std::pair{"d", 12.0}, {"e", 0.5}, {"f", 2.0}}) cs.push_back(at_first_rung(id, score));
   CHECK(promotions(cs, kPlan) == std::vector<Promotion>{{"d", 1}});
-  cs[3].admitted = 1;
-  // b and d complete rung 1; of 2 completed there, none goes on to rung 2 yet.
+  cs[6].admitted = 1;  // d
+  // b completes rung 1 while d runs: of 1 completed there, none goes on to rung 2 yet.
   cs[1].scores.push_back(20);
-  cs[3].scores.push_back(30);
   CHECK(ids(promotions(cs, kPlan), 2).empty());
+  // d completes too and rung 1 is closed (every configuration admitted to it completed it): the best goes on.
+  cs[6].scores.push_back(30);
+  CHECK(ids(promotions(cs, kPlan), 2) == std::vector<std::string>{"d"});
 }
 
 TEST_CASE("halving's decisions depend on the scores only: order, ties and NaN", "[report]") {

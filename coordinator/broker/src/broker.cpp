@@ -1,4 +1,6 @@
 #include "sprout/broker/broker.hpp"
+
+#include "sprout/broker/search.hpp"
 #include "sprout/broker/sweep_store.hpp"
 
 #include <spdlog/spdlog.h>
@@ -117,7 +119,12 @@ Broker::Broker(store::Store& store, BrokerOptions options)
   const double grace = restart_grace_s(options_, static_cast<std::size_t>(store_.count_active_workers()));
   const auto extended = store_.grace_all_leases(unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);
-  started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = Clock::now();
+  started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = last_search_ = Clock::now();
+  // A search may have results its previous process did not decide on: decide now.
+  auto q = store_.database().query(
+      "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
+      "WHERE j.keep_state = 1 AND s.state = 'active'");
+  while (q->step()) searches_due_.insert(q->column_text(0));
   spdlog::info("serving on {}", router_.endpoint());
 }
 
@@ -129,6 +136,8 @@ namespace {
 // A burst of waiting messages is handled as one store transaction (one commit instead of one or two per
 // message), at most this many messages or this long, so that the first reply of a burst is not held back long.
 constexpr int kMaxBatchMessages = 64;
+// A search reloads its sweep's curves to decide: at most this often, however fast results come.
+constexpr auto kSearchInterval = std::chrono::seconds(1);
 constexpr auto kMaxBatchTime = std::chrono::milliseconds(5);
 // A burst of nothing but heartbeats waits this long for more messages before it commits: a thousand workers
 // then cost a few dozen commits a second, not a thousand. Any other message ends the wait at once.
@@ -476,6 +485,7 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
         outcome = "recorded";
         ++completed_since_start_;
         forget_job(job_id);
+        after_search_result(m, job_id);
         break;
       case store::RecordOutcome::duplicate: outcome = "duplicate"; break;
       case store::RecordOutcome::unknown_job: break;
@@ -485,6 +495,38 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
     if (log_rejection()) spdlog::warn("rejected result of job {}: {}", bounded(job_id, 64), bounded(e.what()));
   }
   ack(peer, job_id, outcome);
+}
+
+// A search's job below its last rung: its final checkpoint (the RESULT's `checkpoint`) is what the next rung's
+// jobs continue from, and its result may promote its configuration (PROTOCOL.md 3.7, 3.8).
+void Broker::after_search_result(const protocol::Message& m, const std::string& job_id) {
+  auto q = store_.database().query(
+      "SELECT s.name FROM jobs j JOIN sweep_jobs m ON m.job = j.key JOIN sweeps s ON s.id = m.sweep "
+      "WHERE j.id = ?1 AND j.keep_state = 1");
+  q->bind(1, job_id);
+  bool search = false;
+  while (q->step()) {
+    searches_due_.insert(q->column_text(0));
+    search = true;
+  }
+  if (search && m.body.contains("checkpoint"))
+    store_.record_checkpoint(job_id, checked_checkpoint(m.body["checkpoint"], m.string_field("worker_id")), unix_now());
+}
+
+void Broker::advance_searches() {
+  last_search_ = Clock::now();
+  for (const auto& sweep : searches_due_) {
+    try {
+      const std::size_t added = advance_search(store_, sweep, unix_now());
+      if (added > 0) {
+        spdlog::info("sweep {}: {} job(s) of the next rungs", sweep, added);
+        dispatch_due_ = true;
+      }
+    } catch (const util::InputError& e) {
+      spdlog::error("sweep {}: its search cannot go on: {}", sweep, e.what());
+    }
+  }
+  searches_due_.clear();
 }
 
 void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
@@ -606,6 +648,7 @@ void Broker::periodic() {
     spdlog::warn("lease of job {} expired for the last time: failed", id);
     forget_job(id);
   }
+  if (!searches_due_.empty() && last_periodic_ - last_search_ >= kSearchInterval) advance_searches();
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
   if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();
   for (auto it = workers_.begin(); it != workers_.end();) {
@@ -639,6 +682,7 @@ void Broker::dispatch() {
                                                               {"spec", nlohmann::json::parse(lease->spec)}});
       if (const auto& c = lease->checkpoint)
         m["checkpoint"] = {{"episode", c->episode}, {"path", c->path}, {"bytes", c->bytes}, {"worker_id", c->worker_id}};
+      if (lease->keep_state) m["checkpoint_at_end"] = true;
       send(w.peer, m);
     }
   }

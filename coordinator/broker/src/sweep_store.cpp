@@ -11,6 +11,13 @@ store::NewJob to_new_job(const sweep::ExpandedJob& j) {
           j.spec.seed, first.block, first.assignment};
 }
 
+store::NewJob to_new_job(const sweep::ExpandedJob& j, const sweep::SweepFile& file) {
+  store::NewJob out = to_new_job(j);
+  for (const auto& block : file.grid)
+    if (block.halving && block.name == j.labels.front().block) out.keep_state = true;  // the next rung continues it
+  return out;
+}
+
 StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, const std::string& source, double now) {
   StoredSweep out;
   store::Transaction tx(store.database());
@@ -23,7 +30,7 @@ StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, cons
     chunk.clear();
   };
   out.counts = sweep::expand_each(sweep, [&](sweep::ExpandedJob&& job) {
-    chunk.push_back(to_new_job(job));
+    chunk.push_back(to_new_job(job, sweep));
     if (chunk.size() == kStoreChunkJobs) flush();
   });
   flush();
@@ -74,7 +81,7 @@ void SweepStream::produce(const sweep::SweepFile& file, std::size_t chunk_jobs) 
   };
   try {
     (void)sweep::expand_each(file, [&](sweep::ExpandedJob&& job) {
-      chunk.push_back(to_new_job(job));
+      chunk.push_back(to_new_job(job, file));
       if (chunk.size() == chunk_jobs) hand_over();
     });
     if (!chunk.empty()) hand_over();

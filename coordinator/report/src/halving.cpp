@@ -19,7 +19,13 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
       if (x != y && !std::isnan(x)) return x > y;
       return a->id < b->id;
     });
-    const auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed.size()) * plan.keep + 1e-9));
+    auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed.size()) * plan.keep + 1e-9));
+    // Once every configuration admitted to the rung has completed it, at least the best goes on: a search always
+    // ends with a configuration run to the full budget.
+    const bool rung_closed = std::all_of(contenders.begin(), contenders.end(), [k](const Contender& c) {
+      return c.admitted < k || static_cast<int>(c.scores.size()) > k;
+    });
+    if (rung_closed && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
   }

@@ -134,8 +134,8 @@ void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::siz
   for (const NewJob* job = jobs; job != jobs + count; ++job) {
     {
       Query q = db_->query(
-          "INSERT INTO jobs (id, configuration, spec, env, algorithm, method, seed, state, created, updated) "
-          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'pending', ?8, ?8) ON CONFLICT (id) DO NOTHING");
+          "INSERT INTO jobs (id, configuration, spec, env, algorithm, method, seed, state, created, updated, rung, "
+          "keep_state) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'pending', ?8, ?8, ?9, ?10) ON CONFLICT (id) DO NOTHING");
       q->bind(1, job->id);
       q->bind(2, job->configuration);
       q->bind(3, job->spec);
@@ -144,6 +144,8 @@ void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::siz
       q->bind(6, job->method);
       q->bind(7, static_cast<std::int64_t>(job->seed));
       q->bind(8, now);
+      q->bind(9, job->rung);
+      q->bind(10, job->keep_state ? 1 : 0);
       q->run();
     }
     const bool inserted = db_->changes() == 1;

@@ -19,11 +19,11 @@ std::optional<Lease> Store::lease_next(const std::string& worker_id, const std::
   lease.lease_id = lease_id;
   lease.expiry = now + lease_seconds;
   {
-    // The subquery walks the partial index jobs_queue (priority DESC, key) WHERE state = 'pending'.
+    // The subquery walks the partial index jobs_queue (priority DESC, rung DESC, key) WHERE state = 'pending'.
     Query q = db_->query(
         "UPDATE jobs SET state = 'leased', lease_owner = ?1, lease_expiry = ?2, updated = ?3, lease_id = ?4 "
-        "WHERE key = (SELECT key FROM jobs WHERE state = 'pending' ORDER BY priority DESC, key LIMIT 1) "
-        "RETURNING id, spec, attempts");
+        "WHERE key = (SELECT key FROM jobs WHERE state = 'pending' ORDER BY priority DESC, rung DESC, key LIMIT 1) "
+        "RETURNING id, spec, attempts, keep_state");
     q->bind(1, worker_id);
     q->bind(2, lease.expiry);
     q->bind(3, now);
@@ -32,6 +32,7 @@ std::optional<Lease> Store::lease_next(const std::string& worker_id, const std::
     lease.job_id = q->column_text(0);
     lease.spec = q->column_text(1);
     lease.attempts = static_cast<int>(q->column_int(2));
+    lease.keep_state = q->column_int(3) != 0;
     while (q->step()) {
     }
   }

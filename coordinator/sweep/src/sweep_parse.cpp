@@ -211,6 +211,34 @@ void check_overlaps(const std::vector<KeyUse>& uses, const std::string& source) 
                                 "keys of one block that do not contain one another"});
 }
 
+Halving parse_halving(const json& v, const At& at) {
+  Halving h;
+  h.path = at.path;
+  ObjectReader r(v, at, "a halving search ({\"rungs\": [EPISODES, ...], \"keep\": FRACTION, \"score\": ...})");
+  const json* rungs = r.find("rungs");
+  const json* keep = r.find("keep");
+  const json* score = r.find("score");
+  r.finish();
+  if (!rungs) detail::fail(at, v, "missing key \"rungs\"", "the rung budgets, e.g. [100, 300, 800]");
+  const json& list = detail::read_array(*rungs, at / "rungs");
+  if (list.size() < 2 || list.size() > 16) detail::fail(at / "rungs", *rungs, "bad rung count", "2 to 16 rung budgets");
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::int64_t lo = k == 0 ? 1 : h.rungs.back() + 1;
+    h.rungs.push_back(static_cast<int>(detail::read_integer(list[k], at / "rungs" / k, lo, 100000000)));
+  }
+  if (keep) {
+    if (!keep->is_number() || !(keep->get<double>() > 0.0 && keep->get<double>() < 1.0))
+      detail::fail(at / "keep", *keep, "bad fraction", "a number in (0, 1), e.g. 0.333");
+    h.keep = keep->get<double>();
+  }
+  if (score) {
+    h.score = detail::read_string(*score, at / "score");
+    if (h.score != "final" && h.score != "max" && h.score != "area")
+      detail::fail(at / "score", *score, "unknown score", "one of final, max, area");
+  }
+  return h;
+}
+
 Block parse_block(const json& v, const At& at, std::size_t index) {
   Block b;
   b.path = at.path;
@@ -222,8 +250,14 @@ Block parse_block(const json& v, const At& at, std::size_t index) {
   const json* plans = r.find("plans");
   const json* seeds = r.find("seeds");
   const json* exclude = r.find("exclude");
+  const json* halving = r.find("halving");
   r.finish();
   if (name) b.name = read_name(*name, at / "name");
+  if (halving) {
+    b.halving = parse_halving(*halving, at / "halving");
+    // Its jobs are the first rung's; the coordinator adds the later rungs' as it promotes.
+    b.set.push_back({"budget.learning_episodes", b.halving->rungs.front(), (at / "halving" / "rungs" / 0).path});
+  }
   if (set) {
     ObjectReader s(*set, at / "set", "set (dotted keys and values)");
     for (const auto& [key, value] : set->items()) {
@@ -249,6 +283,12 @@ Block parse_block(const json& v, const At& at, std::size_t index) {
 }
 
 }  // namespace
+
+int rung_of(const Halving& h, int episodes) {
+  for (std::size_t k = 0; k < h.rungs.size(); ++k)
+    if (h.rungs[k] == episodes) return static_cast<int>(k);
+  return -1;
+}
 
 SweepFile parse_sweep(const json& document, const std::string& source) {
   SweepFile out;

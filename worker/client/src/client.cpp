@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <cstdlib>
@@ -37,6 +38,12 @@ void on_stop(int) {
   if (g_stop_signals.fetch_add(1) >= 1) _exit(130);  // second signal: stop at once
 }
 void on_drain(int) { g_drain = true; }
+
+// JOB_ID.state: 32 lower-case hex digits and ".state".
+bool is_checkpoint_name(const std::string& name) {
+  if (name.size() != 32 + 6 || !name.ends_with(".state")) return false;
+  return std::all_of(name.begin(), name.begin() + 32, [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
 
 // Capped, jittered exponential backoff: 250 ms doubling to 10 s, times a factor in [0.5, 1.5].
 class Backoff {
@@ -191,10 +198,14 @@ class Client {
         return;
       }
       CheckpointOptions checkpoints = options_.checkpoints;
-      checkpoints.resume_from = checkpoint_files(job_id, m);
+      checkpoints.resume_from = checkpoint_files(m);
+      checkpoints.at_end = !checkpoints.dir.empty() && m.body.value("checkpoint_at_end", false) == true;
       spdlog::info("job {} leased", job_id);
       jobs_[job_id] = std::make_unique<JobProcess>(job_id, lease_id, m.object_field("spec"), checkpoints);
-      job_checkpoints_[job_id] = checkpoints.resume_from;
+      // What to remove once its result is acknowledged: the checkpoints it may continue from, but the final state
+      // a search's next rung will continue from.
+      std::vector<std::string>& removable = job_checkpoints_[job_id] = checkpoints.resume_from;
+      if (checkpoints.at_end) std::erase(removable, runner::checkpoint_path(checkpoints.dir, job_id));
     } else if (m.type == msg::kAck) {
       acknowledged(m.string_field("job_id"), m.string_field("outcome"));
     } else if (m.type == msg::kCancel) {
@@ -227,14 +238,16 @@ class Client {
   }
 
   // Where a leased job's earlier runs may have left its state: the checkpoint its LEASE names (only a file named
-  // JOB_ID.state, so a forged path cannot make the worker read anything else) and this worker's own.
-  std::vector<std::string> checkpoint_files(const std::string& job_id, const protocol::Message& lease) const {
+  // like a checkpoint, 32 hex digits and .state, so a forged path cannot make the worker read anything else; it may
+  // be another job's of the same run, a search's earlier rung) and this worker's own.
+  std::vector<std::string> checkpoint_files(const protocol::Message& lease) const {
     std::vector<std::string> files;
     if (options_.checkpoints.dir.empty()) return files;
+    const std::string job_id = lease.string_field("job_id");
     const auto named = lease.body.find("checkpoint");
     if (named != lease.body.end() && named->is_object() && named->contains("path") && (*named)["path"].is_string()) {
       const std::string path = (*named)["path"].get<std::string>();
-      if (std::filesystem::path(path).filename() == job_id + ".state") files.push_back(path);
+      if (is_checkpoint_name(std::filesystem::path(path).filename().string())) files.push_back(path);
     }
     const std::string own = runner::checkpoint_path(options_.checkpoints.dir, job_id);
     if (files.empty() || files.front() != own) files.push_back(own);
@@ -278,6 +291,7 @@ class Client {
       if (outcome.contains("result")) {
         m = protocol::make_message(msg::kResult, {{"worker_id", worker_id_}, {"job_id", id},
                                                   {"lease_id", it->second->lease_id()}, {"result", outcome["result"]}});
+        if (!it->second->checkpoint().is_null()) m["checkpoint"] = it->second->checkpoint();  // its last state
         spdlog::info("job {} finished", id);
       } else {
         m = protocol::make_message(msg::kFailed, {{"worker_id", worker_id_}, {"job_id", id},

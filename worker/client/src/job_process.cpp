@@ -58,6 +58,7 @@ std::int64_t file_size(const std::string& path) {
     options.checkpoint_dir = checkpoints.dir;
     options.checkpoint_every = checkpoints.every;
     options.checkpoint_every_s = checkpoints.every_s;
+    options.checkpoint_at_end = checkpoints.at_end;
     options.resume_candidates = checkpoints.resume_from;
     options.on_resume_skipped = [](const std::string& path, const std::string& why) {
       spdlog::warn("not resuming from {}: {}", path, why);

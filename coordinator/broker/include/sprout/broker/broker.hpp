@@ -125,6 +125,8 @@ class Broker {
   void advance_submission();
   void on_ready(const std::string& peer, const protocol::Message& m);
   void on_heartbeat(const std::string& peer, const protocol::Message& m);
+  void after_search_result(const protocol::Message& m, const std::string& job_id);
+  void advance_searches();
   void on_result(const std::string& peer, const protocol::Message& m);
   void on_failed(const std::string& peer, const protocol::Message& m);
   void on_handback(const std::string& peer, const protocol::Message& m);
@@ -169,7 +171,8 @@ class Broker {
   std::unordered_map<std::string, std::string> worker_at_peer_;  // connection -> worker_id
   // The leases this process granted or kept, by job id (Held, above).
   std::map<std::string, Held> leases_;
-  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_;
+  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_, last_search_;
+  std::set<std::string> searches_due_;  // sweeps with a search whose results changed since its last decisions
   std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;

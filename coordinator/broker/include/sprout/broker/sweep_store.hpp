@@ -16,6 +16,8 @@ namespace sprout::broker {
 
 // The store row of an expanded job, under its first label.
 store::NewJob to_new_job(const sweep::ExpandedJob& job);
+// The same, for a job of `file`: a search's (first-rung) job keeps its final state.
+store::NewJob to_new_job(const sweep::ExpandedJob& job, const sweep::SweepFile& file);
 
 struct StoredSweep {
   store::AddSweepReport report;

@@ -36,7 +36,8 @@ struct Promotion {
 };
 
 // The admissions due now: for each rung k below the last, the best floor(n_k × keep) of the n_k contenders that
-// completed rung k (by their score there, higher first, NaN last, then by id), those not yet admitted beyond it.
+// completed rung k (by their score there, higher first, NaN last, then by id), those not yet admitted beyond it;
+// at least the best one once every contender admitted to rung k has completed it.
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan);
 
 // A configuration's score at `budget` episodes: its runs' curves cut there, aggregated under the best-so-far

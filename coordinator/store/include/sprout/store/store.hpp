@@ -33,6 +33,8 @@ struct NewJob {
   std::uint64_t seed = 0;
   std::string block;          // the grid block of the sweep file
   std::string label;          // the assignment label within the sweep
+  int rung = 0;               // a search's rung (later rungs are leased first)
+  bool keep_state = false;    // the worker keeps its final checkpoint (a search's job below the last rung)
 };
 
 struct AddSweepReport {
@@ -60,6 +62,7 @@ struct Lease {
   UnixSeconds expiry = 0;
   int attempts = 0;         // attempts charged before this lease
   std::optional<Checkpoint> checkpoint;  // the last one reported for the job, to continue from
+  bool keep_state = false;               // checkpoint after the last episode and keep it (NewJob::keep_state)
 };
 
 // A lease as a worker names it: only the worker that holds the job's current lease, under that lease's id,

@@ -59,6 +59,20 @@ struct PlanChoice {
   std::string path;                         // "/grid/0/plans"
 };
 
+// A search instead of the full grid (issue 12; sweeps/README.md "Searches"): seed-aware asynchronous successive
+// halving. The block's configurations run all their seeds to the first rung's budget; the coordinator admits the
+// best fraction of those that completed a rung to the next (their seeds continue from their checkpoints), ranked
+// by the score of the median over seeds, as `sprout query best --by` ranks them.
+struct Halving {
+  std::vector<int> rungs;       // increasing learning-episode budgets, the last the full one
+  double keep = 1.0 / 3.0;      // the fraction admitted to the next rung
+  std::string score = "final";  // final | max | area
+  std::string path;             // "/grid/0/halving"
+};
+
+// The rung of a halving block's job with `episodes` learning episodes, or -1 when it is none of the rungs.
+int rung_of(const Halving& h, int episodes);
+
 // One block of the grid: a cartesian product over its axes, plans and seeds, on top of the base.
 struct Block {
   std::string name;                 // unique in the file; defaults to "block<i>"
@@ -68,6 +82,7 @@ struct Block {
   PlanChoice plans;
   std::optional<SeedList> seeds;    // overrides the file's
   std::vector<Exclusion> exclude;   // in addition to the file's
+  std::optional<Halving> halving;   // a search: its jobs are the first rung's (budget.learning_episodes = rungs[0])
 };
 
 // A parsed sweep file.

@@ -19,6 +19,7 @@ struct CheckpointOptions {
   int every = 0;                         // learning episodes between checkpoints (0: not by count)
   double every_s = 0.0;                  // seconds between checkpoints (0: not by time)
   std::vector<std::string> resume_from;  // checkpoints that may be of this job: the first that loads is continued
+  bool at_end = false;                   // also after the last episode (a search's job: the next rung continues it)
 };
 
 class JobProcess {

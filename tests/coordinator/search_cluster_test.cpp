@@ -1,0 +1,76 @@
+// A successive-halving search over real processes: `sprout serve`, two `sprout-worker connect --checkpoint-dir`
+// over TCP on loopback, a real SQLite file. The promoted configurations' seeds continue from their first rung's
+// final checkpoints, and their curves equal those of runs launched with the full budget.
+#include <catch2/catch.hpp>
+
+#include "cluster_fixture.hpp"
+#include "sprout/protocol/result_json.hpp"
+
+using namespace sprout::cluster_test;
+
+namespace {
+
+// Six configurations (the dummy agent's sleep_ms) x 2 seeds; rungs of 3 and 6 episodes, a third kept.
+nlohmann::json search_sweep() {
+  nlohmann::json s = dummy_sweep("race", 2, 0, 6);
+  s["grid"] = nlohmann::json::array({{{"name", "race"},
+                                      {"axes", {{"algorithm.params.sleep_ms", {20, 21, 22, 23, 24, 25}}}},
+                                      {"halving", {{"rungs", {3, 6}}, {"keep", 0.34}}}}});
+  return s;
+}
+
+// The first `columns` columns of each row of a query.
+std::vector<std::vector<std::string>> rows(const Cluster& c, const std::string& sql, int columns) {
+  auto store = sprout::store::Store::open_read_only(c.db());
+  auto q = store.database().query(sql);
+  std::vector<std::vector<std::string>> out;
+  while (q->step()) {
+    std::vector<std::string> row;
+    for (int i = 0; i < columns; ++i) row.push_back(q->column_text(i));
+    out.push_back(row);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a halving search promotes whole configurations, whose seeds continue from their first rung", "[cluster]") {
+  Cluster c;
+  const std::string dir = c.file("checkpoints");
+  c.submit(search_sweep());
+  c.start_coordinator();
+  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", dir});
+  // Rung 0 (12 jobs), then the promoted configurations' seeds at rung 1, all finished.
+  REQUIRE(eventually([&] {
+    return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") >= 4 &&
+           c.count("SELECT COUNT(*) FROM jobs WHERE state NOT IN ('done', 'diverged')") == 0;
+  }, 60s));
+  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") == 12);
+  const auto promoted = c.count("SELECT COUNT(DISTINCT configuration) FROM jobs WHERE rung = 1");
+  CHECK(promoted >= 2);  // a third of 6, asynchronously: possibly one more promoted before all had finished
+  CHECK(promoted <= 3);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") == 2 * promoted);  // every seed of each
+  CHECK(c.count("SELECT COUNT(*) FROM results") == c.count("SELECT COUNT(*) FROM jobs"));
+  // Each rung-1 job continued from its seed's rung-0 state, and equals a run launched with 6 episodes.
+  const auto finals = rows(c, "SELECT j.id, j.spec, r.resumed_from FROM jobs j JOIN results r ON r.job = j.key "
+                              "WHERE j.rung = 1", 3);
+  for (const auto& f : finals) {
+    INFO("job " << f[0]);
+    CHECK(f[2] == "[3]");
+    const std::string job = c.file(f[0] + ".json"), out = c.file(f[0] + ".result.json");
+    std::ofstream(job) << f[1];
+    Process run({SPROUT_WORKER_EXE, "run", job, "--out", out, "--quiet"}, c.file("run.log"));
+    REQUIRE(run.wait_exit(60s) == 0);
+    const auto fresh = sprout::protocol::parse_job_result(nlohmann::json::parse(slurp(out)), out);
+    const auto stored = rows(c, "SELECT train_return FROM curves cv JOIN jobs j ON j.key = cv.job WHERE j.id = '" +
+                                    f[0] + "' AND train_return IS NOT NULL ORDER BY episode", 1);
+    REQUIRE(stored.size() == fresh.learning.size());
+    for (std::size_t e = 0; e < stored.size(); ++e) CHECK(std::stod(stored[e][0]) == Approx(fresh.learning[e].return_).epsilon(1e-12));
+  }
+  // The promoted configurations' first-rung checkpoints were removed once they were continued; the stopped
+  // configurations' stay (a larger budget can still continue them).
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) files += entry.path().extension() == ".state";
+  CHECK(files == static_cast<std::size_t>(2 * (6 - promoted)));
+}

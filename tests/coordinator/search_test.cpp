@@ -1,0 +1,110 @@
+// A successive-halving search's decisions from a real store (broker::advance_search): the best configuration's
+// seeds go on to the next rung with its budget and their checkpoints; deciding again changes nothing (a restarted
+// coordinator makes the same decisions); the last rung keeps no state.
+#include <catch2/catch.hpp>
+
+#include "sprout/broker/search.hpp"
+#include "sprout/broker/sweep_store.hpp"
+#include "sprout/protocol/job_json.hpp"
+#include "sprout/sweep/sweep.hpp"
+#include "store_fixture.hpp"
+
+using namespace sprout;
+
+namespace {
+
+// Three configurations (the dummy agent's sleep_ms 1, 2, 3) x 2 seeds, rungs of 2, 4 and 8 episodes.
+const char* kSearch = R"({"name": "search", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"},
+  "budget": {"learning_episodes": 8, "test_episodes": 1}}, "seeds": 2,
+  "grid": [{"name": "race", "axes": {"algorithm.params.sleep_ms": [1, 2, 3]},
+            "halving": {"rungs": [2, 4, 8], "keep": 0.34}}]})";
+
+struct Job {
+  std::string id;
+  int sleep_ms, episodes, rung;
+  bool keep_state;
+};
+
+std::vector<Job> jobs(store::Store& s) {
+  auto q = s.database().query("SELECT id, spec, rung, keep_state FROM jobs ORDER BY key");
+  std::vector<Job> out;
+  while (q->step()) {
+    const auto spec = nlohmann::json::parse(q->column_text(1));
+    out.push_back({q->column_text(0), spec["algorithm"]["params"]["sleep_ms"].get<int>(),
+                   spec["budget"]["learning_episodes"].get<int>(), static_cast<int>(q->column_int(2)),
+                   q->column_int(3) != 0});
+  }
+  return out;
+}
+
+// Records a result for every job of `rung` without one; the configuration with sleep_ms 2 learns best.
+void finish_rung(store::Store& s, int rung) {
+  for (const auto& j : jobs(s))
+    if (j.rung == rung)
+      (void)s.record_result(testing::make_result(j.id, j.episodes, 1, j.sleep_ms == 2 ? 100.0 : 0.0), 1.0);
+}
+
+}  // namespace
+
+TEST_CASE("a halving search admits its best configuration's seeds to the next rung, once, with their checkpoints",
+          "[search]") {
+  testing::TempDir dir;
+  auto store = store::Store::open(dir.file("search.db"));
+  const auto file = sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json");
+  (void)broker::store_sweep(store, file, kSearch, 1.0);
+  const auto first = jobs(store);
+  REQUIRE(first.size() == 6);
+  for (const auto& j : first) {
+    CHECK(j.episodes == 2);  // the first rung's budget, not the base's
+    CHECK(j.rung == 0);
+    CHECK(j.keep_state);
+  }
+  CHECK(broker::advance_search(store, "search", 2.0) == 0);  // nothing completed yet
+
+  finish_rung(store, 0);
+  const auto best = std::find_if(first.begin(), first.end(), [](const Job& j) { return j.sleep_ms == 2; });
+  store.record_checkpoint(best->id, {2, "/ck/" + best->id + ".state", 10, "w1"}, 3.0);
+  CHECK(broker::advance_search(store, "search", 4.0) == 2);  // floor(3 x 0.34) = 1 configuration, 2 seeds
+  CHECK(broker::advance_search(store, "search", 5.0) == 0);  // decided already
+  auto now = jobs(store);
+  REQUIRE(now.size() == 8);
+  for (std::size_t i = 6; i < 8; ++i) {
+    CHECK(now[i].sleep_ms == 2);
+    CHECK(now[i].episodes == 4);
+    CHECK(now[i].rung == 1);
+    CHECK(now[i].keep_state);  // a rung follows
+  }
+  // The seed whose rung-0 job reported a final checkpoint continues from it.
+  const auto continued = std::find_if(now.begin() + 6, now.end(), [&](const Job& j) {
+    return store.checkpoint_of(j.id).has_value();
+  });
+  REQUIRE(continued != now.end());
+  CHECK(store.checkpoint_of(continued->id)->path == "/ck/" + best->id + ".state");
+
+  finish_rung(store, 1);
+  // Rung 1 is closed (its one configuration completed it): the best goes on to the full budget, keeping no state.
+  CHECK(broker::advance_search(store, "search", 6.0) == 2);
+  CHECK(broker::advance_search(store, "search", 7.0) == 0);
+  now = jobs(store);
+  REQUIRE(now.size() == 10);
+  for (std::size_t i = 8; i < 10; ++i) {
+    CHECK(now[i].episodes == 8);
+    CHECK(now[i].rung == 2);
+    CHECK_FALSE(now[i].keep_state);
+  }
+}
+
+TEST_CASE("a halving block with bad rungs, keep or score is refused naming the field", "[search]") {
+  const auto with = [](const std::string& halving) {
+    return nlohmann::json::parse(R"({"name": "s", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"}},
+      "grid": [{"name": "b", "halving": )" + halving + "}]}");
+  };
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [100]})"), "s.json"), Catch::Contains("/grid/0/halving/rungs"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [100, 100]})"), "s.json"),
+                    Catch::Contains("/grid/0/halving/rungs/1"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "keep": 1.5})"), "s.json"),
+                    Catch::Contains("/grid/0/halving/keep"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "score": "best"})"), "s.json"),
+                    Catch::Contains("/grid/0/halving/score"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "eta": 3})"), "s.json"), Catch::Contains("eta"));
+}
