@@ -7,7 +7,7 @@ Per block of the sweep (in creation order; a block with several assignments, one
 a result; the median best discounted test return up to
 the last episode and up to each transfer's first episode (the paper's score), the exact two-sided rank-sum p-value
 against the block's no-DL baseline over the same seeds (a block named X-no-dl is the baseline of the blocks that
-start with X; else BASELINE_BLOCK, default "no-dl"); before the first transfer (claim 1 of the paper), the median
+start with X, or the block's own assignment with transfer.method=none; else BASELINE_BLOCK, default "no-dl"); before the first transfer (claim 1 of the paper), the median
 best discounted test return of the block's runs up to their first transfer and of the same seeds' no-DL runs up to
 the same episode, with the p-value; and per transfer the shock from the store's transfer_shocks
 view: the median undiscounted test drop (before - after) and the runs that kept a gait (`sprout query shocks`
@@ -59,8 +59,11 @@ def main():
           "T2: drop, gaits kept |")
     print("|---|---|---|---|---|---|---|")
     for block, seeds in blocks.items():
-        baseline = next((b for b in blocks if b.endswith("-no-dl") and block.startswith(b[:-len("-no-dl")])),
-                        default_baseline)
+        # The baseline: the block's own transfer.method=none assignment, else a block X-no-dl for blocks X..., else
+        # the default.
+        prefix = block.split(" transfer.method=")[0]
+        baseline = next((b for b in blocks if b == prefix + " transfer.method=none"), None) or next(
+            (b for b in blocks if b.endswith("-no-dl") and block.startswith(b[:-len("-no-dl")])), default_baseline)
         finals = {s: best(k) for s, k in seeds.items()}
         cells = [block, str(len(seeds)), f"{median(list(finals.values())):.1f}"]
         base = blocks.get(baseline, {})
