@@ -457,3 +457,17 @@ TEST_CASE("`sprout sweep expand` prints counts, --json every job, and exits 2 on
   CHECK(read_file(dir / "bad.txt").empty());
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("every sweep file of the repository expands into valid jobs", "[sweep]") {
+  namespace fs = std::filesystem;
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(fs::path(SPROUT_SOURCE_DIR) / "sweeps")) {
+    if (entry.path().extension() != ".json") continue;
+    INFO(entry.path().string());
+    std::size_t jobs = 0;
+    CHECK_NOTHROW(sweep::expand_each(sweep::load_sweep_file(entry.path().string()), [&](sweep::ExpandedJob&&) { ++jobs; }));
+    CHECK(jobs > 0);
+    ++files;
+  }
+  CHECK(files >= 30);
+}
