@@ -228,6 +228,7 @@ void register_query_command(CLI::App& app, Action& action) {
 
   add_query_best(*query, action, o);
   add_query_shocks(*query, action, o);
+  add_query_search(*query, action, o);
 }
 
 }  // namespace sprout::cli

@@ -68,6 +68,19 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
     REQUIRE(stored.size() == fresh.learning.size());
     for (std::size_t e = 0; e < stored.size(); ++e) CHECK(std::stod(stored[e][0]) == Approx(fresh.learning[e].return_).epsilon(1e-12));
   }
+  // `sprout query search` tells the user which configurations finished and which stopped at the first rung.
+  Process query({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "search", "--sweep", "race"}, c.file("search.log"));
+  REQUIRE(query.wait_exit(30s) == 0);
+  const std::string text = query.log();
+  const auto standings = nlohmann::json::parse(text.substr(text.find('[')));
+  REQUIRE(standings.size() == 6);
+  int finished = 0, stopped = 0;
+  for (const auto& s : standings) {
+    finished += s["state"] == "finished" && s["rung"] == 1 && s["episodes"] == 6;
+    stopped += s["state"] == "stopped" && s["rung"] == 0 && s["episodes"] == 3;
+  }
+  CHECK(finished == promoted);
+  CHECK(stopped == 6 - promoted);
   // The promoted configurations' first-rung checkpoints were removed once they were continued; the stopped
   // configurations' stay (a larger budget can still continue them).
   std::size_t files = 0;

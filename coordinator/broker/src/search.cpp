@@ -1,5 +1,6 @@
 #include "sprout/broker/search.hpp"
 
+#include <algorithm>
 #include <map>
 #include <vector>
 
@@ -55,51 +56,104 @@ std::vector<store::NewJob> next_rung_jobs(store::Store& store, const report::Con
 
 }  // namespace
 
-std::size_t advance_search(store::Store& store, const std::string& sweep_name, double now) {
+namespace {
+
+// One halving block of a sweep, loaded: its configurations grouped into families, and where each stands.
+struct LoadedSearch {
+  const sweep::Block* block = nullptr;
+  std::vector<Family> families;                // in the order of their first rung's configuration
+  std::vector<report::Contender> contenders;   // one per family
+};
+
+struct LoadedSweep {
+  sweep::SweepFile file;
+  std::vector<report::Configuration> configurations;
+  std::vector<LoadedSearch> searches;
+};
+
+// The sweep's halving blocks with their results so far (none: no halving block, or an unknown sweep).
+LoadedSweep load_searches(store::Store& store, const std::string& sweep_name) {
+  LoadedSweep out;
   const std::string source = stored_source(store, sweep_name);
-  if (source.empty()) return 0;
-  const sweep::SweepFile file = sweep::parse_sweep(
+  if (source.empty()) return out;
+  out.file = sweep::parse_sweep(
       protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
       "the stored sweep " + sweep_name);
-  std::vector<const sweep::Block*> searches;
-  for (const auto& b : file.grid)
-    if (b.halving) searches.push_back(&b);
-  if (searches.empty()) return 0;
+  if (std::none_of(out.file.grid.begin(), out.file.grid.end(), [](const auto& b) { return b.halving.has_value(); }))
+    return out;
   report::Selection selection;
   selection.sweeps = {sweep_name};
-  const auto configurations = report::load_configurations(store, selection);
-  std::size_t added = 0;
-  for (const sweep::Block* block : searches) {
-    const sweep::Halving& h = *block->halving;
-    std::map<std::string, Family> families;  // by the spec without its budget
-    for (const auto& c : configurations) {
+  out.configurations = report::load_configurations(store, selection);
+  for (const auto& block : out.file.grid) {
+    if (!block.halving) continue;
+    const sweep::Halving& h = *block.halving;
+    LoadedSearch search{&block, {}, {}};
+    std::map<std::string, std::size_t> family_of;  // by the spec without its budget
+    for (const auto& c : out.configurations) {
       const int rung = sweep::rung_of(h, static_cast<int>(c.episodes));
-      if (c.block != block->name || rung < 0) continue;
+      if (c.block != block.name || rung < 0) continue;
       nlohmann::json any_length = c.spec;
       any_length["budget"].erase("learning_episodes");
-      Family& f = families[any_length.dump()];
-      f.resize(h.rungs.size(), nullptr);
-      f[rung] = &c;
+      const auto [it, fresh] = family_of.try_emplace(any_length.dump(), search.families.size());
+      if (fresh) search.families.emplace_back(h.rungs.size(), nullptr);
+      search.families[it->second][rung] = &c;
     }
-    std::vector<report::Contender> contenders;
-    std::vector<const Family*> of_contender;
-    for (const auto& [key, family] : families) {
-      if (!family[0]) continue;
-      report::Contender c{family[0]->id, {}, 0};
-      for (std::size_t k = 0; k < family.size() && family[k]; ++k) {
+    for (const Family& family : search.families) {
+      report::Contender c{family[0] ? family[0]->id : "", {}, 0};
+      for (std::size_t k = 0; k < family.size() && family[0] && family[k]; ++k) {
         c.admitted = static_cast<int>(k);
         const auto& runs = family[k]->runs;
         const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
-        if (complete && static_cast<int>(c.scores.size()) == static_cast<int>(k))
-          c.scores.push_back(report::rung_score(runs, h.rungs[k], plan_of(h).score));
+        if (complete && c.scores.size() == k) c.scores.push_back(report::rung_score(runs, h.rungs[k], plan_of(h).score));
       }
-      contenders.push_back(std::move(c));
-      of_contender.push_back(&family);
+      search.contenders.push_back(std::move(c));
     }
-    for (const auto& p : report::promotions(contenders, plan_of(h))) {
+    out.searches.push_back(std::move(search));
+  }
+  return out;
+}
+
+// Where a contender stands, given the promotions due now.
+std::string state_of(const report::Contender& c, std::size_t rungs, bool promotion_due, bool rung_closed) {
+  if (c.scores.size() == rungs) return "finished";
+  if (static_cast<int>(c.scores.size()) <= c.admitted) return "running";
+  if (promotion_due) return "promoted";
+  return rung_closed ? "stopped" : "waiting";
+}
+
+}  // namespace
+
+std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep_name) {
+  std::vector<SearchStanding> out;
+  const LoadedSweep loaded = load_searches(store, sweep_name);
+  for (const LoadedSearch& search : loaded.searches) {
+    const sweep::Halving& h = *search.block->halving;
+    const auto due = report::promotions(search.contenders, plan_of(h));
+    for (std::size_t i = 0; i < search.families.size(); ++i) {
+      const report::Contender& c = search.contenders[i];
+      if (!search.families[i][0]) continue;
+      const int rung = c.admitted;
+      const bool closed = std::all_of(search.contenders.begin(), search.contenders.end(), [rung](const auto& o) {
+        return o.admitted < rung || static_cast<int>(o.scores.size()) > rung;
+      });
+      const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
+      const report::Configuration& top = *search.families[i][rung];
+      out.push_back({search.block->name, c.id, top.label, rung, h.rungs[rung], c.scores,
+                     state_of(c, h.rungs.size(), promotion_due, closed)});
+    }
+  }
+  return out;
+}
+
+std::size_t advance_search(store::Store& store, const std::string& sweep_name, double now) {
+  const LoadedSweep loaded = load_searches(store, sweep_name);
+  std::size_t added = 0;
+  for (const LoadedSearch& search : loaded.searches) {
+    const sweep::Halving& h = *search.block->halving;
+    for (const auto& p : report::promotions(search.contenders, plan_of(h))) {
       std::size_t i = 0;
-      while (contenders[i].id != p.id) ++i;
-      const report::Configuration& from = *(*of_contender[i])[p.rung - 1];
+      while (search.contenders[i].id != p.id) ++i;
+      const report::Configuration& from = *search.families[i][p.rung - 1];
       const std::vector<store::NewJob> jobs = next_rung_jobs(store, from, p.rung, h);
       store::Transaction tx(store.database());
       store::AddSweepReport report;

@@ -5,6 +5,7 @@
 // is stored (results, and the rungs already added), so a restarted coordinator makes the same ones.
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "sprout/store/store.hpp"
 
@@ -13,5 +14,22 @@ namespace sprout::broker {
 // Adds the next-rung jobs that the sweep's results promote now; returns how many. Nothing for a sweep without a
 // halving block. Throws util::InputError when the stored sweep source does not parse.
 std::size_t advance_search(store::Store& store, const std::string& sweep, double now);
+
+// Where one configuration of a search stands.
+struct SearchStanding {
+  std::string block;
+  std::string configuration;  // its first rung's configuration id
+  std::string label;          // its assignment label
+  int rung = 0;               // the highest rung it was admitted to
+  int episodes = 0;           // that rung's budget
+  std::vector<double> scores; // its score at each rung it completed
+  // finished (the last rung completed), running (its rung's jobs are not all done), promoted (a promotion is due:
+  // the coordinator adds its next rung's jobs within a second), waiting (completed its rung, which is still open:
+  // later configurations may promote it), stopped (completed its rung, closed without it)
+  std::string state;
+};
+
+// Every configuration of the sweep's halving blocks, in block order; empty without one.
+std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep);
 
 }  // namespace sprout::broker

@@ -1,0 +1,39 @@
+// `sprout query search --sweep S`: where each configuration of a successive-halving search stands (issue 12): the
+// highest rung it reached, its score at each rung it completed, and whether it finished the full budget, is running,
+// waits for the rung's other configurations, was promoted, or stopped at its rung.
+#include <cmath>
+
+#include "query_common.hpp"
+#include "sprout/broker/search.hpp"
+
+namespace sprout::cli {
+namespace {
+
+int query_search(const QueryOptions& qo, const std::string& sweep) {
+  auto store = open_for_query(qo.db);
+  require_sweep(store, qo.db, sweep, "--sweep");
+  Table t;
+  t.columns = {"block", "label", "state", "rung", "episodes", "scores", "configuration"};
+  auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
+  auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
+  for (const broker::SearchStanding& s : broker::search_standings(store, sweep)) {
+    std::string scores;
+    for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
+    t.rows.push_back({text(s.block), text(s.label), text(s.state), integer(s.rung), integer(s.episodes), text(scores),
+                      text(s.configuration)});
+  }
+  return emit(store, qo, t);
+}
+
+}  // namespace
+
+void add_query_search(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options) {
+  auto sweep = std::make_shared<std::string>();
+  auto* search = query.add_subcommand(
+      "search", "per configuration of a successive-halving search: the rung it reached, its score at each rung, and "
+                "whether it finished, runs, waits, was promoted or stopped");
+  search->add_option("--sweep", *sweep, "the sweep")->required();
+  search->callback([&action, options, sweep] { action = [options, sweep] { return query_search(*options, *sweep); }; });
+}
+
+}  // namespace sprout::cli
