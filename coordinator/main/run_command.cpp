@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "sprout/broker/broker.hpp"
+#include "sprout/broker/search.hpp"
 #include "sprout/broker/sweep_store.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -136,7 +137,11 @@ void register_run_command(CLI::App& app, Action& action) {
         last_draw = std::chrono::steady_clock::now();
         s = broker::sweeps_status(store, parsed.name).at(0);
         draw_progress(s, std::chrono::duration<double>(last_draw - start).count());
-        if (stop_flag() || s["pending"].get<long long>() + s["running"].get<long long>() == 0) break;
+        if (stop_flag()) break;
+        // Idle: done, unless a search has next rungs to add (the broker decides at most once a second).
+        if (s["pending"].get<long long>() + s["running"].get<long long>() == 0 &&
+            broker::advance_search(store, parsed.name, broker::unix_now()) == 0)
+          break;
       }
       // Stop the workers: SIGTERM makes them hand back unfinished jobs; keep serving until they have left.
       for (pid_t pid : pids) ::kill(pid, SIGTERM);

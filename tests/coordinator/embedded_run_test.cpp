@@ -26,3 +26,23 @@ TEST_CASE("sprout run completes a sweep, and after Ctrl-C a second run finishes 
   CHECK(second.log().find("(0 new)") != std::string::npos);
   CHECK(second.log().find("seeds") != std::string::npos);  // the summary table
 }
+
+TEST_CASE("sprout run carries a halving search through its rungs with checkpoints", "[cluster]") {
+  Cluster c;
+  const std::string sweep_file = c.file("race.json");
+  nlohmann::json sweep = dummy_sweep("race", 2, 0, 8);
+  sweep["grid"] = nlohmann::json::array({{{"name", "race"},
+                                          {"axes", {{"algorithm.params.sleep_ms", {1, 2, 3}}}},
+                                          {"halving", {{"rungs", {2, 4, 8}}, {"keep", 0.34}}}}});
+  std::ofstream(sweep_file) << sweep.dump();
+  Process run({SPROUT_CLI_EXE, "run", sweep_file, "--db", c.db(), "--workers", "2", "--checkpoint-dir",
+               c.file("checkpoints")}, c.file("run.log"));
+  REQUIRE(run.wait_exit(60s) == 0);
+  // 3 configurations x 2 seeds at 2 episodes; the best one's seeds at 4, then at 8, each continuing the last.
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") == 6);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") == 2);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 2") == 2);
+  CHECK(c.count("SELECT COUNT(*) FROM results") == 10);
+  CHECK(c.count("SELECT COUNT(*) FROM results r JOIN jobs j ON j.key = r.job WHERE j.rung = 2 "
+                "AND r.resumed_from = '[2,4]'") == 2);  // its run continued at episode 2, then at 4
+}
