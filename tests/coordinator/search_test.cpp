@@ -3,6 +3,9 @@
 // coordinator makes the same decisions); the last rung keeps no state.
 #include <catch2/catch.hpp>
 
+#include <chrono>
+
+#include "sprout/broker/broker.hpp"
 #include "sprout/broker/search.hpp"
 #include "sprout/broker/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
@@ -107,4 +110,26 @@ TEST_CASE("a halving block with bad rungs, keep or score is refused naming the f
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "score": "best"})"), "s.json"),
                     Catch::Contains("/grid/0/halving/score"));
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "eta": 3})"), "s.json"), Catch::Contains("eta"));
+}
+
+TEST_CASE("a coordinator started on a search with undecided results decides at once", "[search]") {
+  // The results of the first rung were stored, and the coordinator died before deciding: the next one decides.
+  testing::TempDir dir;
+  auto store = store::Store::open(dir.file("search.db"));
+  const auto file = sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json");
+  (void)broker::store_sweep(store, file, kSearch, 1.0);
+  finish_rung(store, 0);
+  REQUIRE(jobs(store).size() == 6);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  options.heartbeat_ms = 100;
+  broker::Broker coordinator(store, options);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (jobs(store).size() == 6 && std::chrono::steady_clock::now() < deadline)
+    coordinator.step(std::chrono::milliseconds(50));
+  const auto now = jobs(store);
+  REQUIRE(now.size() == 8);
+  CHECK(now[6].sleep_ms == 2);
+  CHECK(now[7].sleep_ms == 2);
+  CHECK(now[6].rung == 1);
 }
