@@ -21,6 +21,14 @@ void print_status(const nlohmann::json& status) {
                 s["total"].get<long long>(), s["pending"].get<long long>(), s["running"].get<long long>(),
                 s["done"].get<long long>(), s["failed"].get<long long>(), s["diverged"].get<long long>(),
                 s["cancelled"].get<long long>());
+  for (const auto& s : status["sweeps"]) {
+    if (!s.contains("rungs")) continue;
+    std::printf("%s: search, jobs finished per rung:", s["name"].get<std::string>().c_str());
+    for (const auto& r : s["rungs"])
+      std::printf("  rung %lld %lld/%lld", r["rung"].get<long long>(), r["finished"].get<long long>(),
+                  r["jobs"].get<long long>());
+    std::printf("  (sprout query search: each configuration)\n");
+  }
   if (status.contains("workers") && !status["workers"].empty()) {
     std::printf("\n%-36s %6s %5s %-20s %s\n", "worker", "slots", "jobs", "slurm job", "last seen");
     for (const auto& w : status["workers"]) {

@@ -81,6 +81,14 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
   }
   CHECK(finished == promoted);
   CHECK(stopped == 6 - promoted);
+  // `sprout status` counts a search's jobs per rung.
+  Process status({SPROUT_CLI_EXE, "status", "--db", c.db(), "--json"}, c.file("status.log"));
+  REQUIRE(status.wait_exit(30s) == 0);
+  const std::string st = status.log();
+  const auto reply = nlohmann::json::parse(st.substr(st.find('{')));
+  REQUIRE(reply["sweeps"][0].contains("rungs"));
+  CHECK(reply["sweeps"][0]["rungs"][0] == nlohmann::json({{"rung", 0}, {"jobs", 12}, {"finished", 12}}));
+  CHECK(reply["sweeps"][0]["rungs"][1]["jobs"] == 2 * promoted);
   // The promoted configurations' first-rung checkpoints were removed once they were continued; the stopped
   // configurations' stay (a larger budget can still continue them).
   std::size_t files = 0;

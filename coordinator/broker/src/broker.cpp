@@ -792,6 +792,15 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
     if (!p) continue;
     sweeps.push_back({{"name", name}, {"total", p->total()}, {"pending", p->pending}, {"running", p->leased},
                       {"done", p->done}, {"failed", p->failed}, {"diverged", p->diverged}, {"cancelled", p->cancelled}});
+    // A search: its jobs per rung (`sprout query search` ranks them; this stays a count, cheap for the broker).
+    auto rungs = store.database().query(
+        "SELECT j.rung, COUNT(*), SUM(j.state IN ('done', 'diverged')) FROM sweep_jobs m JOIN sweeps s ON s.id = "
+        "m.sweep JOIN jobs j ON j.key = m.job WHERE s.name = ?1 AND (j.keep_state = 1 OR j.rung > 0) "
+        "GROUP BY j.rung ORDER BY j.rung");
+    rungs->bind(1, name);
+    while (rungs->step())
+      sweeps.back()["rungs"].push_back({{"rung", rungs->column_int(0)}, {"jobs", rungs->column_int(1)},
+                                        {"finished", rungs->column_int(2)}});
   }
   return sweeps;
 }
