@@ -1,4 +1,4 @@
-// `sprout db snapshot|merge|info`: database files. snapshot writes a consistent copy (the online backup API, from a
+// `sprout db snapshot|merge|migrate|prune-checkpoints|info`: database files. snapshot writes a consistent copy (the online backup API, from a
 // read-only connection: it works while a coordinator writes); merge copies what one database lacks from another by
 // job id and sweep name; info prints the schema stamp and row counts.
 #include <unistd.h>
@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -152,6 +154,42 @@ int db_migrate(const std::string& db) {
   return kExitOk;
 }
 
+// Removes the checkpoints that finished jobs kept for a search (their rows, and their files where this machine reaches
+// them) once every sweep of the job has nothing left to run: no rung can continue them any more.
+int db_prune_checkpoints(const std::string& db, bool dry_run) {
+  require_file(db, "--db");
+  auto store = schema_as_input([&] { return store::Store::open(db); });
+  auto q = store.database().query(
+      "SELECT j.key, j.id, c.path, c.bytes FROM checkpoints c JOIN jobs j ON j.key = c.job "
+      "WHERE j.state IN ('done', 'diverged') AND NOT EXISTS (SELECT 1 FROM sweep_jobs m JOIN sweep_jobs o ON "
+      "o.sweep = m.sweep JOIN jobs k ON k.key = o.job WHERE m.job = j.key AND k.state IN ('pending', 'leased'))");
+  std::vector<std::pair<std::int64_t, std::string>> pruned;
+  long long removed = 0, missing = 0;
+  double bytes = 0;
+  while (q->step()) {
+    const std::string path = q->column_text(2);
+    std::error_code ec;
+    const bool here = fs::is_regular_file(path, ec);
+    if (here) bytes += static_cast<double>(q->column_int(3));
+    if (here && !dry_run && !fs::remove(path, ec))
+      throw util::Error("cannot remove a checkpoint", {path, "", ec.message(), "a file this user may remove"});
+    here ? ++removed : ++missing;
+    pruned.emplace_back(q->column_int(0), q->column_text(1));
+  }
+  if (!dry_run) {
+    store::Transaction tx(store.database());
+    for (const auto& [key, id] : pruned) {
+      auto d = store.database().query("DELETE FROM checkpoints WHERE job = ?1");
+      d->bind(1, key);
+      d->run();
+    }
+    tx.commit();
+  }
+  std::printf("%s %lld checkpoint file(s), %.1f MB; %lld not on this machine (their rows %s)\n",
+              dry_run ? "would remove" : "removed", removed, bytes / 1e6, missing, dry_run ? "kept" : "forgotten");
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_db_command(CLI::App& app, Action& action) {
@@ -184,6 +222,13 @@ void register_db_command(CLI::App& app, Action& action) {
 
   auto* migrate = db->add_subcommand("migrate", "bring an older database to this build's schema, in place");
   migrate->callback([&action, path] { action = [path] { return db_migrate(*path); }; });
+
+  auto dry_run = std::make_shared<bool>(false);
+  auto* prune = db->add_subcommand(
+      "prune-checkpoints", "remove the checkpoints that finished jobs kept for a search, once their sweeps have "
+                           "nothing left to run (the files this machine reaches, and the database's rows)");
+  prune->add_flag("--dry-run", *dry_run, "only say what would be removed");
+  prune->callback([&action, path, dry_run] { action = [path, dry_run] { return db_prune_checkpoints(*path, *dry_run); }; });
 
   auto* info = db->add_subcommand("info", "schema version, application id, row counts and file size");
   info->add_flag("--json", *json, "one JSON object");

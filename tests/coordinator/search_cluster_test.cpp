@@ -94,4 +94,10 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
   std::size_t files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) files += entry.path().extension() == ".state";
   CHECK(files == static_cast<std::size_t>(2 * (6 - promoted)));
+  // The search is over: prune-checkpoints removes what the stopped configurations kept.
+  Process prune({SPROUT_CLI_EXE, "db", "--db", c.db(), "prune-checkpoints"}, c.file("prune.log"));
+  REQUIRE(prune.wait_exit(30s) == 0);
+  CHECK_THAT(prune.log(), Catch::Contains("removed " + std::to_string(2 * (6 - promoted)) + " checkpoint file(s)"));
+  CHECK(fs::is_empty(dir));
+  CHECK(c.count("SELECT COUNT(*) FROM checkpoints") == 0);
 }
