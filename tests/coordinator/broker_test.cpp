@@ -425,23 +425,31 @@ TEST_CASE("a flood of bad frames logs a few warnings a second and counts the res
   auto ring = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
   const auto before = spdlog::default_logger();
   spdlog::set_default_logger(std::make_shared<spdlog::logger>("flood", ring));
+  int malformed = 0, counted = 0;
+  const auto tally = [&] {
+    malformed = counted = 0;
+    for (const auto& line : ring->last_formatted()) {
+      if (line.find("malformed message") != std::string::npos) ++malformed;
+      const auto at = line.find(" more rejected message(s) not logged");
+      if (at != std::string::npos) counted += std::stoi(line.substr(line.rfind(' ', at - 1) + 1));
+    }
+    return malformed + counted;
+  };
+  const auto start = std::chrono::steady_clock::now();
   {
     Rig rig(1);
     auto flooder = rig.peer();
     for (int i = 0; i < 100; ++i) flooder->send_raw("not json " + std::to_string(i));
-    rig.pump(*flooder, 1500ms);  // every frame answered, and a second passes for the count
+    // Every frame answered, and the count of the last window logged (a second later, or more on a loaded machine).
+    for (int k = 0; k < 20 && tally() < 100; ++k) rig.pump(*flooder, 250ms);
   }
   spdlog::set_default_logger(before);
-  int malformed = 0, counted = 0;
-  for (const auto& line : ring->last_formatted()) {
-    if (line.find("malformed message") != std::string::npos) ++malformed;
-    const auto at = line.find(" more rejected message(s) not logged");
-    if (at != std::string::npos) counted += std::stoi(line.substr(line.rfind(' ', at - 1) + 1));
-  }
-  // The burst takes one window, or two on a loaded machine: a few lines each, and every other frame counted.
+  const auto windows = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::steady_clock::now() - start).count() + 1;
+  // A few lines a window (one window, or more on a loaded machine), and every other frame counted.
   CHECK(malformed >= broker::kRejectionLogsPerSecond);
-  CHECK(malformed <= 2 * broker::kRejectionLogsPerSecond);
-  CHECK(malformed + counted == 100);
+  CHECK(malformed <= windows * broker::kRejectionLogsPerSecond);
+  CHECK(malformed < 100 / 2);
+  CHECK(tally() == 100);
 }
 
 TEST_CASE("READYs under made-up ids stop registering at max_workers, and a known worker still re-registers", "[broker]") {
