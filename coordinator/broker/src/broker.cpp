@@ -402,6 +402,7 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
   Worker* w = sender(peer, m);
   if (!w) return reply_error(peer, "unknown worker: send READY first");
   std::vector<store::LeaseKey> listed;
+  std::vector<std::optional<store::Checkpoint>> checkpoints;  // checked with the rest, before anything changes
   if (m.array_field("jobs").size() > static_cast<std::size_t>(w->slots))
     throw util::InputError("bad HEARTBEAT", {"message", "/jobs", std::to_string(m.array_field("jobs").size()) + " jobs",
                                              "at most its " + std::to_string(w->slots) + " slot(s)"});
@@ -411,7 +412,9 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     const auto lease = job.find("lease_id");
     listed.push_back({job["job_id"].get<std::string>(), m.string_field("worker_id"),
                       lease != job.end() && lease->is_string() ? lease->get<std::string>() : ""});
-    if (job.contains("checkpoint")) (void)checked_checkpoint(job["checkpoint"], m.string_field("worker_id"));
+    checkpoints.push_back(job.contains("checkpoint")
+                              ? std::optional(checked_checkpoint(job["checkpoint"], m.string_field("worker_id")))
+                              : std::nullopt);
   }
   const double expiry = unix_now() + options_.lease_s;
   std::vector<std::string> lost;
@@ -421,12 +424,9 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     if (held != leases_.end() && held->second.worker_id == lease.worker_id && held->second.lease_id == lease.lease_id) {
       held->second.expiry = expiry;
       w->progress[lease.job_id] = m.body["jobs"][i];
-      if (const auto c = m.body["jobs"][i].find("checkpoint"); c != m.body["jobs"][i].end()) {
-        const store::Checkpoint checkpoint = checked_checkpoint(*c, lease.worker_id);
-        if (checkpoint.episode != held->second.checkpoint_episode) {
-          store_.record_checkpoint(lease.job_id, checkpoint, unix_now());
-          held->second.checkpoint_episode = checkpoint.episode;
-        }
+      if (const auto& checkpoint = checkpoints[i]; checkpoint && checkpoint->episode != held->second.checkpoint_episode) {
+        store_.record_checkpoint(lease.job_id, *checkpoint, unix_now());
+        held->second.checkpoint_episode = checkpoint->episode;
       }
     } else {
       lost.push_back(lease.job_id);  // done elsewhere, cancelled, re-leased or another lease id: stop it

@@ -129,17 +129,16 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
   for (const LoadedSearch& search : loaded.searches) {
     const sweep::Halving& h = *search.block->halving;
     const auto due = report::promotions(search.contenders, plan_of(h));
+    std::vector<bool> closed;  // per rung, computed once
+    for (int k = 0; k < static_cast<int>(h.rungs.size()); ++k) closed.push_back(report::rung_closed(search.contenders, k));
     for (std::size_t i = 0; i < search.families.size(); ++i) {
       const report::Contender& c = search.contenders[i];
       if (!search.families[i][0]) continue;
       const int rung = c.admitted;
-      const bool closed = std::all_of(search.contenders.begin(), search.contenders.end(), [rung](const auto& o) {
-        return o.admitted < rung || static_cast<int>(o.scores.size()) > rung;
-      });
       const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
       const report::Configuration& top = *search.families[i][rung];
       out.push_back({search.block->name, c.id, top.label, rung, h.rungs[rung], c.scores,
-                     state_of(c, h.rungs.size(), promotion_due, closed)});
+                     state_of(c, h.rungs.size(), promotion_due, closed[rung])});
     }
   }
   return out;

@@ -7,6 +7,12 @@
 
 namespace sprout::report {
 
+bool rung_closed(const std::vector<Contender>& contenders, int k) {
+  return std::all_of(contenders.begin(), contenders.end(), [k](const Contender& c) {
+    return c.admitted < k || static_cast<int>(c.scores.size()) > k;
+  });
+}
+
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan) {
   std::vector<Promotion> out;
   for (int k = 0; k + 1 < static_cast<int>(plan.rungs.size()); ++k) {
@@ -22,10 +28,7 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
     auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed.size()) * plan.keep + 1e-9));
     // Once every configuration admitted to the rung has completed it, at least the best goes on: a search always
     // ends with a configuration run to the full budget.
-    const bool rung_closed = std::all_of(contenders.begin(), contenders.end(), [k](const Contender& c) {
-      return c.admitted < k || static_cast<int>(c.scores.size()) > k;
-    });
-    if (rung_closed && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
+    if (rung_closed(contenders, k) && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
   }
