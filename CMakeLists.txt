@@ -26,6 +26,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
+# cpp-httplib (Debian's libcpp-httplib-dev, a shared library) serves the dashboard.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # cppzmq (header-only zmq.hpp) brings libzmq. Not pkg_check_modules(libzmq): its -isystem cflags land in other
 # flags on the first configure only, so a second configure rebuilt everything that includes zmq.hpp.
 find_package(cppzmq REQUIRED)

@@ -33,6 +33,9 @@ void register_figure_command(CLI::App& app, Action& action);
 // db: snapshot, merge and info of database files (db_command.cpp).
 void register_db_command(CLI::App& app, Action& action);
 
+// dashboard: the web dashboard of a database without a coordinator (dashboard_command.cpp).
+void register_dashboard_command(CLI::App& app, Action& action);
+
 // env and eval, forwarded to sprout-worker.
 void register_forward_commands(CLI::App& app, Action& action);
 // sprout-worker next to this executable (install), in the build tree's worker/, or $SPROUT_WORKER.

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "dashboard_options.hpp"
 #include "query_common.hpp"
 #include "status_view.hpp"
 #include "sprout/broker/broker.hpp"
@@ -93,16 +94,20 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
         ->check(CLI::Range(0, 1000000));
     cmd->add_option("--liveness", o->liveness, "heartbeats missed before a worker is lost")->check(CLI::Range(2, 100));
     cmd->add_option("--max-attempts", o->max_attempts, "lease expiries or failures before a job fails")->check(CLI::Range(1, 100));
-    cmd->callback([&action, db, bind, o, curve_secret, authorized] {
-      action = [db, bind, o, curve_secret, authorized] {
+    auto http = std::make_shared<HttpOptions>();
+    add_http_options(cmd, *http);
+    cmd->callback([&action, db, bind, o, curve_secret, authorized, http] {
+      action = [db, bind, o, curve_secret, authorized, http] {
         util::setup_logging("info");
         install_stop_handlers();
         if (!curve_secret->empty()) o->curve = channel::load_server_curve(*curve_secret, *authorized);
         auto store = store::Store::open(*db);
         o->endpoint = *bind;
+        if (!http->address.empty()) o->board = std::make_shared<broker::LiveBoard>();
         broker::Broker b(store, *o);
         std::printf("sprout: serving %s on %s\n", db->c_str(), b.endpoint().c_str());
         std::fflush(stdout);
+        const auto dashboard = start_dashboard(*db, o->board, *http, o->insecure);
         b.run(g_stop);
         return kExitOk;
       };
@@ -155,7 +160,8 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
           nlohmann::json status;
           if (!target->db.empty()) {
             auto store = open_for_query(target->db);  // a bad file is bad input, as for `query`
-            status = {{"sweeps", broker::sweeps_status(store, *sweep_name)}, {"workers", nlohmann::json::array()}};
+            status = broker::status_body(broker::sweeps_status(store, *sweep_name),
+                                         broker::stored_snapshot(store, broker::unix_now()), broker::unix_now());
           } else {
             nlohmann::json req = protocol::make_message(protocol::msg::kStatus);
             if (!sweep_name->empty()) req["sweep"] = *sweep_name;

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cli::register_query_command(app, action);
   cli::register_figure_command(app, action);
   cli::register_db_command(app, action);
+  cli::register_dashboard_command(app, action);
   cli::register_forward_commands(app, action);
   try {
     app.parse(argc, argv);

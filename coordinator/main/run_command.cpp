@@ -14,6 +14,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "dashboard_options.hpp"
 #include "sprout/broker/broker.hpp"
 #include "sprout/broker/search.hpp"
 #include "sprout/broker/sweep_store.hpp"
@@ -107,8 +108,10 @@ void register_run_command(CLI::App& app, Action& action) {
   cmd->add_option("--checkpoint-every-s", checkpoints->every_s, "seconds between checkpoints (default 300)")
       ->check(CLI::NonNegativeNumber)
       ->needs(dir);
-  cmd->callback([&action, file, db, workers, checkpoints] {
-    action = [file, db, workers, checkpoints] {
+  auto http = std::make_shared<HttpOptions>();
+  add_http_options(cmd, *http);
+  cmd->callback([&action, file, db, workers, checkpoints, http] {
+    action = [file, db, workers, checkpoints, http] {
       util::setup_logging("warn");
       const auto parsed = sweep::load_sweep_file(*file);
       const std::string path = db->empty() ? parsed.name + ".sprout.db" : *db;
@@ -124,7 +127,9 @@ void register_run_command(CLI::App& app, Action& action) {
       options.endpoint = "tcp://127.0.0.1:*";
       options.heartbeat_ms = 500;
       options.lease_s = 15;
+      if (!http->address.empty()) options.board = std::make_shared<broker::LiveBoard>();
       broker::Broker broker(store, options);
+      const auto dashboard = start_dashboard(path, options.board, *http, /*insecure=*/false);
       const std::string exe = find_worker_executable();
       std::vector<pid_t> pids;
       for (int i = 0; i < *workers; ++i) pids.push_back(spawn_worker(exe, broker.endpoint(), i, *checkpoints));

@@ -17,7 +17,7 @@ const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
     {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
     {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/broker", "broker"}, {"coordinator/report", "report"},
-    {"coordinator/main", "sprout"}};
+    {"coordinator/dashboard", "dashboard"}, {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
     {"nn", {"util", "nn"}},
@@ -32,8 +32,9 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"store", {"util", "protocol", "store"}},
     {"broker", {"util", "protocol", "channel", "sweep", "store", "report", "broker"}},
     {"report", {"util", "protocol", "sweep", "store", "report"}},
+    {"dashboard", {"util", "protocol", "channel", "sweep", "store", "report", "broker", "dashboard"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.
-    {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker"}}};
+    {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker", "dashboard"}}};
 }  // namespace
 
 TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {

@@ -119,7 +119,8 @@ Broker::Broker(store::Store& store, BrokerOptions options)
   const double grace = restart_grace_s(options_, static_cast<std::size_t>(store_.count_active_workers()));
   const auto extended = store_.grace_all_leases(unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);
-  started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = last_search_ = Clock::now();
+  started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = last_search_ = last_publish_ = Clock::now();
+  started_unix_ = unix_now();
   // A search may have results its previous process did not decide on: decide now.
   auto q = store_.database().query(
       "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
@@ -651,6 +652,10 @@ void Broker::periodic() {
   if (!searches_due_.empty() && last_periodic_ - last_search_ >= kSearchInterval) advance_searches();
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
   if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();
+  if (options_.board && last_periodic_ - last_publish_ >= std::chrono::seconds(1)) {
+    last_publish_ = last_periodic_;
+    options_.board->publish(live_snapshot());
+  }
   for (auto it = workers_.begin(); it != workers_.end();) {
     const auto next = std::next(it);
     Worker& w = it->second;
@@ -805,21 +810,55 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
   return sweeps;
 }
 
-nlohmann::json Broker::status_reply(const protocol::Message& m) {
-  const nlohmann::json sweeps = sweeps_status(store_, m.body.value("sweep", std::string()));
+void LiveBoard::publish(LiveSnapshot snapshot) {
+  std::lock_guard lock(mutex_);
+  snapshot_ = std::move(snapshot);
+}
+
+LiveSnapshot LiveBoard::read() const {
+  std::lock_guard lock(mutex_);
+  return snapshot_;
+}
+
+LiveSnapshot stored_snapshot(store::Store& store, double now) {
+  auto q = store.database().query("SELECT COUNT(*) FROM results WHERE received > ?1");
+  q->bind(1, now - 3600.0);
+  q->step();
+  return {nlohmann::json::array(), q->column_int(0), now - 3600.0};
+}
+
+nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {
   std::int64_t remaining = 0;
   for (const auto& s : sweeps) remaining += s["pending"].get<std::int64_t>() + s["running"].get<std::int64_t>();
   nlohmann::json workers = nlohmann::json::array();
-  for (const auto& [id, w] : workers_) {
-    const double last = std::chrono::duration<double>(Clock::now() - w.last_seen).count();
-    workers.push_back({{"worker_id", id}, {"info", w.info}, {"slots", w.slots}, {"jobs", w.jobs.size()},
-                       {"progress", w.progress}, {"last_seen_s", last}});
+  for (nlohmann::json w : live.workers) {
+    w["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
+    w.erase("last_seen_unix");
+    workers.push_back(std::move(w));
   }
-  const double hours = std::chrono::duration<double>(Clock::now() - started_).count() / 3600.0;
-  const double per_hour = hours > 0 ? completed_since_start_ / hours : 0.0;
-  return protocol::make_message(msg::kStatusReply, {{"sweeps", sweeps}, {"workers", workers},
-                                                    {"throughput_per_h", per_hour},
-                                                    {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}});
+  const double hours = (now - live.started_unix) / 3600.0;
+  const double per_hour = hours > 0 ? live.completed / hours : 0.0;
+  return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", per_hour},
+          {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}};
+}
+
+LiveSnapshot Broker::live_snapshot() const {
+  LiveSnapshot live{nlohmann::json::array(), completed_since_start_, started_unix_};
+  const auto now = Clock::now();
+  const double now_unix = unix_now();
+  for (const auto& [id, w] : workers_) {
+    const double age = std::chrono::duration<double>(now - w.last_seen).count();
+    live.workers.push_back({{"worker_id", id}, {"info", w.info}, {"slots", w.slots}, {"jobs", w.jobs.size()},
+                            {"progress", w.progress}, {"last_seen_unix", now_unix - age},
+                            {"draining", !w.accepting}});
+  }
+  return live;
+}
+
+nlohmann::json Broker::status_reply(const protocol::Message& m) {
+  nlohmann::json body = status_body(sweeps_status(store_, m.body.value("sweep", std::string())), live_snapshot(),
+                                    unix_now());
+  return protocol::make_message(msg::kStatusReply, std::move(body));
 }
 
 }  // namespace sprout::broker

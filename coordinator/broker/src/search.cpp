@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "sprout/broker/broker.hpp"
@@ -71,14 +72,21 @@ struct LoadedSweep {
   std::vector<LoadedSearch> searches;
 };
 
+// The stored sweep file, parsed; nullopt for an unknown sweep.
+std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::string& sweep_name) {
+  const std::string source = stored_source(store, sweep_name);
+  if (source.empty()) return std::nullopt;
+  return sweep::parse_sweep(
+      protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
+      "the stored sweep " + sweep_name);
+}
+
 // The sweep's halving blocks with their results so far (none: no halving block, or an unknown sweep).
 LoadedSweep load_searches(store::Store& store, const std::string& sweep_name) {
   LoadedSweep out;
-  const std::string source = stored_source(store, sweep_name);
-  if (source.empty()) return out;
-  out.file = sweep::parse_sweep(
-      protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
-      "the stored sweep " + sweep_name);
+  auto file = stored_sweep(store, sweep_name);
+  if (!file) return out;
+  out.file = std::move(*file);
   if (std::none_of(out.file.grid.begin(), out.file.grid.end(), [](const auto& b) { return b.halving.has_value(); }))
     return out;
   report::Selection selection;
@@ -122,6 +130,14 @@ std::string state_of(const report::Contender& c, std::size_t rungs, bool promoti
 }
 
 }  // namespace
+
+std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& store, const std::string& sweep_name) {
+  std::vector<std::pair<std::string, sweep::Halving>> out;
+  if (const auto file = stored_sweep(store, sweep_name))
+    for (const auto& block : file->grid)
+      if (block.halving) out.emplace_back(block.name, *block.halving);
+  return out;
+}
 
 std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep_name) {
   std::vector<SearchStanding> out;

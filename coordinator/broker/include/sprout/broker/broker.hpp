@@ -13,6 +13,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -30,6 +31,33 @@
 
 namespace sprout::broker {
 
+// What only the running broker knows, its workers and its throughput, published about once a second for readers on
+// other threads: the dashboard answers from it without a round trip through the broker's loop.
+struct LiveSnapshot {
+  // As in STATUS_REPLY, with last_seen_unix instead of last_seen_s (a reader computes the age when it answers).
+  nlohmann::json workers = nlohmann::json::array();
+  std::int64_t completed = 0;  // results recorded since the broker started
+  double started_unix = 0;
+};
+
+class LiveBoard {
+ public:
+  void publish(LiveSnapshot snapshot);
+  LiveSnapshot read() const;
+
+ private:
+  mutable std::mutex mutex_;
+  LiveSnapshot snapshot_;
+};
+
+// Without a coordinator (`sprout status --db`, `sprout dashboard`): no workers, and the throughput of the results
+// stored in the hour before `now`.
+LiveSnapshot stored_snapshot(store::Store& store, double now);
+
+// The body of STATUS_REPLY and of `sprout status --json`: the sweeps (sweeps_status), the live workers with their
+// last_seen_s at `now` (Unix s), the throughput since the broker started and the ETA of the sweeps' remaining jobs.
+nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now);
+
 struct BrokerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
   int heartbeat_ms = 1000;
@@ -46,6 +74,7 @@ struct BrokerOptions {
   std::size_t max_workers = 100000;
   bool insecure = false;  // allow a non-loopback bind without CURVE
   std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
+  std::shared_ptr<LiveBoard> board;  // published to about once a second when set (the dashboard)
 };
 
 // The store row of one job spec (canonical), with its block and label.
@@ -133,6 +162,7 @@ class Broker {
   void on_bye(const std::string& peer, const protocol::Message& m);
   void on_client(const std::string& peer, const protocol::Message& m);
   nlohmann::json status_reply(const protocol::Message& m);
+  LiveSnapshot live_snapshot() const;
   void periodic();
   void dispatch();
   // Replies wait in the outbox until the step's transaction commits.
@@ -171,12 +201,13 @@ class Broker {
   std::unordered_map<std::string, std::string> worker_at_peer_;  // connection -> worker_id
   // The leases this process granted or kept, by job id (Held, above).
   std::map<std::string, Held> leases_;
-  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_, last_search_;
+  std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_, last_search_, last_publish_;
   std::set<std::string> searches_due_;  // sweeps with a search whose results changed since its last decisions
   std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;
   std::chrono::steady_clock::time_point started_;
+  double started_unix_ = 0;
   std::deque<Submission> submissions_;  // in arrival order; the first one advances
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
   bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker

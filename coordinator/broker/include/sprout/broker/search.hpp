@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sprout/store/store.hpp"
+#include "sprout/sweep/sweep.hpp"
 
 namespace sprout::broker {
 
@@ -28,6 +29,9 @@ struct SearchStanding {
   // later configurations may promote it), stopped (completed its rung, closed without it)
   std::string state;
 };
+
+// The sweep's halving blocks: (block name, its plan), in block order; empty without one.
+std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& store, const std::string& sweep);
 
 // Every configuration of the sweep's halving blocks, in block order; empty without one.
 std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep);

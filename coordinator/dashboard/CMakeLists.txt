@@ -1,0 +1,16 @@
+# sprout_dashboard: the read-only web dashboard and its JSON API (API.md). Layer 3 beside the broker it reads
+# from: links broker (the live board, status, searches), report (aggregation), store, and cpp-httplib.
+set(SPROUT_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
+                     ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
+set(SPROUT_WEB_CPP ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
+add_custom_command(
+  OUTPUT ${SPROUT_WEB_CPP}
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DOUTPUT=${SPROUT_WEB_CPP}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  DEPENDS ${SPROUT_WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  COMMENT "Embedding the dashboard's web files"
+  VERBATIM)
+add_library(sprout_dashboard src/api.cpp src/server.cpp ${SPROUT_WEB_CPP})
+target_include_directories(sprout_dashboard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sprout_dashboard PUBLIC sprout_broker sprout_report sprout_store sprout_util
+                                       PRIVATE PkgConfig::HTTPLIB spdlog::spdlog)

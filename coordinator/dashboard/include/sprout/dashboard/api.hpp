@@ -1,0 +1,71 @@
+#pragma once
+// The dashboard's JSON API (coordinator/dashboard/API.md): read-only answers about a Sprout database, computed on
+// the calling thread through read-only connections of its own, never through the broker's. What only a running
+// broker knows (its workers, its throughput) comes from the LiveBoard it publishes to. Figures and rankings are
+// aggregated here (sprout_report) and cached until the sweep's job counts change; a large sweep is re-aggregated
+// at most once per few times its aggregation takes, so a dashboard never keeps a core busy.
+// Thread-safe: the HTTP server calls it from several threads.
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sprout/broker/broker.hpp"
+#include "sprout/store/store.hpp"
+
+namespace sprout::dashboard {
+
+// A request the API cannot answer: an HTTP status (400 bad parameter, 404 unknown sweep or job) and a message that
+// names the parameter.
+class ApiError : public std::runtime_error {
+ public:
+  ApiError(int status, const std::string& message) : std::runtime_error(message), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
+
+using Params = std::map<std::string, std::string>;
+
+class Api {
+ public:
+  // `board` is the running broker's, or nullptr for a database without a coordinator (`sprout dashboard`).
+  Api(std::string db_path, std::shared_ptr<const broker::LiveBoard> board);
+  ~Api();
+
+  // GET /api/<endpoint>: the answer's object, with its "version". Throws ApiError for an unknown endpoint or a bad
+  // parameter, store::StoreError when the database fails.
+  nlohmann::json answer(const std::string& endpoint, const Params& params);
+
+  nlohmann::json status();
+  nlohmann::json sweeps();
+  nlohmann::json workers();
+  nlohmann::json configurations(const Params& params);
+  nlohmann::json figure(const Params& params);
+  nlohmann::json job(const Params& params);
+  nlohmann::json search(const Params& params);
+
+  // Aggregations run so far (each one loads a sweep's curves): for the tests of the cache.
+  std::int64_t aggregations() const;
+
+ private:
+  class Connection;  // a pooled read-only store
+  struct Cached;     // a sweep's aggregated configurations under both views
+  Connection connect();
+  std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
+  broker::LiveSnapshot live(store::Store& store) const;
+
+  std::string db_path_;
+  std::shared_ptr<const broker::LiveBoard> board_;
+  std::mutex pool_mutex_;
+  std::vector<std::unique_ptr<store::Store>> pool_;
+  std::mutex cache_mutex_;    // guards cache_ and serializes aggregations: one core at most
+  std::map<std::string, std::shared_ptr<const Cached>> cache_;  // by sweep
+  std::int64_t aggregations_ = 0;
+};
+
+}  // namespace sprout::dashboard

@@ -1,0 +1,455 @@
+#include "sprout/dashboard/api.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <regex>
+
+#include "sprout/broker/search.hpp"
+#include "sprout/report/figure.hpp"
+#include "sprout/report/load.hpp"
+#include "sprout/util/error.hpp"
+
+namespace sprout::dashboard {
+namespace {
+
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kFailuresShown = 50;
+constexpr std::size_t kMaxPicked = 100;
+// A sweep's aggregation is reused while younger than this many times what it took, at least kMinAge: a sweep
+// whose curves take 2 s to load is re-aggregated at most every 10 s however fast its results come.
+constexpr double kAgeFactor = 5;
+constexpr auto kMinAge = std::chrono::seconds(2);
+
+// FNV-1a of the answer's text, in the 53 bits a JavaScript number holds exactly.
+std::int64_t version_of(const json& answer) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : answer.dump()) h = (h ^ ch) * 1099511628211ull;
+  return static_cast<std::int64_t>(h & ((1ull << 53) - 1));
+}
+
+// Five significant digits: what a chart can show, and a third of the bytes of a double's shortest form.
+double rounded(double v) {
+  if (!std::isfinite(v) || v == 0) return v;
+  const double scale = std::pow(10.0, 4 - std::floor(std::log10(std::fabs(v))));
+  return std::round(v * scale) / scale;
+}
+
+json numbers(const std::vector<double>& values) {
+  json out = json::array();
+  for (double v : values) out.push_back(std::isnan(v) ? json() : json(rounded(v)));
+  return out;
+}
+
+json score(double v) { return std::isnan(v) ? json() : json(rounded(v)); }
+
+const std::string& required(const Params& params, const std::string& name) {
+  const auto it = params.find(name);
+  if (it == params.end() || it->second.empty()) throw ApiError(400, "missing parameter " + name);
+  return it->second;
+}
+
+void require_sweep(store::Store& store, const std::string& sweep) {
+  if (sweep.size() > 1000) throw ApiError(400, "parameter sweep: longer than 1000 characters");
+  if (!store.progress(sweep)) throw ApiError(404, "no sweep named \"" + sweep + "\" in the database");
+}
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char ch : text) {
+    if (ch == sep) {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else {
+      item += ch;
+    }
+  }
+  if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+bool is_hex_prefix(const std::string& s, std::size_t min_size) {
+  return s.size() >= min_size && s.size() <= 32 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+std::string info_text(const json& info, const char* key) {
+  if (!info.is_object()) return "";
+  const auto it = info.find(key);
+  return it != info.end() && it->is_string() ? it->get<std::string>() : "";
+}
+
+// "JOB" or "ARRAYJOB_TASK" from a worker's info (its Slurm environment), "" outside Slurm.
+std::string slurm_id(const json& info) {
+  const std::string task = info_text(info, "SLURM_ARRAY_TASK_ID");
+  if (!task.empty()) return info_text(info, "SLURM_ARRAY_JOB_ID") + "_" + task;
+  return info_text(info, "SLURM_JOB_ID");
+}
+
+// The sweep's halving blocks. A sweep stored by an older Sprout whose file no longer parses is no search: its
+// other pages still show.
+std::vector<std::pair<std::string, sweep::Halving>> plans_of(store::Store& store, const std::string& sweep) {
+  try {
+    return broker::search_plans(store, sweep);
+  } catch (const util::InputError&) {
+    return {};
+  }
+}
+
+json series_json(const report::Series& s) {
+  json transfers = json::array();
+  for (const auto& t : s.aggregate.transfers)
+    transfers.push_back({{"transfer", t.transfer}, {"reached", t.reached}, {"median", t.median}, {"mean", t.mean}});
+  return {{"id", s.config.id}, {"legend", s.legend}, {"block", s.config.block}, {"label", s.config.label},
+          {"n", s.aggregate.runs.used}, {"median", numbers(s.aggregate.band.median)},
+          {"q1", numbers(s.aggregate.band.q1)}, {"q3", numbers(s.aggregate.band.q3)}, {"transfers", transfers}};
+}
+
+}  // namespace
+
+// A sweep's configurations aggregated under both views, and when.
+struct Api::Cached {
+  store::Progress progress;  // of the sweep when it was loaded: unchanged, nothing of its curves changed
+  Clock::time_point at;
+  double seconds = 0;        // what the aggregation took
+  std::vector<report::Series> paper, episode;
+};
+
+class Api::Connection {
+ public:
+  Connection(Api& api, std::unique_ptr<store::Store> store) : api_(api), store_(std::move(store)) {}
+  ~Connection() {
+    std::lock_guard lock(api_.pool_mutex_);
+    api_.pool_.push_back(std::move(store_));
+  }
+  Connection(Connection&&) = default;
+  store::Store& operator*() { return *store_; }
+  store::Store* operator->() { return store_.get(); }
+
+ private:
+  Api& api_;
+  std::unique_ptr<store::Store> store_;
+};
+
+Api::Api(std::string db_path, std::shared_ptr<const broker::LiveBoard> board)
+    : db_path_(std::move(db_path)), board_(std::move(board)) {
+  (void)connect();  // a missing or foreign file fails here, not at the first request
+}
+
+Api::~Api() = default;
+
+Api::Connection Api::connect() {
+  {
+    std::lock_guard lock(pool_mutex_);
+    if (!pool_.empty()) {
+      auto store = std::move(pool_.back());
+      pool_.pop_back();
+      return Connection(*this, std::move(store));
+    }
+  }
+  return Connection(*this, std::make_unique<store::Store>(store::Store::open_read_only(db_path_)));
+}
+
+std::int64_t Api::aggregations() const {
+  std::lock_guard lock(const_cast<std::mutex&>(cache_mutex_));
+  return aggregations_;
+}
+
+json Api::answer(const std::string& endpoint, const Params& params) {
+  json out;
+  if (endpoint == "status") out = status();
+  else if (endpoint == "sweeps") out = sweeps();
+  else if (endpoint == "workers") out = workers();
+  else if (endpoint == "configurations") out = configurations(params);
+  else if (endpoint == "figure") out = figure(params);
+  else if (endpoint == "job") out = job(params);
+  else if (endpoint == "search") out = search(params);
+  else throw ApiError(404, "no endpoint /api/" + endpoint);
+  out["version"] = version_of(out);
+  return out;
+}
+
+broker::LiveSnapshot Api::live(store::Store& store) const {
+  if (board_) return board_->read();
+  return broker::stored_snapshot(store, broker::unix_now());
+}
+
+json Api::status() {
+  auto store = connect();
+  return broker::status_body(broker::sweeps_status(*store), live(*store), broker::unix_now());
+}
+
+json Api::sweeps() {
+  auto store = connect();
+  json body = status();
+  json out = {{"live", board_ != nullptr}, {"throughput_per_h", body["throughput_per_h"]}, {"eta_s", body["eta_s"]},
+              {"sweeps", json::array()}};
+  for (json s : body["sweeps"]) {
+    const std::string name = s["name"];
+    auto meta = store->database().query("SELECT description, priority, state, created FROM sweeps WHERE name = ?1");
+    meta->bind(1, name);
+    if (meta->step()) {
+      s["description"] = meta->column_text(0);
+      s["priority"] = meta->column_int(1);
+      s["state"] = meta->column_text(2);
+      s["created"] = meta->column_double(3);
+    }
+    auto failed = store->database().query(
+        "SELECT j.id, j.configuration, m.block, m.label, j.seed, j.state, j.attempts, "
+        "CASE j.state WHEN 'diverged' THEN 'diverged' ELSE j.last_error_class END, r.diverged_episode, "
+        "CASE j.state WHEN 'diverged' THEN r.diverged_reason ELSE j.last_error END "
+        "FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
+        "LEFT JOIN results r ON r.job = j.key WHERE s.name = ?1 AND j.state IN ('failed', 'diverged') "
+        "ORDER BY j.updated DESC, j.key DESC LIMIT ?2");
+    failed->bind(1, name);
+    failed->bind(2, kFailuresShown);
+    s["failures"] = json::array();
+    while (failed->step())
+      s["failures"].push_back({{"job_id", failed->column_text(0)}, {"configuration", failed->column_text(1)},
+                               {"block", failed->column_text(2)}, {"label", failed->column_text(3)},
+                               {"seed", failed->column_int(4)}, {"state", failed->column_text(5)},
+                               {"attempts", failed->column_int(6)}, {"error_class", failed->column_text(7)},
+                               {"diverged_episode", failed->is_null(8) ? json() : json(failed->column_int(8))},
+                               {"message", failed->column_text(9)}});
+    s["failures_total"] = s["failed"].get<std::int64_t>() + s["diverged"].get<std::int64_t>();
+    out["sweeps"].push_back(std::move(s));
+  }
+  return out;
+}
+
+json Api::workers() {
+  json out = {{"live", board_ != nullptr}, {"workers", json::array()}};
+  auto entry = [](const std::string& id, const json& info, std::int64_t slots) {
+    return json{{"worker_id", id}, {"host", info_text(info, "host")},
+                {"pid", info.is_object() && info.contains("pid") ? info["pid"] : json()},
+                {"slurm", slurm_id(info)}, {"node", info_text(info, "SLURMD_NODENAME")},
+                {"container", info_text(info, "container")}, {"slots", slots}, {"running", json::array()}};
+  };
+  if (board_) {
+    const double now = broker::unix_now();
+    for (const json& w : board_->read().workers) {
+      json e = entry(w["worker_id"], w["info"], w["slots"].get<std::int64_t>());
+      e["draining"] = w.value("draining", false);
+      e["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
+      for (const auto& [job_id, p] : w["progress"].items())
+        e["running"].push_back({{"job_id", job_id}, {"episode", p.value("episode", json())},
+                                {"total", p.value("total", json())}, {"stage", p.value("stage", json())}});
+      out["workers"].push_back(std::move(e));
+    }
+    return out;
+  }
+  auto store = connect();
+  auto q = store->database().query("SELECT id, info, slots, state, last_seen FROM workers ORDER BY last_seen DESC LIMIT 1000");
+  const double now = broker::unix_now();
+  while (q->step()) {
+    json info = json::parse(q->column_text(1), nullptr, /*allow_exceptions=*/false);
+    json e = entry(q->column_text(0), info, q->column_int(2));
+    e["state"] = q->column_text(3);
+    e["draining"] = q->column_text(3) == "draining";
+    e["last_seen_s"] = std::max(0.0, now - q->column_double(4));
+    out["workers"].push_back(std::move(e));
+  }
+  return out;
+}
+
+std::shared_ptr<const Api::Cached> Api::aggregated(store::Store& store, const std::string& sweep) {
+  std::lock_guard lock(cache_mutex_);
+  const auto progress = store.progress(sweep);
+  if (!progress) throw ApiError(404, "no sweep named \"" + sweep + "\" in the database");
+  auto& slot = cache_[sweep];
+  if (slot) {
+    const auto age = Clock::now() - slot->at;
+    if (slot->progress == *progress || age < std::max<Clock::duration>(kMinAge, std::chrono::duration_cast<Clock::duration>(
+                                                                                   std::chrono::duration<double>(kAgeFactor * slot->seconds))))
+      return slot;
+  }
+  const auto start = Clock::now();
+  auto fresh = std::make_shared<Cached>();
+  fresh->progress = *progress;
+  report::Selection selection;
+  selection.sweeps = {sweep};
+  for (auto& c : report::load_configurations(store, selection)) {
+    fresh->episode.push_back(report::make_series(c, report::Metric::test));
+    fresh->paper.push_back(report::make_series(std::move(c), report::Metric::best));
+  }
+  fresh->at = Clock::now();
+  fresh->seconds = std::chrono::duration<double>(fresh->at - start).count();
+  ++aggregations_;
+  slot = fresh;
+  return slot;
+}
+
+json Api::configurations(const Params& params) {
+  auto store = connect();
+  const std::string& sweep = required(params, "sweep");
+  require_sweep(*store, sweep);
+  const auto cached = aggregated(*store, sweep);
+  const bool is_search = !plans_of(*store, sweep).empty();
+  std::map<std::string, const broker::SearchStanding*> standing;
+  const auto standings = is_search ? broker::search_standings(*store, sweep) : std::vector<broker::SearchStanding>{};
+  for (const auto& s : standings) standing[s.configuration] = &s;
+  json out = {{"sweep", sweep}, {"search", is_search},
+              {"configurations", json::array()}};
+  for (const report::Series& s : cached->paper) {
+    const auto& c = s.config;
+    const auto& r = s.aggregate.runs;
+    const bool scored = r.used > 0;
+    json e = {{"id", c.id}, {"block", c.block}, {"label", c.label}, {"env", c.env}, {"algorithm", c.algorithm},
+              {"method", c.method}, {"plan", c.plan}, {"episodes", c.episodes}, {"seeds", c.runs.size()},
+              {"done", r.completed}, {"diverged", r.diverged}, {"running", r.running}, {"pending", r.pending},
+              {"failed", r.failed}, {"cancelled", r.cancelled},
+              {"final", scored ? score(s.ranking.final_median) : json()},
+              {"max", scored ? score(s.ranking.max_median) : json()},
+              {"max_episode", scored ? json(s.ranking.max_episode) : json()},
+              {"area", scored ? score(s.ranking.area) : json()}, {"rung", json()}, {"rung_episodes", json()},
+              {"search_state", json()}};
+    if (const auto it = standing.find(c.id); it != standing.end()) {
+      e["rung"] = it->second->rung;
+      e["rung_episodes"] = it->second->episodes;
+      e["search_state"] = it->second->state;
+    }
+    out["configurations"].push_back(std::move(e));
+  }
+  return out;
+}
+
+json Api::figure(const Params& params) {
+  auto store = connect();
+  const std::string& sweep = required(params, "sweep");
+  require_sweep(*store, sweep);
+  const auto view_it = params.find("view");
+  const std::string view = view_it == params.end() || view_it->second.empty() ? "paper" : view_it->second;
+  if (view != "paper" && view != "episode")
+    throw ApiError(400, "parameter view: \"" + view + "\" is not paper or episode");
+  std::vector<std::string> picked;
+  if (const auto it = params.find("configs"); it != params.end()) picked = split(it->second, ',');
+  if (picked.size() > kMaxPicked) throw ApiError(400, "parameter configs: more than 100 configurations");
+  for (const auto& p : picked)
+    if (!is_hex_prefix(p, 1)) throw ApiError(400, "parameter configs: \"" + p + "\" is not a configuration id");
+  const auto cached = aggregated(*store, sweep);
+  const auto& all = view == "paper" ? cached->paper : cached->episode;
+  json out = {{"sweep", sweep}, {"view", view},
+              {"y_label", report::metric_label(view == "paper" ? report::Metric::best : report::Metric::test,
+                                               report::Returns::discounted)},
+              {"episodes", 0}, {"series", json::array()}};
+  std::size_t episodes = 0;
+  auto add = [&](const report::Series& s) {
+    episodes = std::max(episodes, s.aggregate.band.size());
+    out["series"].push_back(series_json(s));
+  };
+  if (picked.empty()) {
+    for (const auto& s : all) add(s);
+  } else {
+    for (const auto& p : picked) {
+      std::vector<const report::Series*> match;
+      for (const auto& s : all)
+        if (s.config.id.compare(0, p.size(), p) == 0) match.push_back(&s);
+      if (match.empty()) throw ApiError(404, "parameter configs: no configuration " + p + " in sweep " + sweep);
+      if (match.size() > 1) throw ApiError(400, "parameter configs: " + p + " names more than one configuration");
+      add(*match[0]);
+    }
+  }
+  out["episodes"] = episodes;
+  return out;
+}
+
+json Api::job(const Params& params) {
+  auto store = connect();
+  const std::string& given = required(params, "id");
+  if (!is_hex_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
+  auto& db = store->database();
+  std::vector<std::string> ids;
+  {
+    auto q = db.query("SELECT id FROM jobs WHERE id >= ?1 AND id < ?1 || 'g' ORDER BY id LIMIT 2");
+    q->bind(1, given);
+    while (q->step()) ids.push_back(q->column_text(0));
+  }
+  if (ids.empty()) throw ApiError(404, "no job " + given + " in the database");
+  if (ids.size() > 1) throw ApiError(400, "parameter id: " + given + " names more than one job");
+  auto q = db.query(
+      "SELECT key, id, configuration, seed, state, attempts, priority, spec, last_error_class, last_error, "
+      "lease_owner, lease_expiry FROM jobs WHERE id = ?1");
+  q->bind(1, ids[0]);
+  q->step();
+  const std::int64_t key = q->column_int(0);
+  json out = {{"job_id", q->column_text(1)}, {"configuration", q->column_text(2)}, {"seed", q->column_int(3)},
+              {"state", q->column_text(4)}, {"attempts", q->column_int(5)}, {"priority", q->column_int(6)},
+              {"spec", json::parse(q->column_text(7), nullptr, false)}, {"failure", json()}, {"result", json()},
+              {"lease", json()}, {"sweeps", json::array()}, {"block", ""}, {"label", ""}};
+  const std::string state = q->column_text(4);
+  if (state == "failed" || (!q->is_null(8) && state != "done"))
+    out["failure"] = {{"error_class", q->column_text(8)}, {"message", q->column_text(9)}, {"diverged_episode", json()}};
+  if (state == "leased") {
+    const std::string owner = q->column_text(10);
+    out["lease"] = {{"worker_id", owner}, {"expires_in_s", q->column_double(11) - broker::unix_now()},
+                    {"episode", json()}, {"total", json()}};
+    if (board_)
+      for (const json& w : board_->read().workers)
+        if (w["worker_id"] == owner && w["progress"].contains(ids[0])) {
+          out["lease"]["episode"] = w["progress"][ids[0]].value("episode", json());
+          out["lease"]["total"] = w["progress"][ids[0]].value("total", json());
+        }
+  }
+  auto members = db.query("SELECT s.name, m.block, m.label FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep "
+                          "WHERE m.job = ?1 ORDER BY s.id");
+  members->bind(1, key);
+  while (members->step()) {
+    if (out["sweeps"].empty()) {
+      out["block"] = members->column_text(1);
+      out["label"] = members->column_text(2);
+    }
+    out["sweeps"].push_back(members->column_text(0));
+  }
+  auto result = db.query("SELECT build_id, status, diverged_episode, diverged_reason, wall_time_s, resumed_from "
+                         "FROM results WHERE job = ?1");
+  result->bind(1, key);
+  if (result->step()) {
+    out["result"] = {{"build_id", result->column_text(0)}, {"status", result->column_text(1)},
+                     {"wall_s", result->column_double(4)},
+                     {"resumed_from", result->is_null(5) ? json() : json::parse(result->column_text(5), nullptr, false)}};
+    if (result->column_text(1) == "diverged")
+      out["failure"] = {{"error_class", "diverged"}, {"message", result->column_text(3)},
+                        {"diverged_episode", result->column_int(2)}};
+  }
+  json train = json::array(), test = json::array(), stage = json::array();
+  auto curve = db.query("SELECT episode, MAX(train_discounted_return), AVG(test_discounted_return), MAX(stage) "
+                        "FROM curves WHERE job = ?1 GROUP BY episode ORDER BY episode");
+  curve->bind(1, key);
+  while (curve->step()) {
+    train.push_back(curve->is_null(1) ? json() : json(rounded(curve->column_double(1))));
+    test.push_back(curve->is_null(2) ? json() : json(rounded(curve->column_double(2))));
+    stage.push_back(curve->is_null(3) ? json() : json(curve->column_int(3)));
+  }
+  out["curve"] = {{"train", train}, {"test", test}, {"stage", stage}};
+  out["transfers"] = json::array();
+  auto transfers = db.query("SELECT episode FROM transfers WHERE job = ?1 ORDER BY stage");
+  transfers->bind(1, key);
+  while (transfers->step()) out["transfers"].push_back(transfers->column_int(0));
+  return out;
+}
+
+json Api::search(const Params& params) {
+  auto store = connect();
+  const std::string& sweep = required(params, "sweep");
+  require_sweep(*store, sweep);
+  const auto plans = plans_of(*store, sweep);
+  if (plans.empty()) throw ApiError(404, "sweep " + sweep + " is not a search (no halving block)");
+  json blocks = json::array();
+  for (const auto& [block, h] : plans)
+    blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", h.score}});
+  json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
+              {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
+  for (const auto& s : broker::search_standings(*store, sweep)) {
+    json scores = json::array();
+    for (double v : s.scores) scores.push_back(score(v));
+    out["configurations"].push_back({{"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
+                                     {"rung", s.rung}, {"episodes", s.episodes}, {"scores", scores},
+                                     {"state", s.state}});
+  }
+  return out;
+}
+
+}  // namespace sprout::dashboard
