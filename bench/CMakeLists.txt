@@ -6,3 +6,8 @@ foreach(src ${SPROUT_BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE SPROUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE sprout_report sprout_broker sprout_channel sprout_store sprout_runner sprout_agents sprout_nn sprout_envs sprout_protocol sprout_util)
 endforeach()
+# The dashboard's benchmarks drive Debian's Chromium with the tests' WebDriver client.
+foreach(name bench_dashboard bench_coordinator)
+  target_link_libraries(${name} PRIVATE sprout_dashboard PkgConfig::HTTPLIB)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/coordinator)
+endforeach()

@@ -20,6 +20,11 @@
 //   submit_s            a SUBMIT of `submit_jobs` dummy jobs over the wire, until SUBMITTED, while a worker
 //                       heartbeats every 50 ms: heartbeat_gap_max_ms is the longest wait for a heartbeat's answer,
 //                       submit_peak_rss_mb the coordinator's peak resident set
+//   dashboard_*         the same with the web dashboard in the coordinator process (issue 13):
+//                       heartbeat_cpu_pct with one Chromium page open on the workers page of the `hold_workers`
+//                       workers (refreshed every 2 s), and jobs_per_s and dispatch latency while two HTTP clients
+//                       request the dashboard's pages back to back (dashboard_requests of them), the figure and
+//                       configurations re-aggregating as results arrive
 // Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
 //                                                  [submit_jobs (200000)]
 #include <algorithm>
@@ -44,7 +49,12 @@
 #include <unistd.h>
 #include <zmq.hpp>
 
+#include <httplib.h>
+
+#include "browser_fixture.hpp"
 #include "sprout/broker/broker.hpp"
+#include "sprout/dashboard/api.hpp"
+#include "sprout/dashboard/server.hpp"
 #include "sprout/channel/channel.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
@@ -158,7 +168,9 @@ struct BrokerProcess {
   pid_t pid = -1;
   std::string endpoint;
 
-  BrokerProcess(const std::string& db, broker::BrokerOptions options) {
+  std::string http_url;  // the dashboard's, when it has one
+
+  BrokerProcess(const std::string& db, broker::BrokerOptions options, bool dashboard = false) {
     int fds[2];
     if (::pipe(fds) != 0) die("pipe");
     pid = fork_tied();
@@ -168,8 +180,15 @@ struct BrokerProcess {
       int rc = 0;
       try {
         store::Store store = store::Store::open(db);
+        if (dashboard) options.board = std::make_shared<broker::LiveBoard>();
         broker::Broker b(store, options);
-        const std::string line = b.endpoint() + "\n";
+        std::unique_ptr<dashboard::Server> http;
+        if (dashboard) {
+          dashboard::ServerOptions http_options;
+          http_options.address = "127.0.0.1:0";
+          http = std::make_unique<dashboard::Server>(std::make_shared<dashboard::Api>(db, options.board), http_options);
+        }
+        const std::string line = b.endpoint() + " " + (http ? http->url() : "-") + "\n";
         if (::write(fds[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) rc = 2;
         ::close(fds[1]);
         b.run(g_stop);
@@ -184,8 +203,12 @@ struct BrokerProcess {
     const ssize_t n = ::read(fds[0], buf, sizeof buf);
     ::close(fds[0]);
     if (n <= 1) die("the broker did not start");
-    endpoint.assign(buf, static_cast<std::size_t>(n - 1));
-    std::fprintf(stderr, "bench_coordinator: broker pid %d on %s\n", static_cast<int>(pid), endpoint.c_str());
+    const std::string line(buf, static_cast<std::size_t>(n - 1));
+    endpoint = line.substr(0, line.find(' '));
+    http_url = line.substr(line.find(' ') + 1);
+    if (http_url == "-") http_url.clear();
+    std::fprintf(stderr, "bench_coordinator: broker pid %d on %s%s%s\n", static_cast<int>(pid), endpoint.c_str(),
+                 http_url.empty() ? "" : ", dashboard at ", http_url.c_str());
   }
   ~BrokerProcess() {
     ::kill(pid, SIGTERM);
@@ -221,7 +244,7 @@ struct BrokerProcess {
 
 struct Throughput {
   double jobs_per_s = 0, p50_ms = 0, p99_ms = 0, max_ms = 0;
-  std::int64_t recorded = 0, done_in_db = 0;
+  std::int64_t recorded = 0, done_in_db = 0, dashboard_requests = 0;
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -230,7 +253,32 @@ double percentile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
 }
 
-Throughput throughput(const std::string& db, int jobs, int workers) {
+// Clients that request the dashboard's pages back to back until `stop`: the busiest a dashboard gets.
+struct DashboardLoad {
+  std::atomic<bool> stop{false};
+  std::atomic<std::int64_t> requests{0};
+  std::vector<std::thread> threads;
+  DashboardLoad(const std::string& url, int clients) {
+    const std::string host_port = url.substr(7, url.find('/', 7) - 7);
+    const int port = std::stoi(host_port.substr(host_port.rfind(':') + 1));
+    for (int c = 0; c < clients; ++c)
+      threads.emplace_back([this, port] {
+        httplib::Client client("127.0.0.1", port);
+        client.set_read_timeout(60);
+        for (int i = 0; !stop; ++i) {
+          static const char* pages[] = {"/api/figure?sweep=bench", "/api/configurations?sweep=bench",
+                                        "/api/sweeps", "/api/workers", "/api/status"};
+          if (client.Get(pages[i % 5])) ++requests;
+        }
+      });
+  }
+  ~DashboardLoad() {
+    stop = true;
+    for (auto& t : threads) t.join();
+  }
+};
+
+Throughput throughput(const std::string& db, int jobs, int workers, bool busy_dashboard = false) {
   make_db(db, jobs);
   broker::BrokerOptions options;
   options.endpoint = "tcp://127.0.0.1:*";
@@ -238,7 +286,9 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
   std::vector<double> latencies;
   latencies.reserve(jobs + workers);
   {
-    BrokerProcess coordinator(db, options);
+    BrokerProcess coordinator(db, options, busy_dashboard);
+    std::unique_ptr<DashboardLoad> load;
+    if (busy_dashboard) load = std::make_unique<DashboardLoad>(coordinator.http_url, 2);
     zmq::context_t context(1);
     struct Sim {
       std::unique_ptr<channel::Dealer> dealer;
@@ -272,6 +322,7 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
             const std::string& job = m->string_field("job_id");
             nlohmann::json r = templ;
             r["job_id"] = job;
+            r["spec"] = m->body.at("spec");  // a RESULT carries the spec its job id hashes
             const nlohmann::json result = protocol::make_message(
                 msg::kResult, {{"worker_id", s.id}, {"job_id", job}, {"lease_id", m->string_field("lease_id")},
                                {"result", std::move(r)}});
@@ -288,6 +339,7 @@ Throughput throughput(const std::string& db, int jobs, int workers) {
       }
     }
     out.jobs_per_s = static_cast<double>(acks) / seconds(last_ack - first_lease);
+    if (load) out.dashboard_requests = load->requests;
   }
   out.p50_ms = percentile(latencies, 0.50);
   out.p99_ms = percentile(latencies, 0.99);
@@ -402,7 +454,7 @@ int live_workers(const std::string& endpoint, double max_silence_s) {
   return live;
 }
 
-Hold hold(const std::string& db, int workers) {
+Hold hold(const std::string& db, int workers, bool dashboard = false) {
   // More pending jobs than workers: every worker holds one lease that its heartbeats renew.
   make_db(db, workers * 2);
   broker::BrokerOptions options;
@@ -410,7 +462,7 @@ Hold hold(const std::string& db, int workers) {
   if (const char* rate = std::getenv("SPROUT_BENCH_HEARTBEATS_PER_S")) options.max_heartbeats_per_s = std::atoi(rate);
   const double interval_s = broker::heartbeat_ms_for(options, static_cast<std::size_t>(workers)) / 1000.0;
   Hold out;
-  BrokerProcess coordinator(db, options);
+  BrokerProcess coordinator(db, options, dashboard);
   const int children = (workers + kSocketsPerChild - 1) / kSocketsPerChild;
   std::vector<pid_t> pids;
   std::vector<int> pipes;
@@ -436,6 +488,15 @@ Hold hold(const std::string& db, int workers) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   out.ready_s = seconds(Clock::now() - t0);
+  std::unique_ptr<browser_test::Browser> page;
+  if (dashboard && !std::getenv("SPROUT_BENCH_NO_PAGE")) {
+    if (!browser_test::browser_available()) die("hold: the dashboard part needs chromium and chromium-driver");
+    page = std::make_unique<browser_test::Browser>();
+    page->go(coordinator.http_url + "#/workers");
+    if (!page->wait_for("document.querySelectorAll('#workers tr[data-worker]').length >= " + std::to_string(workers),
+                        std::chrono::seconds(60)))
+      die("hold: the workers page did not show every worker");
+  }
   // Every worker heartbeating with its job, at the interval of them all.
   std::this_thread::sleep_for(std::chrono::duration<double>(interval_s + 0.5));
   const double cpu0 = coordinator.cpu_s();
@@ -592,12 +653,16 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
-  // SPROUT_BENCH_ONLY=throughput|hold|requeue|restart|submit runs one part (for profiling; the others print 0).
+  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit runs one part (for profiling; the others print 0).
   const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   const auto part = [&](const char* name) { return only.empty() || only == name; };
   const Throughput tp = part("throughput") ? throughput((dir / "throughput.db").string(), jobs, sim_workers) : Throughput{};
   const Hold h = part("hold") ? hold((dir / "hold.db").string(), hold_workers) : Hold{};
+  const bool with_dashboard = part("dashboard") && browser_test::browser_available();
+  const Throughput tp_dash =
+      with_dashboard ? throughput((dir / "throughput-dashboard.db").string(), jobs, sim_workers, true) : Throughput{};
+  const Hold h_dash = with_dashboard ? hold((dir / "hold-dashboard.db").string(), hold_workers, true) : Hold{};
   const double requeue_s = part("requeue") ? requeue((dir / "requeue.db").string()) : 0.0;
   const double restart_s = part("restart") ? restart((dir / "restart.db").string()) : 0.0;
   const Submit sub = part("submit") ? submit((dir / "submit.db").string(), submit_jobs) : Submit{};
@@ -622,6 +687,12 @@ int main(int argc, char** argv) {
                         {"heartbeat_cpu_pct", h.cpu_pct},
                         {"heartbeat_replies", h.heartbeat_replies},
                         {"hold_errors", h.errors},
+                        {"dashboard_jobs_per_s", tp_dash.jobs_per_s},
+                        {"dashboard_dispatch_p50_ms", tp_dash.p50_ms},
+                        {"dashboard_dispatch_p99_ms", tp_dash.p99_ms},
+                        {"dashboard_requests", tp_dash.dashboard_requests},
+                        {"dashboard_heartbeat_cpu_pct", h_dash.cpu_pct},
+                        {"dashboard_workers_held", h_dash.workers_held},
                         {"requeue_lease_s", 5.0},
                         {"requeue_s", requeue_s},
                         {"restart_jobs", kRestartJobs},

@@ -96,6 +96,10 @@ TEST_CASE("dashboard API: an aggregation is reused until the sweep's jobs change
   CHECK(s.api->aggregations() == 1);
   const auto v1 = s.get("/api/figure?sweep=figs")["version"];
   CHECK(s.get("/api/figure?sweep=figs")["version"] == v1);  // unchanged data, same version
+  // A page that has this version gets only that back.
+  const json unchanged = s.get("/api/figure?sweep=figs&since=" + std::to_string(v1.get<std::int64_t>()));
+  CHECK(unchanged == json{{"version", v1}, {"unchanged", true}});
+  CHECK(s.get("/api/figure?sweep=figs&since=1")["series"].size() == 3);
 }
 
 TEST_CASE("dashboard API: bad parameters are 400 or 404 naming the parameter, and nothing reaches SQL", "[dashboard]") {

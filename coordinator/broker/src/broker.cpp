@@ -811,11 +811,12 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
 }
 
 void LiveBoard::publish(LiveSnapshot snapshot) {
+  auto shared = std::make_shared<const LiveSnapshot>(std::move(snapshot));
   std::lock_guard lock(mutex_);
-  snapshot_ = std::move(snapshot);
+  snapshot_ = std::move(shared);
 }
 
-LiveSnapshot LiveBoard::read() const {
+std::shared_ptr<const LiveSnapshot> LiveBoard::read() const {
   std::lock_guard lock(mutex_);
   return snapshot_;
 }

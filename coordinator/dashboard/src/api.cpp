@@ -24,9 +24,9 @@ constexpr double kAgeFactor = 5;
 constexpr auto kMinAge = std::chrono::seconds(2);
 
 // FNV-1a of the answer's text, in the 53 bits a JavaScript number holds exactly.
-std::int64_t version_of(const json& answer) {
+std::int64_t version_of(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : answer.dump()) h = (h ^ ch) * 1099511628211ull;
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
   return static_cast<std::int64_t>(h & ((1ull << 53) - 1));
 }
 
@@ -158,7 +158,7 @@ std::int64_t Api::aggregations() const {
   return aggregations_;
 }
 
-json Api::answer(const std::string& endpoint, const Params& params) {
+std::string Api::answer(const std::string& endpoint, const Params& params) {
   json out;
   if (endpoint == "status") out = status();
   else if (endpoint == "sweeps") out = sweeps();
@@ -168,23 +168,30 @@ json Api::answer(const std::string& endpoint, const Params& params) {
   else if (endpoint == "job") out = job(params);
   else if (endpoint == "search") out = search(params);
   else throw ApiError(404, "no endpoint /api/" + endpoint);
-  out["version"] = version_of(out);
-  return out;
+  // Written once: the version is the hash of this text, put in front of the other keys.
+  const std::string text = out.dump();
+  const std::string version = std::to_string(version_of(text));
+  if (const auto since = params.find("since"); since != params.end() && since->second == version)
+    return "{\"version\":" + version + ",\"unchanged\":true}";
+  return "{\"version\":" + version + (text.size() > 2 ? "," : "") + text.substr(1);
 }
 
-broker::LiveSnapshot Api::live(store::Store& store) const {
+std::shared_ptr<const broker::LiveSnapshot> Api::live(store::Store& store) const {
   if (board_) return board_->read();
-  return broker::stored_snapshot(store, broker::unix_now());
+  return std::make_shared<const broker::LiveSnapshot>(broker::stored_snapshot(store, broker::unix_now()));
 }
 
 json Api::status() {
   auto store = connect();
-  return broker::status_body(broker::sweeps_status(*store), live(*store), broker::unix_now());
+  return broker::status_body(broker::sweeps_status(*store), *live(*store), broker::unix_now());
 }
 
 json Api::sweeps() {
   auto store = connect();
-  json body = status();
+  // The status without its workers: throughput and ETA are all this page needs of them.
+  const auto snapshot = live(*store);
+  const broker::LiveSnapshot counts{json::array(), snapshot->completed, snapshot->started_unix};
+  json body = broker::status_body(broker::sweeps_status(*store), counts, broker::unix_now());
   json out = {{"live", board_ != nullptr}, {"throughput_per_h", body["throughput_per_h"]}, {"eta_s", body["eta_s"]},
               {"sweeps", json::array()}};
   for (json s : body["sweeps"]) {
@@ -230,7 +237,8 @@ json Api::workers() {
   };
   if (board_) {
     const double now = broker::unix_now();
-    for (const json& w : board_->read().workers) {
+    const auto snapshot = board_->read();
+    for (const json& w : snapshot->workers) {
       json e = entry(w["worker_id"], w["info"], w["slots"].get<std::int64_t>());
       e["draining"] = w.value("draining", false);
       e["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
@@ -387,7 +395,7 @@ json Api::job(const Params& params) {
     out["lease"] = {{"worker_id", owner}, {"expires_in_s", q->column_double(11) - broker::unix_now()},
                     {"episode", json()}, {"total", json()}};
     if (board_)
-      for (const json& w : board_->read().workers)
+      for (const json& w : board_->read()->workers)
         if (w["worker_id"] == owner && w["progress"].contains(ids[0])) {
           out["lease"]["episode"] = w["progress"][ids[0]].value("episode", json());
           out["lease"]["total"] = w["progress"][ids[0]].value("total", json());

@@ -1,6 +1,8 @@
 #include "sprout/dashboard/server.hpp"
 
 #include <sys/random.h>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -66,6 +68,26 @@ std::string random_token() {
 std::string host_name(const std::string& header) {
   if (!header.empty() && header[0] == '[') return header.substr(1, header.find(']') - 1);
   return header.substr(0, header.rfind(':'));
+}
+
+// The dashboard's threads yield to the broker's: on a busy machine a page waits, a worker's lease does not. Linux
+// keeps a nice value per thread.
+void lower_priority() {
+  thread_local bool lowered = false;
+  if (lowered) return;
+  lowered = true;
+  (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+}
+
+// cpp-httplib answers "Accept-Encoding: br" with Brotli at its fixed quality 11: half a second of CPU for the 240 KB
+// workers page of a thousand workers, against a few milliseconds for gzip. The request is httplib's own non-const
+// object, handed to the pre-routing handler as const; the rewrite leaves it as if the browser offered gzip only.
+void offer_gzip_only(const httplib::Request& req) {
+  auto& headers = const_cast<httplib::Request&>(req).headers;
+  const auto it = headers.find("Accept-Encoding");
+  if (it == headers.end()) return;
+  if (it->second.find("gzip") != std::string::npos) it->second = "gzip";
+  else headers.erase(it);
 }
 
 void send_json(httplib::Response& res, int status, const nlohmann::json& body) {
@@ -163,6 +185,7 @@ void Server::route() {
   const bool loopback_only = token_.empty();
   http_->set_pre_routing_handler([this, loopback_only](const httplib::Request& req, httplib::Response& res) {
     using R = httplib::Server::HandlerResponse;
+    offer_gzip_only(req);
     if (req.method != "GET" && req.method != "HEAD") {
       res.set_header("Allow", "GET, HEAD");
       send_json(res, 405, {{"error", "the dashboard is read-only: GET only"}});
@@ -219,8 +242,10 @@ void Server::route() {
     Params params;
     for (const auto& [key, value] : req.params)
       if (key != "token") params.emplace(key, value);
+    lower_priority();
     try {
-      send_json(res, 200, api_->answer(req.matches[1], params));
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(api_->answer(req.matches[1], params), "application/json");
     } catch (const ApiError& e) {
       send_json(res, e.status(), {{"error", e.what()}});
     } catch (const std::exception& e) {

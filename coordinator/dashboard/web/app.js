@@ -780,6 +780,8 @@
     async refresh(signal) {
       const params = {sweep: this.sweep, view: this.view};
       if (this.configs.length) params.configs = this.configs.join(',');
+      // Unchanged data comes back as {version, unchanged: true}: not the whole figure again every 2 s.
+      if (this.version !== undefined) params.since = this.version;
       const data = await api('figure', params, signal);
       if (data.version === this.version) return;
       requireDygraph();

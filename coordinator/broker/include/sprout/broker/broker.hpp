@@ -43,11 +43,12 @@ struct LiveSnapshot {
 class LiveBoard {
  public:
   void publish(LiveSnapshot snapshot);
-  LiveSnapshot read() const;
+  // The last snapshot, shared: a reader copies nothing (a thousand workers' JSON), whatever it reads.
+  std::shared_ptr<const LiveSnapshot> read() const;
 
  private:
   mutable std::mutex mutex_;
-  LiveSnapshot snapshot_;
+  std::shared_ptr<const LiveSnapshot> snapshot_ = std::make_shared<const LiveSnapshot>();
 };
 
 // Without a coordinator (`sprout status --db`, `sprout dashboard`): no workers, and the throughput of the results

@@ -37,9 +37,10 @@ class Api {
   Api(std::string db_path, std::shared_ptr<const broker::LiveBoard> board);
   ~Api();
 
-  // GET /api/<endpoint>: the answer's object, with its "version". Throws ApiError for an unknown endpoint or a bad
+  // GET /api/<endpoint>: the answer's JSON text, with its "version" (a hash of the rest); only {"version",
+  // "unchanged": true} when the parameter `since` is that version. Throws ApiError for an unknown endpoint or a bad
   // parameter, store::StoreError when the database fails.
-  nlohmann::json answer(const std::string& endpoint, const Params& params);
+  std::string answer(const std::string& endpoint, const Params& params);
 
   nlohmann::json status();
   nlohmann::json sweeps();
@@ -57,7 +58,7 @@ class Api {
   struct Cached;     // a sweep's aggregated configurations under both views
   Connection connect();
   std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
-  broker::LiveSnapshot live(store::Store& store) const;
+  std::shared_ptr<const broker::LiveSnapshot> live(store::Store& store) const;
 
   std::string db_path_;
   std::shared_ptr<const broker::LiveBoard> board_;
