@@ -1,5 +1,6 @@
 # Generates a C++ source holding the dashboard's web files as raw string literals (cmake -P script).
 # Inputs: WEB_DIR, OUTPUT. index.html is served at "/", the others at "/NAME".
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/write_if_changed.cmake)
 set(delimiter "sprout_web")
 set(body "")
 foreach(name index.html app.js style.css)
@@ -38,10 +39,4 @@ ${body}  };
 
 }  // namespace sprout::dashboard
 ")
-if(EXISTS "${OUTPUT}")
-  file(READ "${OUTPUT}" old)
-  if(old STREQUAL content)
-    return()
-  endif()
-endif()
-file(WRITE "${OUTPUT}" "${content}")
+write_if_changed("${OUTPUT}" "${content}")

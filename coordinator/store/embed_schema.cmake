@@ -2,6 +2,7 @@
 # Inputs: SCHEMA_DIR, OUTPUT. Files must be numbered 001, 002, ... without gaps: the number is the version.
 file(GLOB sql_files "${SCHEMA_DIR}/[0-9][0-9][0-9]_*.sql")
 list(SORT sql_files)
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/write_if_changed.cmake)
 set(delimiter "sprout_sql")
 set(body "")
 set(expected 1)
@@ -36,11 +37,4 @@ ${body}  };
 
 }  // namespace sprout::store
 ")
-# Rewrite only on change, so that an unchanged schema does not rebuild the library.
-if(EXISTS "${OUTPUT}")
-  file(READ "${OUTPUT}" old)
-  if(old STREQUAL content)
-    return()
-  endif()
-endif()
-file(WRITE "${OUTPUT}" "${content}")
+write_if_changed("${OUTPUT}" "${content}")

@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 #include <httplib.h>
 
+#include "cluster_fixture.hpp"
 #include "dashboard_fixture.hpp"
 #include "sprout/dashboard/api.hpp"
 #include "sprout/dashboard/server.hpp"
@@ -212,4 +213,32 @@ TEST_CASE("dashboard: a token file others can read, or no token off loopback, is
     options.address = bad;
     CHECK_THROWS_AS(dashboard::Server(api, options), util::InputError);
   }
+}
+
+TEST_CASE("dashboard API: a halving search's rungs, standings and configurations", "[dashboard]") {
+  cluster_test::Cluster c;
+  json sweep = cluster_test::dummy_sweep("race", 2, 0, 8);
+  sweep["grid"] = json::array({{{"name", "race"},
+                                {"axes", {{"algorithm.params.sleep_ms", {1, 2, 3}}}},
+                                {"halving", {{"rungs", {2, 4, 8}}, {"keep", 0.34}}}}});
+  std::ofstream(c.file("race.json")) << sweep.dump();
+  cluster_test::Process run({SPROUT_CLI_EXE, "run", c.file("race.json"), "--db", c.db(), "--workers", "2",
+                             "--checkpoint-dir", c.file("checkpoints")}, c.file("run.log"));
+  REQUIRE(run.wait_exit(std::chrono::seconds(60)) == 0);
+  dashboard::Api api(c.db(), nullptr);
+  const json search = json::parse(api.answer("search", {{"sweep", "race"}}));
+  CHECK(search["rungs"] == json::array({2, 4, 8}));
+  REQUIRE(search["configurations"].size() == 3);
+  int finished = 0, stopped = 0;
+  for (const auto& s : search["configurations"]) {
+    finished += s["state"] == "finished";
+    stopped += s["state"] == "stopped";
+  }
+  CHECK(finished == 1);  // the best goes through every rung
+  CHECK(stopped == 2);
+  const json configs = json::parse(api.answer("configurations", {{"sweep", "race"}}));
+  CHECK(configs["search"] == true);
+  CHECK(configs["configurations"].size() == 5);  // 3 at rung 0, the winner at rungs 1 and 2
+  const json status = json::parse(api.answer("status", {}));
+  CHECK(status["sweeps"][0]["rungs"].size() == 3);
 }

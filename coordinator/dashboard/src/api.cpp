@@ -51,9 +51,12 @@ const std::string& required(const Params& params, const std::string& name) {
   return it->second;
 }
 
-void require_sweep(store::Store& store, const std::string& sweep) {
+// The parameter `sweep`, a sweep of the database.
+const std::string& sweep_param(store::Store& store, const Params& params) {
+  const std::string& sweep = required(params, "sweep");
   if (sweep.size() > 1000) throw ApiError(400, "parameter sweep: longer than 1000 characters");
   if (!store.progress(sweep)) throw ApiError(404, "no sweep named \"" + sweep + "\" in the database");
+  return sweep;
 }
 
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -292,8 +295,7 @@ std::shared_ptr<const Api::Cached> Api::aggregated(store::Store& store, const st
 
 json Api::configurations(const Params& params) {
   auto store = connect();
-  const std::string& sweep = required(params, "sweep");
-  require_sweep(*store, sweep);
+  const std::string& sweep = sweep_param(*store, params);
   const auto cached = aggregated(*store, sweep);
   const bool is_search = !plans_of(*store, sweep).empty();
   std::map<std::string, const broker::SearchStanding*> standing;
@@ -326,8 +328,7 @@ json Api::configurations(const Params& params) {
 
 json Api::figure(const Params& params) {
   auto store = connect();
-  const std::string& sweep = required(params, "sweep");
-  require_sweep(*store, sweep);
+  const std::string& sweep = sweep_param(*store, params);
   const auto view_it = params.find("view");
   const std::string view = view_it == params.end() || view_it->second.empty() ? "paper" : view_it->second;
   if (view != "paper" && view != "episode")
@@ -441,8 +442,7 @@ json Api::job(const Params& params) {
 
 json Api::search(const Params& params) {
   auto store = connect();
-  const std::string& sweep = required(params, "sweep");
-  require_sweep(*store, sweep);
+  const std::string& sweep = sweep_param(*store, params);
   const auto plans = plans_of(*store, sweep);
   if (plans.empty()) throw ApiError(404, "sweep " + sweep + " is not a search (no halving block)");
   json blocks = json::array();
