@@ -141,6 +141,8 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   CHECK(b.wait_for("document.querySelectorAll('#workers tr[data-worker]').length === 2"));
   for (const auto& w : workers)
     CHECK(b.run("return !!document.querySelector('#workers tr[data-worker=\"" + w["worker_id"].get<std::string>() + "\"]');") == true);
+  // The sweep is over: no worker shows a job as running (a finished or failed job leaves its worker's row).
+  CHECK(b.wait_for("[...document.querySelectorAll('#workers [data-field=running]')].every(td => !td.querySelector('[data-job]'))", 5s));
   maybe_screenshot(b, "workers");
 
   // Configurations: three, with their runs done of n.
