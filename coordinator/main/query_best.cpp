@@ -1,7 +1,8 @@
 // `sprout query best --sweep S [--top K] [--group-by KEYS] [--by final|max|area] [--emit-spec FILE]`: the
 // configurations of a sweep ranked as the authors ranked them (sprout_report): the median curve's mean over the
 // last 10 % of episodes ("final", the default: the paper's "best median of J over the testing phase"), its
-// maximum, or the area under it. --emit-spec writes the winners as a sweep file whose blocks set every field of
+// maximum, or the area under it. In a halving search each rung's configuration is ranked on its own budget, and
+// the column rung says which. --emit-spec writes the winners as a sweep file whose blocks set every field of
 // their spec, so that a plan or EWC setting chosen by a search feeds the next sweep.
 #include <cmath>
 #include <cstdio>
@@ -91,9 +92,18 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   sel.returns = o.report.returns;
   report::FigureOptions fo = o.report.figure_options();
   std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);
+  // A halving search's configurations: the rung each ran to (its budget is that rung's, so its scores are too).
+  std::map<std::string, std::int64_t> rung_of;
+  {
+    auto q = store.database().query(
+        "SELECT j.configuration, MAX(j.rung) FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j "
+        "ON j.key = m.job WHERE s.name = ?1 AND (j.rung > 0 OR j.keep_state = 1) GROUP BY j.configuration");
+    q->bind(1, o.sweep);
+    while (q->step()) rung_of[q->column_text(0)] = q->column_int(1);
+  }
   Table t;
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
-               "final_median", "max_median", "max_episode", "area", "configuration"};
+               "final_median", "max_median", "max_episode", "area", "rung", "configuration"};
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {
@@ -116,7 +126,8 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         text(s.config.label), text(s.config.method), text(s.config.plan), integer(runs.used),
                         integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
-                        real(s.ranking.area), text(s.config.id)});
+                        real(s.ranking.area),
+                        rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }
   }
