@@ -1,6 +1,6 @@
 // The dashboard in a real browser (headless Chromium through ChromeDriver) against a real coordinator (`sprout serve
 // --http`) while real workers run a dummy-env sweep: the rendered page, not the HTML sent. The numbers shown equal
-// `sprout status --json` as the sweep advances, the page updates without a reload, the figure draws a line and a
+// `sprout status --json` as the sweep advances, every page opens while it runs, the page updates without a reload, the figure draws a line and a
 // band per configuration, and markup in names and messages stays text. SPROUT_SCREENSHOTS=DIR saves a screenshot
 // of each page there (docs/dashboard/).
 #include <cstdlib>
@@ -79,61 +79,52 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   const std::string log = c.coordinator().log();
   REQUIRE(std::regex_search(log, m, std::regex("dashboard at (http://127\\.0\\.0\\.1:[0-9]+/)")));
   const std::string url = m[1];
-  // Two configurations of 8 seeds, each job about a second, and one job that fails.
-  json sweep = dummy_sweep("live", 8, 100, 10);
-  sweep["grid"] = json::array({{{"name", "steps"}, {"axes", {{"env.params.steps", {5, 20}}}}},
+  // One slow job (30 s, leased first) that keeps the sweep open while every page is opened; two configurations of 8
+  // seeds, each job about 1.5 s; and one job that fails.
+  json sweep = dummy_sweep("live", 8, 100, 15);
+  sweep["grid"] = json::array({{{"name", "slow"}, {"seeds", 1}, {"set", {{"algorithm.params.sleep_ms", 2000}}}},
+                               {{"name", "steps"}, {"axes", {{"env.params.steps", {5, 20}}}}},
                                {{"name", "broken"}, {"seeds", 1}, {"set", {{"algorithm.params.fail_at", 3}}}}});
   c.submit(sweep);
   c.start_worker("w1");
   c.start_worker("w2");
+  const auto done_of = [&](int steps) {
+      return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'done' AND spec LIKE '%\"steps\":" + std::to_string(steps) + "%'");
+  };
 
+  // Sweeps: while the sweep runs, the numbers shown lie between two looks of `sprout status --json` around the read,
+  // and they grow without a reload.
   Browser b;
   b.go(url + "#/");
   REQUIRE(ready(b));
   b.run("window.sproutMarker = 42; return 0;");  // gone if the page reloads
-  maybe_screenshot(b, "sweeps-running");
-
-  int samples = 0;
-  std::int64_t first_done = -1, last_done = -1, first_generation = -1, last_generation = -1;
-  while (!c.finished("live")) {
+  std::int64_t first_done = -1, first_generation = -1;
+  json shown;
+  for (int sample = 0; sample < 6; ++sample) {
     const json before = cli_status(c)["sweeps"][0];
-    const json shown = shown_sweep(b, "live");
+    shown = shown_sweep(b, "live");
     const json after = cli_status(c)["sweeps"][0];
     REQUIRE(shown.is_object());
     const json& f = shown["fields"];
     INFO("before " << before.dump() << " shown " << f.dump() << " after " << after.dump());
     CHECK(f["total"] == before["total"]);
-    // The page shows a moment of the sweep: between the two looks, within one 2 s refresh.
+    // The page shows a moment of the sweep: no later than the second look, within a refresh of the first.
     for (const char* key : {"done", "failed"}) {
       CHECK(f[key].get<std::int64_t>() <= after[key].get<std::int64_t>());
       CHECK(f[key].get<std::int64_t>() + 4 >= before[key].get<std::int64_t>());
     }
     if (first_done < 0) first_done = f["done"], first_generation = shown["generation"];
-    last_done = f["done"], last_generation = shown["generation"];
-    ++samples;
     std::this_thread::sleep_for(700ms);
   }
-  CHECK(samples >= 3);
-  // Once finished, the page catches up to exactly what `sprout status --json` says.
-  const json final_status = cli_status(c)["sweeps"][0];
-  std::string same = "(() => { const r = document.querySelector('#sweeps tr[data-sweep=\"live\"]'); if (!r) return false;";
-  for (const char* key : {"total", "pending", "running", "done", "failed", "diverged", "cancelled"})
-    same += "if (Number(r.querySelector('[data-field=\"" + std::string(key) + "\"]').textContent) !== " +
-            std::to_string(final_status[key].get<std::int64_t>()) + ") return false;";
-  same += "return true; })()";
-  CHECK(b.wait_for(same, 10s));
-  CHECK(final_status["done"] == 16);
-  CHECK(final_status["failed"] == 1);
-  const json end = shown_sweep(b, "live");
-  CHECK(end["fields"]["done"].get<std::int64_t>() > first_done);
-  CHECK(end["generation"].get<std::int64_t>() > first_generation);
+  REQUIRE_FALSE(c.finished("live"));
+  CHECK(shown["fields"]["done"].get<std::int64_t>() > first_done);
+  CHECK(shown["generation"].get<std::int64_t>() > first_generation);
   CHECK(b.run("return window.sproutMarker;") == 42);  // updated in place, never reloaded
   CHECK(b.run("return document.querySelector('#eta') !== null && document.querySelector('#throughput') !== null;") == true);
   CHECK(b.wait_for("document.body.innerText.includes('fail_at reached')"));  // the failure and its message
   maybe_screenshot(b, "sweeps");
-  (void)last_done, (void)last_generation;
 
-  // Workers: one row per worker of the coordinator.
+  // Workers: one row per worker of the coordinator, and the jobs they run.
   b.go(url + "#/workers");
   REQUIRE(ready(b));
   const json workers = cli_status(c)["workers"];
@@ -141,26 +132,26 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   CHECK(b.wait_for("document.querySelectorAll('#workers tr[data-worker]').length === 2"));
   for (const auto& w : workers)
     CHECK(b.run("return !!document.querySelector('#workers tr[data-worker=\"" + w["worker_id"].get<std::string>() + "\"]');") == true);
-  // The sweep is over: no worker shows a job as running (a finished or failed job leaves its worker's row).
-  CHECK(b.wait_for("[...document.querySelectorAll('#workers [data-field=running]')].every(td => !td.querySelector('[data-job]'))", 5s));
+  CHECK(b.wait_for("document.querySelector('#workers [data-field=running] [data-job]') !== null", 5s));
   maybe_screenshot(b, "workers");
 
-  // Configurations: three, with their runs done of n.
+  // Configurations: four.
   b.go(url + "#/sweep/live");
   REQUIRE(ready(b));
-  CHECK(b.wait_for("document.querySelectorAll('#configurations tr[data-configuration]').length === 3"));
-  CHECK(b.wait_for("document.querySelector('#configurations').innerText.includes('8/8')"));
+  CHECK(b.wait_for("document.querySelectorAll('#configurations tr[data-configuration]').length === 4"));
+  CHECK(b.wait_for("document.querySelector('#configurations').innerText.includes('/8')"));
   maybe_screenshot(b, "configurations");
 
-  // The figure of the two configurations with results: a median line and a quartile band each.
-  std::vector<std::string> with_results;
+  // The figure of the two configurations, once each has three runs: a median line and a quartile band each.
+  REQUIRE(eventually([&] { return done_of(5) >= 3 && done_of(20) >= 3; }, 60s));
+  std::vector<std::string> configurations;
   {
     auto store = store::Store::open_read_only(c.db());
     auto q = store.database().query("SELECT DISTINCT configuration FROM jobs WHERE state = 'done' ORDER BY configuration");
-    while (q->step()) with_results.push_back(q->column_text(0));
+    while (q->step()) configurations.push_back(q->column_text(0));
   }
-  REQUIRE(with_results.size() == 2);
-  b.go(url + "#/figure/live?view=paper&configs=" + with_results[0] + "," + with_results[1]);
+  REQUIRE(configurations.size() == 2);
+  b.go(url + "#/figure/live?view=paper&configs=" + configurations[0] + "," + configurations[1]);
   REQUIRE(ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.series.length === 2"));
   const json pixels = series_pixels(b);
@@ -170,9 +161,10 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
     CHECK(s["band"].get<int>() >= 100);
   }
   maybe_screenshot(b, "figure");
-  b.go(url + "#/figure/live?view=episode&configs=" + with_results[0] + "," + with_results[1]);
+  b.go(url + "#/figure/live?view=episode&configs=" + configurations[0] + "," + configurations[1]);
   REQUIRE(ready(b));
   CHECK(b.wait_for("window.sproutFigure && window.sproutFigure.series.length === 2"));
+  CHECK_FALSE(c.finished("live"));  // every page so far was opened while the sweep ran
 
   // The failed job's page: its message.
   std::string failed;
@@ -187,6 +179,24 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   CHECK(b.wait_for("document.body.innerText.includes('fail_at reached at learning episode 3')"));
   CHECK(b.wait_for("document.querySelector('#spec') && document.querySelector('#spec').textContent.includes('fail_at')"));
   maybe_screenshot(b, "job");
+
+  // Once finished, the sweeps page catches up to exactly what `sprout status --json` says, and no worker shows a
+  // job as running.
+  REQUIRE(eventually([&] { return c.finished("live"); }, 90s));
+  b.go(url + "#/");
+  REQUIRE(ready(b));
+  const json final_status = cli_status(c)["sweeps"][0];
+  CHECK(final_status["done"] == 17);
+  CHECK(final_status["failed"] == 1);
+  std::string same = "(() => { const r = document.querySelector('#sweeps tr[data-sweep=\"live\"]'); if (!r) return false;";
+  for (const char* key : {"total", "pending", "running", "done", "failed", "diverged", "cancelled"})
+    same += "if (Number(r.querySelector('[data-field=\"" + std::string(key) + "\"]').textContent) !== " +
+            std::to_string(final_status[key].get<std::int64_t>()) + ") return false;";
+  same += "return true; })()";
+  CHECK(b.wait_for(same, 10s));
+  b.go(url + "#/workers");
+  REQUIRE(ready(b));
+  CHECK(b.wait_for("[...document.querySelectorAll('#workers [data-field=running]')].every(td => !td.querySelector('[data-job]'))", 5s));
 }
 
 TEST_CASE("in a real browser markup in a sweep, a block and an error message is shown as text and never runs", "[browser]") {

@@ -850,7 +850,7 @@ LiveSnapshot Broker::live_snapshot() const {
   for (const auto& [id, w] : workers_) {
     const double age = std::chrono::duration<double>(now - w.last_seen).count();
     live.workers.push_back({{"worker_id", id}, {"info", w.info}, {"slots", w.slots}, {"jobs", w.jobs.size()},
-                            {"progress", w.progress}, {"last_seen_unix", now_unix - age},
+                            {"job_ids", w.jobs}, {"progress", w.progress}, {"last_seen_unix", now_unix - age},
                             {"draining", !w.accepting}});
   }
   return live;

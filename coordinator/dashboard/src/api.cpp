@@ -245,9 +245,14 @@ json Api::workers() {
       json e = entry(w["worker_id"], w["info"], w["slots"].get<std::int64_t>());
       e["draining"] = w.value("draining", false);
       e["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
-      for (const auto& [job_id, p] : w["progress"].items())
-        e["running"].push_back({{"job_id", job_id}, {"episode", p.value("episode", json())},
-                                {"total", p.value("total", json())}, {"stage", p.value("stage", json())}});
+      // Its leases, with what its last heartbeat said of each (nothing yet for a job leased since).
+      const json& progress = w["progress"];
+      for (const auto& id : w["job_ids"]) {
+        const auto p = progress.find(id.get<std::string>());
+        const auto field = [&](const char* key) { return p != progress.end() ? p->value(key, json()) : json(); };
+        e["running"].push_back({{"job_id", id}, {"episode", field("episode")}, {"total", field("total")},
+                                {"stage", field("stage")}});
+      }
       out["workers"].push_back(std::move(e));
     }
     return out;
