@@ -1,7 +1,8 @@
 #pragma once
 // A real browser for the dashboard's tests: Debian's headless Chromium driven through ChromeDriver's WebDriver
-// protocol (W3C, JSON over HTTP on loopback). ChromeDriver runs in a process group of its own, so that the
-// browser it starts ends with it whatever happens to the test.
+// protocol (W3C, JSON over HTTP on loopback). ChromeDriver runs in a process group of its own with the browsers it
+// starts, and a watchdog process kills that group when this process ends, however it ends (even by SIGKILL: the
+// watchdog sees its pipe from this process close).
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -87,6 +88,7 @@ class Browser {
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attr);
     if (spawned != 0) throw std::runtime_error("cannot start chromedriver");
+    start_watchdog();
     http_.set_read_timeout(60);
     for (int i = 0; i < 100 && !http_.Get("/status"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const nlohmann::json caps = {
@@ -102,8 +104,10 @@ class Browser {
 
   ~Browser() {
     if (!session_.empty()) http_.Delete(("/session/" + session_).c_str());
-    ::kill(-pid_, SIGKILL);  // chromedriver and every browser process it started
-    ::waitpid(pid_, nullptr, 0);
+    ::close(watchdog_pipe_);  // the watchdog kills the group: chromedriver and every browser it started
+    ::waitpid(watchdog_, nullptr, 0);
+    ::kill(-pid_, SIGKILL);   // in case there was no watchdog
+    ::waitpid(pid_, nullptr, 0);  // the group's leader is reaped last, so its group id cannot be reused before
   }
   Browser(const Browser&) = delete;
   Browser& operator=(const Browser&) = delete;
@@ -142,8 +146,30 @@ class Browser {
     return reply["value"];
   }
 
+  // Forks the watchdog: it blocks reading a pipe whose only writer is this process (close-on-exec, so no child
+  // holds it), and kills chromedriver's process group at end of file. Only async-signal-safe calls after the fork.
+  void start_watchdog() {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) return;
+    const pid_t group = pid_;
+    watchdog_ = ::fork();
+    if (watchdog_ == 0) {
+      // In chromedriver's group, not the test's: a kill of the test's whole group leaves it to do its work.
+      ::setpgid(0, group);
+      ::close(fds[1]);
+      char byte;
+      while (::read(fds[0], &byte, 1) > 0) {
+      }
+      ::kill(-group, SIGKILL);
+      ::_exit(0);
+    }
+    ::close(fds[0]);
+    watchdog_pipe_ = fds[1];
+  }
+
   int port_;
-  pid_t pid_ = -1;
+  pid_t pid_ = -1, watchdog_ = -1;
+  int watchdog_pipe_ = -1;
   httplib::Client http_;
   std::string session_;
 };
