@@ -157,7 +157,7 @@ Api::Connection Api::connect() {
 }
 
 std::int64_t Api::aggregations() const {
-  std::lock_guard lock(const_cast<std::mutex&>(cache_mutex_));
+  std::lock_guard lock(cache_mutex_);
   return aggregations_;
 }
 

@@ -64,7 +64,7 @@ class Api {
   std::shared_ptr<const broker::LiveBoard> board_;
   std::mutex pool_mutex_;
   std::vector<std::unique_ptr<store::Store>> pool_;
-  std::mutex cache_mutex_;    // guards cache_ and serializes aggregations: one core at most
+  mutable std::mutex cache_mutex_;  // guards cache_ and serializes aggregations: one core at most
   std::map<std::string, std::shared_ptr<const Cached>> cache_;  // by sweep
   std::int64_t aggregations_ = 0;
 };
