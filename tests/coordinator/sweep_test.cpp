@@ -257,8 +257,8 @@ TEST_CASE("ids are the protocol's: canonical text, job id and configuration id",
                                        "algorithm.name": "dummy", "transfer.method": "ewc", "transfer.ewc.beta": 0.1},
                   "plans": {"explicit": [[[], ["all.state"], ["all.action"]]]}}]})");
   REQUIRE(e.jobs.size() == 4);
-  // The spec {} (seed 0): PROTOCOL.md's worked example (1.4).
-  CHECK(e.jobs[0].id == "219b81d70d8c2f9f4d2ae97ebb3487a4");
+  // The spec {} (seed 0), in the newest job spec version: PROTOCOL.md's worked example (1.4).
+  CHECK(e.jobs[0].id == "d78b96cb3b3841c914b519d4b074f68a");
   CHECK(e.jobs[0].configuration_id == e.jobs[0].id);
   CHECK(e.jobs[1].configuration_id == e.jobs[0].id);
   CHECK(e.jobs[1].id != e.jobs[0].id);

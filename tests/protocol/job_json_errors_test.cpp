@@ -82,7 +82,9 @@ TEST_CASE("bad job specs give InputError with file, path, value and expectation"
       {R"({"budget": {"test_episodes": -1}})", "/budget/test_episodes", "[0, "},
       {R"({"seed": -1})", "/seed", "[0, 9007199254740991]"},
       {R"({"seed": 18446744073709551615})", "/seed", "[0, 9007199254740991]"},
-      {R"({"spec_version": 2})", "/spec_version", "1"},
+      {R"({"spec_version": 3})", "/spec_version", "[1, 2]"},
+      {R"({"spec_version": 0})", "/spec_version", "[1, 2]"},
+      {R"({"spec_version": "2"})", "/spec_version", "[1, 2]"},
       // env and its parameters (the catalogue)
       {R"({"env": {"name": "half_cheetha"}})", "/env/name", "point_mass"},
       {R"({"env": {"params": {"max_step": 10}}})", "/env/params/max_step", "max_steps"},

@@ -82,13 +82,12 @@ TEST_CASE("job specs round-trip through their canonical JSON", "[protocol]") {
 
 TEST_CASE("canonical text is the same with and without defaults written out", "[protocol]") {
   const json full = json::parse(R"({
-    "spec_version": 1,
     "env": {"name": "point_mass", "params": {"dims": 4, "max_steps": 50, "step_size": 0.1, "target": 0.5,
                                              "control_cost": 0, "wall": false}},
     "algorithm": {"name": "ddpg", "params": {"alpha_actor": 0.0001, "alpha_critic": 0.001, "gamma": 0.99,
                   "minibatch": 64, "replay_capacity": 1e6, "warmup": 250, "tau": 0.001, "force_more_update": 0,
                   "noise": "ou", "noise_sigma": 0.001, "ou_theta": 0.15, "ou_dt": 0.01,
-                  "reset_replay_at_transfer": false, "adam_beta1": 0, "adam_beta2": 0.999}},
+                  "reset_replay_at_transfer": false, "inverting_grad": true, "adam_beta1": 0, "adam_beta2": 0.999}},
     "network": {"actor_hidden": [50, 25], "critic_hidden": [50, 25], "activation": "leaky_relu",
                 "actor_input_batch_norm": true, "init_std": 0.01},
     "transfer": {"method": "none", "ewc": {"beta": 1, "eta": 0.995, "fisher_beta": 0.99},
@@ -137,8 +136,9 @@ TEST_CASE("canonical JSON writes reals as reals and integers as integers", "[pro
   CHECK(text.find(R"("lambda")") == std::string::npos);  // only the chosen algorithm's params
 }
 
-TEST_CASE("the job id of the default spec is pinned", "[protocol]") {
-  // PROTOCOL.md quotes this text and id; a change here changes every job id (bump spec_version instead).
+TEST_CASE("the job id of the version-1 default spec is pinned", "[protocol]") {
+  // PROTOCOL.md quotes this text and id; a change here changes every job id (a new default needs a new
+  // spec_version instead, whose specs are written in version 1's terms).
   const std::string expected_text =
       R"({"algorithm":{"name":"ddpg","params":{"adam_beta1":0.0,"adam_beta2":0.999,"alpha_actor":0.0001,)"
       R"("alpha_critic":0.001,"force_more_update":0,"gamma":0.99,"inverting_grad":false,"minibatch":64,"noise":"ou","noise_sigma":0.001,)"
@@ -148,9 +148,14 @@ TEST_CASE("the job id of the default spec is pinned", "[protocol]") {
       R"("target":0.5,"wall":false}},"network":{"activation":"leaky_relu","actor_hidden":[50,25],)"
       R"("actor_input_batch_norm":true,"critic_hidden":[50,25],"init_std":0.01},"seed":0,"spec_version":1,)"
       R"("transfer":{"ewc":null,"method":"none","reset_adam":false,"reset_batch_norm":false}})";
-  const JobSpec spec = parse_job_spec(json::object(), "{}");
+  const JobSpec spec = parse_job_spec({{"spec_version", 1}}, "{}");
   CHECK(canonical_text(spec) == expected_text);
   CHECK(job_id(spec) == "219b81d70d8c2f9f4d2ae97ebb3487a4");
+  // `{}`, read in the newest version, differs in inverting_grad only, and is still written as version 1.
+  std::string newest_text = expected_text;
+  newest_text.replace(newest_text.find(R"("inverting_grad":false)"), 22, R"("inverting_grad":true)");
+  CHECK(canonical_text(parse_job_spec(json::object(), "{}")) == newest_text);
+  CHECK(job_id(parse_job_spec(json::object(), "{}")) == "d78b96cb3b3841c914b519d4b074f68a");
   CHECK(job_id(spec).size() == 32);
 }
 

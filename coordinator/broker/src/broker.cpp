@@ -749,6 +749,7 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
     s.file = sweep::parse_sweep(m.object_field("sweep"), source);
     s.text = m.object_field("sweep").dump();
   }
+  sweep::settle_spec_version(s.file, store_.sweep_spec_version(s.file.name));
   s.stream = std::make_unique<SweepStream>(s.file, kSubmitChunkJobs);
   submissions_.push_back(std::move(s));
 }
@@ -764,7 +765,8 @@ void Broker::advance_submission() {
     return;
   }
   if (!s.opened) {
-    s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now());
+    s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now(),
+                                 *s.file.spec_version);
     s.opened = true;
   }
   if (auto chunk = s.stream->next_chunk()) {

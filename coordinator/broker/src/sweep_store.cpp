@@ -18,10 +18,11 @@ store::NewJob to_new_job(const sweep::ExpandedJob& j, const sweep::SweepFile& fi
   return out;
 }
 
-StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, const std::string& source, double now) {
+StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::string& source, double now) {
   StoredSweep out;
   store::Transaction tx(store.database());
-  out.report = store.open_sweep(sweep.name, sweep.description, sweep.priority, source, now);
+  sweep::settle_spec_version(sweep, store.sweep_spec_version(sweep.name));
+  out.report = store.open_sweep(sweep.name, sweep.description, sweep.priority, source, now, *sweep.spec_version);
   std::vector<store::NewJob> chunk;
   chunk.reserve(kStoreChunkJobs);
   const auto flush = [&] {

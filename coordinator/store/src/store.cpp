@@ -84,10 +84,11 @@ void Store::refresh_priorities(std::string_view where_jobs_sql, const std::strin
 // --- sweeps ---------------------------------------------------------------------------------------------------
 
 AddSweepReport Store::add_sweep(const std::string& name, const std::string& description, std::int64_t priority,
-                                const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now) {
+                                const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now,
+                                int spec_version) {
   require_writable("add a sweep");
   Transaction tx(*db_);
-  AddSweepReport report = open_sweep(name, description, priority, source, now);
+  AddSweepReport report = open_sweep(name, description, priority, source, now, spec_version);
   add_sweep_jobs(name, jobs.data(), jobs.size(), now, report);
   finish_sweep(name, now, report);
   tx.commit();
@@ -95,19 +96,20 @@ AddSweepReport Store::add_sweep(const std::string& name, const std::string& desc
 }
 
 AddSweepReport Store::open_sweep(const std::string& name, const std::string& description, std::int64_t priority,
-                                 const std::string& source, UnixSeconds now) {
+                                 const std::string& source, UnixSeconds now, int spec_version) {
   require_writable("add a sweep");
   AddSweepReport report;
   Transaction tx(*db_);
   {
     Query q = db_->query(
-        "INSERT INTO sweeps (name, description, priority, state, created, source) "
-        "VALUES (?1, ?2, ?3, 'active', ?4, ?5) ON CONFLICT (name) DO NOTHING");
+        "INSERT INTO sweeps (name, description, priority, state, created, source, spec_version) "
+        "VALUES (?1, ?2, ?3, 'active', ?4, ?5, ?6) ON CONFLICT (name) DO NOTHING");
     q->bind(1, name);
     q->bind(2, description);
     q->bind(3, priority);
     q->bind(4, now);
     q->bind(5, source);
+    q->bind(6, static_cast<std::int64_t>(spec_version));
     q->run();
     report.new_sweep = db_->changes() == 1;
   }
@@ -118,6 +120,13 @@ AddSweepReport Store::open_sweep(const std::string& name, const std::string& des
   }
   tx.commit();
   return report;
+}
+
+std::optional<int> Store::sweep_spec_version(const std::string& name) {
+  Query q = db_->query("SELECT spec_version FROM sweeps WHERE name = ?1");
+  q->bind(1, name);
+  if (!q->step()) return std::nullopt;
+  return static_cast<int>(q->column_int(0));
 }
 
 void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,

@@ -83,8 +83,8 @@ MergeReport Store::merge(const std::string& from_path, UnixSeconds now) {
   MergeReport report;
   Transaction tx(*db_);
   report.sweeps = run_counted(*db_,
-      "INSERT INTO main.sweeps (name, description, priority, state, created, source) "
-      "SELECT name, description, priority, state, created, source FROM other.sweeps o "
+      "INSERT INTO main.sweeps (name, description, priority, state, created, source, spec_version) "
+      "SELECT name, description, priority, state, created, source, spec_version FROM other.sweeps o "
       "WHERE NOT EXISTS (SELECT 1 FROM main.sweeps m WHERE m.name = o.name) ORDER BY o.id");
   // Leases belong to the other coordinator: a job leased there is pending here.
   report.jobs = run_counted(*db_,

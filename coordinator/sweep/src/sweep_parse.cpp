@@ -313,6 +313,10 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
       detail::fail(root / "base", *base, std::string("wrong type: ") + detail::type_name(*base),
                    "an object (a partial job spec, PROTOCOL.md)");
     out.base = *base;
+    if (const auto v = out.base.find("spec_version"); v != out.base.end())
+      out.spec_version = static_cast<int>(detail::read_integer(*v, root / "base" / "spec_version",
+                                                               protocol::kOldestJobSpecVersion,
+                                                               protocol::kJobSpecVersion));
   }
   if (seeds) out.seeds = parse_seeds(*seeds, root / "seeds");
   if (exclude) out.exclude = parse_exclusions(*exclude, root / "exclude");
@@ -327,6 +331,12 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
     if (!fresh)
       throw util::InputError("block name used twice (first at " + it->second + ")",
                              {out.source, b.path + "/name", json(b.name).dump(), "a name unique in the sweep"});
+    const auto refuse_version = [&](const std::string& key, const std::string& path) {
+      if (key == "spec_version")
+        throw util::InputError("a job spec version per block", {out.source, path, "", "base.spec_version (one per sweep)"});
+    };
+    for (const auto& a : b.set) refuse_version(a.key, a.path);
+    for (const auto& a : b.axes) refuse_version(a.key, a.path);
     std::vector<KeyUse> uses;  // plans and seeds first, so that a clash is reported at the set or axis key
     if (!b.plans.options.empty()) uses.push_back({"/development/plan", "development.plan", b.plans.path});
     const SeedList* s = b.seeds ? &*b.seeds : (out.seeds ? &*out.seeds : nullptr);
@@ -342,6 +352,16 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
 json read_sweep_document(const std::string& path) {
   const std::string text = util::read_text_file(path, "the sweep file");
   return protocol::parse_json(text, {path, "a JSON object (comments allowed)", /*comments=*/true});
+}
+
+void settle_spec_version(SweepFile& sweep, std::optional<int> stored) {
+  if (stored && sweep.spec_version && *stored != *sweep.spec_version)
+    throw util::InputError("the sweep " + sweep.name + " is stored with another job spec version; its jobs must "
+                           "keep their reading",
+                           {sweep.source, "/base/spec_version", std::to_string(*sweep.spec_version),
+                            std::to_string(*stored) + " (or leave the key out)"});
+  sweep.spec_version = stored ? *stored : sweep.spec_version.value_or(protocol::kJobSpecVersion);
+  sweep.base["spec_version"] = *sweep.spec_version;
 }
 
 SweepFile load_sweep_file(const std::string& path) { return parse_sweep(read_sweep_document(path), path); }

@@ -249,13 +249,24 @@ void parse_development(const json& v, const Where& at, int action_dim, JobSpec& 
   for (auto& stage : spec.development.plan) stage = normalize_stage(stage);
 }
 
-void check_spec_version(const json* v, const Where& at) {
-  if (!v) return;  // absent: the current version
-  const bool ok = (v->is_number_integer() || v->is_number_unsigned()) && v->get<std::int64_t>() == kJobSpecVersion;
-  if (!ok) detail::fail(at, *v, "unsupported spec_version", std::to_string(kJobSpecVersion) + " (the version this build reads)");
+int read_spec_version(const json* v, const Where& at) {
+  if (!v) return kJobSpecVersion;  // absent: the newest version
+  const std::string expected = "an integer in [" + std::to_string(kOldestJobSpecVersion) + ", " +
+                               std::to_string(kJobSpecVersion) + "] (the versions this build reads)";
+  if (!v->is_number_integer() && !v->is_number_unsigned()) detail::fail(at, *v, "unsupported spec_version", expected);
+  const std::int64_t version = v->get<std::int64_t>();
+  if (version < kOldestJobSpecVersion || version > kJobSpecVersion)
+    detail::fail(at, *v, "unsupported spec_version", expected);
+  return static_cast<int>(version);
 }
 
 }  // namespace
+
+JobSpec default_job_spec(int spec_version) {
+  JobSpec spec;
+  if (spec_version < 2) spec.algorithm.ddpg.inverting_grad = false;
+  return spec;
+}
 
 const char* algorithm_name(Algorithm a) { return detail::name_of(a, detail::algorithm_names()); }
 const char* transfer_method_name(TransferMethod m) { return detail::name_of(m, detail::method_names()); }
@@ -273,10 +284,10 @@ JobSpec parse_job_spec(const json& j, const std::string& source_name) {
   const json* budget = top.find("budget");
   top.finish("the job spec");  // a misspelt section is reported before anything inside it
 
-  JobSpec spec;
-  check_spec_version(version, root / "spec_version");
+  JobSpec spec = default_job_spec(read_spec_version(version, root / "spec_version"));
   const CatalogueEntry& entry = parse_env(or_null(env), root / "env", spec.env);
   parse_algorithm(or_null(algorithm), root / "algorithm", spec.algorithm);
+  if (spec.algorithm.name != Algorithm::ddpg) spec.algorithm.ddpg = {};  // a version's defaults touch the chosen only
   parse_network(or_null(network), root / "network", spec.network);
   parse_transfer(or_null(transfer), root / "transfer", spec.transfer);
   if (seed) spec.seed = detail::read_unsigned(*seed, root / "seed", detail::kMaxSeed);

@@ -92,7 +92,7 @@ json write_transfer(const TransferSpec& t) {
 // The spec as it is, in the JSON shape (no validation, no defaults beyond what is empty).
 json write_raw(const JobSpec& s) {
   json j = json::object();
-  j["spec_version"] = s.spec_version;
+  j["spec_version"] = kCanonicalSpecVersion;  // every field is written: version 1 reads it as meant
   j["env"] = write_env(s.env);
   j["algorithm"] = write_algorithm(s.algorithm);
   j["network"] = write_network(s.network);

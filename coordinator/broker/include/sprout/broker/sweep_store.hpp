@@ -29,8 +29,9 @@ struct StoredSweep {
 inline constexpr std::size_t kStoreChunkJobs = 4096;
 
 // Expands `sweep` and adds it (with `source`, the sweep file's text, as sweeps.source) to `store` in one
-// transaction, kStoreChunkJobs jobs at a time. Nothing is stored when the expansion fails (util::InputError).
-StoredSweep store_sweep(store::Store& store, const sweep::SweepFile& sweep, const std::string& source, double now);
+// transaction, kStoreChunkJobs jobs at a time, in the job spec version a sweep of that name was stored with
+// (sweep::settle_spec_version). Nothing is stored when the expansion fails (util::InputError).
+StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::string& source, double now);
 
 // A sweep expanded on a thread of its own for a consumer that stores it a chunk at a time (the coordinator,
 // between its other messages). The sweep is expanded once to check it, so an invalid sweep hands over nothing,

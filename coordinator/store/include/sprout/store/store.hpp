@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "sprout/protocol/job_spec.hpp"
 #include "sprout/protocol/result.hpp"
 #include "sprout/store/database.hpp"
 
@@ -135,14 +136,18 @@ class Store {
 
   // --- sweeps and the queue -----------------------------------------------------------------------------------
   // Stores the sweep (name unique; a known name keeps its description, priority and source) and its jobs, each
-  // job once whatever the number of sweeps it belongs to. Idempotent. Throws StoreError.
+  // job once whatever the number of sweeps it belongs to. Idempotent. `spec_version`: the job spec version its
+  // jobs were expanded in (kept from the first time; sweep::settle_spec_version). Throws StoreError.
   AddSweepReport add_sweep(const std::string& name, const std::string& description, std::int64_t priority,
-                           const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now);
+                           const std::string& source, const std::vector<NewJob>& jobs, UnixSeconds now,
+                           int spec_version = protocol::kJobSpecVersion);
   // add_sweep in steps, for a sweep too large for one transaction (the coordinator inserts a big SUBMIT in chunks
   // between its other messages): open_sweep, then add_sweep_jobs for each chunk, then finish_sweep, each its own
   // transaction. A crash in between leaves some of the jobs stored: adding the sweep again completes it.
   AddSweepReport open_sweep(const std::string& name, const std::string& description, std::int64_t priority,
-                            const std::string& source, UnixSeconds now);
+                            const std::string& source, UnixSeconds now, int spec_version = protocol::kJobSpecVersion);
+  // The job spec version the sweep was first stored with; nullopt for an unknown sweep.
+  std::optional<int> sweep_spec_version(const std::string& name);
   void add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,
                       AddSweepReport& report);
   void finish_sweep(const std::string& name, UnixSeconds now, AddSweepReport& report);

@@ -95,7 +95,16 @@ struct SweepFile {
   std::vector<Block> grid;           // non-empty; the union of the blocks' jobs
   std::optional<SeedList> seeds;     // default seeds of every block
   std::vector<Exclusion> exclude;    // apply to every block
+  // The job spec version its jobs are read in (which defaults fill the keys they leave out): base.spec_version
+  // when the file names it, else unset until settle_spec_version.
+  std::optional<int> spec_version;
 };
+
+// Fixes the version a sweep's jobs are read in, so that a file expands into the same jobs after an upgrade: the
+// version a stored sweep of that name was first stored with (`stored`), else the file's, else the newest. Sets
+// base.spec_version. Throws util::InputError (at /base/spec_version) when the file names another version than
+// the stored sweep's.
+void settle_spec_version(SweepFile& sweep, std::optional<int> stored);
 
 // Where a job came from: a block and the values of its axes and plan (the seed excluded), e.g.
 // {"dl-ewc", "algorithm.params.tau=0.01 transfer.ewc.beta=0.1 plan=[][ankles][knees]"}.

@@ -17,6 +17,10 @@ namespace sprout::protocol {
 // inconsistent plan, pi_plus or trigger.
 JobSpec parse_job_spec(const nlohmann::json& j, const std::string& source_name);
 
+// The defaults of job spec version V (kOldestJobSpecVersion..kJobSpecVersion) that parse_job_spec starts from,
+// before it fills in the env's parameters; JobSpec{} holds the newest version's.
+JobSpec default_job_spec(int spec_version);
+
 // Reads the file at `path` (JSON) and parses it as above. Throws util::InputError when the file cannot be read,
 // is not valid JSON (the message gives the byte offset) or is not a valid job spec.
 JobSpec load_job_spec(const std::string& path);

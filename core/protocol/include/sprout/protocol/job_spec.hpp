@@ -9,7 +9,13 @@
 
 namespace sprout::protocol {
 
-inline constexpr int kJobSpecVersion = 1;
+// Job spec versions (PROTOCOL.md 1.1). A version selects the defaults of the keys a spec leaves out; the structs
+// below hold the newest version's. Version 2 made DDPG's inverting_grad true (docs/defaults.md, experiment E6).
+// The canonical form is written in version 1's terms with every field explicit, so that equivalent specs get
+// one job id whatever version they were written in.
+inline constexpr int kOldestJobSpecVersion = 1;
+inline constexpr int kJobSpecVersion = 2;
+inline constexpr int kCanonicalSpecVersion = 1;
 
 // The environment and its parameters (validated against the env catalogue; every parameter filled in).
 struct EnvSpec {
@@ -51,7 +57,7 @@ struct DdpgSpec {
   bool reset_replay_at_transfer = false;
   // Inverting gradients (REFERENCE.md 10): dQ/da scaled by (1 - a)/2 when it pushes a up, (a + 1)/2 when down,
   // so the actor's unclipped output is pulled back into [-1, 1].
-  bool inverting_grad = false;
+  bool inverting_grad = true;  // false in spec_version 1
   double adam_beta1 = 0.0;
   double adam_beta2 = 0.999;
 
@@ -156,7 +162,6 @@ struct BudgetSpec {
 };
 
 struct JobSpec {
-  int spec_version = kJobSpecVersion;
   EnvSpec env;
   AlgorithmSpec algorithm;
   NetworkSpec network;
