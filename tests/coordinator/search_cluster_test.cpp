@@ -10,14 +10,18 @@ using namespace sprout::cluster_test;
 
 namespace {
 
-// Six configurations (the dummy agent's sleep_ms) x 2 seeds; rungs of 3 and 6 episodes, a third kept.
-nlohmann::json search_sweep() {
+// Six configurations (the dummy agent's sleep_ms, from `sleep_ms` up) x 2 seeds; rungs of 3 and 6 episodes, a
+// third kept.
+nlohmann::json search_sweep(int sleep_ms = 20) {
   nlohmann::json s = dummy_sweep("race", 2, 0, 6);
+  nlohmann::json sleeps = nlohmann::json::array();
+  for (int i = 0; i < 6; ++i) sleeps.push_back(sleep_ms + i);
   s["grid"] = nlohmann::json::array({{{"name", "race"},
-                                      {"axes", {{"algorithm.params.sleep_ms", {20, 21, 22, 23, 24, 25}}}},
+                                      {"axes", {{"algorithm.params.sleep_ms", sleeps}}},
                                       {"halving", {{"rungs", {3, 6}}, {"keep", 0.34}}}}});
   return s;
 }
+
 
 // The first `columns` columns of each row of a query.
 std::vector<std::vector<std::string>> rows(const Cluster& c, const std::string& sql, int columns) {
@@ -29,6 +33,14 @@ std::vector<std::vector<std::string>> rows(const Cluster& c, const std::string& 
     for (int i = 0; i < columns; ++i) row.push_back(q->column_text(i));
     out.push_back(row);
   }
+  return out;
+}
+
+// The configurations with jobs at rung 1, in order.
+std::vector<std::string> promoted_configurations(const Cluster& c) {
+  std::vector<std::string> out;
+  for (const auto& row : rows(c, "SELECT DISTINCT configuration FROM jobs WHERE rung = 1 ORDER BY configuration", 1))
+    out.push_back(row[0]);
   return out;
 }
 
@@ -100,4 +112,42 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
   CHECK_THAT(prune.log(), Catch::Contains("removed " + std::to_string(2 * (6 - promoted)) + " checkpoint file(s)"));
   CHECK(fs::is_empty(dir));
   CHECK(c.count("SELECT COUNT(*) FROM checkpoints") == 0);
+}
+
+
+TEST_CASE("kill -9 of the coordinator mid-search: restarted, it keeps its decisions and nothing runs twice", "[cluster]") {
+  Cluster c;
+  const std::string dir = c.file("checkpoints");
+  c.submit(search_sweep(150));  // rung-0 jobs of about 0.5 s: the kill lands between decisions
+  c.start_coordinator();
+  const std::string port = c.endpoint().substr(c.endpoint().rfind(':') + 1);
+  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", dir});
+  // The first promotion is stored while rung 0 still has jobs to run.
+  REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") > 0; }, 60s));
+  c.stop_coordinator_hard();
+  const auto before = promoted_configurations(c);
+  const auto rung0_left = c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0 AND state NOT IN ('done', 'diverged')");
+  INFO("rung-0 jobs not finished at the kill: " << rung0_left);
+  std::this_thread::sleep_for(2s);
+  c.start_coordinator({}, port);
+  REQUIRE(eventually([&] { return c.finished("race") && c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0 AND "
+                                                                "state = 'done'") == 12; }, 90s));
+  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
+  REQUIRE(c.finished("race"));
+  // A decision taken before the kill stands; the promoted configurations run all their seeds, once.
+  const auto after = promoted_configurations(c);
+  for (const auto& config : before) CHECK(std::find(after.begin(), after.end(), config) != after.end());
+  CHECK(after.size() >= 2);
+  CHECK(after.size() <= 3);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") == static_cast<std::int64_t>(2 * after.size()));
+  CHECK(c.count("SELECT COUNT(*) FROM results") == c.count("SELECT COUNT(*) FROM jobs"));
+  CHECK(c.count("SELECT COUNT(*) FROM results r JOIN jobs j ON j.key = r.job WHERE j.rung = 1 AND "
+                "r.resumed_from = '[3]'") == static_cast<std::int64_t>(2 * after.size()));
+  // The decisions depend only on what is stored: a third coordinator on the finished search adds nothing.
+  c.stop_coordinator_hard();
+  const auto jobs = c.count("SELECT COUNT(*) FROM jobs");
+  c.start_coordinator({}, port);
+  std::this_thread::sleep_for(2s);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs") == jobs);
+  CHECK(promoted_configurations(c) == after);
 }
