@@ -133,3 +133,43 @@ TEST_CASE("a coordinator started on a search with undecided results decides at o
   CHECK(now[7].sleep_ms == 2);
   CHECK(now[6].rung == 1);
 }
+
+TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also after a retried job's new result",
+          "[search]") {
+  testing::TempDir dir;
+  auto store = store::Store::open(dir.file("search.db"));
+  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json"), kSearch, 1.0);
+  // Rung 0 done; one seed of sleep_ms 3 diverged at its last episode.
+  std::string diverged;
+  for (const auto& j : jobs(store)) {
+    auto r = testing::make_result(j.id, j.episodes, 1, j.sleep_ms == 2 ? 100.0 : 0.0);
+    if (j.sleep_ms == 3 && diverged.empty()) {
+      diverged = j.id;
+      r.status = protocol::JobStatus::diverged;
+      r.diverged_episode = j.episodes - 1;
+      r.diverged_reason = "test";
+    }
+    (void)store.record_result(r, 1.0);
+  }
+  const auto scores = [&](broker::SearchCache* cache) {
+    std::map<std::string, std::pair<std::vector<double>, std::string>> out;
+    for (const auto& s : broker::search_standings(store, "search", cache)) out[s.label] = {s.scores, s.state};
+    return out;
+  };
+  broker::SearchCache cache;
+  const auto first = scores(&cache);
+  CHECK(first == scores(nullptr));
+  CHECK(cache.curves.size() == 6);
+  CHECK(scores(&cache) == first);  // from the cache alone
+
+  // The diverged job is retried and comes back best of all: the cache reads its new result.
+  REQUIRE(store.retry_sweep("search", /*include_diverged=*/true, 2.0) == 1);
+  auto again = testing::make_result(diverged, 2, 1, 1000.0);
+  (void)store.record_result(again, 3.0);
+  const auto after = scores(&cache);
+  CHECK(after == scores(nullptr));
+  CHECK(after != first);
+  CHECK(broker::advance_search(store, "search", 4.0, &cache) == 2);  // the retried configuration is the best now
+  for (const auto& j : jobs(store))
+    if (j.rung == 1) CHECK(j.sleep_ms == 3);
+}

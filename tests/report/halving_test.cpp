@@ -51,8 +51,21 @@ TEST_CASE("halving admits the best third of the configurations that completed a 
   // b completes rung 1 while d runs: of 1 completed there, none goes on to rung 2 yet.
   cs[1].scores.push_back(20);
   CHECK(ids(promotions(cs, kPlan), 2).empty());
-  // d completes too and rung 1 is closed (every configuration admitted to it completed it): the best goes on.
+  // d completes too. Every configuration admitted to rung 1 has completed it, but rung 0 is still open (g, h and
+  // i run): a later result there may admit more to rung 1, so rung 1 is not closed and nothing goes on yet.
   cs[6].scores.push_back(30);
+  CHECK_FALSE(rung_closed(cs, 1, kPlan.keep));
+  CHECK(ids(promotions(cs, kPlan), 2).empty());
+  // g, h and i complete rung 0, which closes: its quota is now 3 of 9, so a goes on too, and rung 1 waits for it.
+  for (std::size_t i = 2; i < 5; ++i) cs[i].scores.push_back(0.1 * static_cast<double>(i));
+  CHECK(rung_closed(cs, 0, kPlan.keep));
+  CHECK(promotions(cs, kPlan) == std::vector<Promotion>{{"a", 1}});
+  cs[0].admitted = 1;
+  CHECK_FALSE(rung_closed(cs, 1, kPlan.keep));
+  CHECK(ids(promotions(cs, kPlan), 2).empty());
+  // a completes rung 1, which closes: its best goes on to the full budget.
+  cs[0].scores.push_back(25);
+  CHECK(rung_closed(cs, 1, kPlan.keep));
   CHECK(ids(promotions(cs, kPlan), 2) == std::vector<std::string>{"d"});
 }
 

@@ -137,7 +137,7 @@ namespace {
 // A burst of waiting messages is handled as one store transaction (one commit instead of one or two per
 // message), at most this many messages or this long, so that the first reply of a burst is not held back long.
 constexpr int kMaxBatchMessages = 64;
-// A search reloads its sweep's curves to decide: at most this often, however fast results come.
+// A search decides from its sweep's stored results (reading only those new since): at most this often.
 constexpr auto kSearchInterval = std::chrono::seconds(1);
 constexpr auto kMaxBatchTime = std::chrono::milliseconds(5);
 // A burst of nothing but heartbeats waits this long for more messages before it commits: a thousand workers
@@ -518,7 +518,7 @@ void Broker::advance_searches() {
   last_search_ = Clock::now();
   for (const auto& sweep : searches_due_) {
     try {
-      const std::size_t added = advance_search(store_, sweep, unix_now());
+      const std::size_t added = advance_search(store_, sweep, unix_now(), &search_cache_);
       if (added > 0) {
         spdlog::info("sweep {}: {} job(s) of the next rungs", sweep, added);
         dispatch_due_ = true;
@@ -528,6 +528,9 @@ void Broker::advance_searches() {
     }
   }
   searches_due_.clear();
+  // The next decisions wait at least 5 times what these took, so that deciding never takes more than a sixth of
+  // the broker's time, whatever the searches' size (bench_decision: about 0.2 s at the paper's).
+  search_interval_ = std::max<Clock::duration>(kSearchInterval, 5 * (Clock::now() - last_search_));
 }
 
 void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
@@ -649,7 +652,7 @@ void Broker::periodic() {
     spdlog::warn("lease of job {} expired for the last time: failed", id);
     forget_job(id);
   }
-  if (!searches_due_.empty() && last_periodic_ - last_search_ >= kSearchInterval) advance_searches();
+  if (!searches_due_.empty() && last_periodic_ - last_search_ >= search_interval_) advance_searches();
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
   if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();
   if (options_.board && last_periodic_ - last_publish_ >= std::chrono::seconds(1)) {

@@ -81,8 +81,23 @@ std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::str
       "the stored sweep " + sweep_name);
 }
 
+// The score of a complete rung's configuration, from the cache when its runs' results are those it was computed
+// from.
+double score_of(const report::Configuration& rung, const sweep::Halving& h, SearchCache* cache) {
+  const auto compute = [&] { return report::rung_score(rung.runs, static_cast<int>(rung.episodes), plan_of(h).score); };
+  if (!cache) return compute();
+  std::string results = h.score;
+  for (const auto& run : rung.runs) results += " " + run.job_id + "@" + std::to_string(run.received);
+  auto& [seen, score] = cache->scores[rung.id];
+  if (seen != results) {
+    score = compute();
+    seen = std::move(results);
+  }
+  return score;
+}
+
 // The sweep's halving blocks with their results so far (none: no halving block, or an unknown sweep).
-LoadedSweep load_searches(store::Store& store, const std::string& sweep_name) {
+LoadedSweep load_searches(store::Store& store, const std::string& sweep_name, SearchCache* cache) {
   LoadedSweep out;
   auto file = stored_sweep(store, sweep_name);
   if (!file) return out;
@@ -91,7 +106,7 @@ LoadedSweep load_searches(store::Store& store, const std::string& sweep_name) {
     return out;
   report::Selection selection;
   selection.sweeps = {sweep_name};
-  out.configurations = report::load_configurations(store, selection);
+  out.configurations = report::load_configurations(store, selection, cache ? &cache->curves : nullptr);
   for (const auto& block : out.file.grid) {
     if (!block.halving) continue;
     const sweep::Halving& h = *block.halving;
@@ -112,7 +127,7 @@ LoadedSweep load_searches(store::Store& store, const std::string& sweep_name) {
         c.admitted = static_cast<int>(k);
         const auto& runs = family[k]->runs;
         const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
-        if (complete && c.scores.size() == k) c.scores.push_back(report::rung_score(runs, h.rungs[k], plan_of(h).score));
+        if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, cache));
       }
       search.contenders.push_back(std::move(c));
     }
@@ -139,14 +154,15 @@ std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& s
   return out;
 }
 
-std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep_name) {
+std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep_name,
+                                             SearchCache* cache) {
   std::vector<SearchStanding> out;
-  const LoadedSweep loaded = load_searches(store, sweep_name);
+  const LoadedSweep loaded = load_searches(store, sweep_name, cache);
   for (const LoadedSearch& search : loaded.searches) {
     const sweep::Halving& h = *search.block->halving;
     const auto due = report::promotions(search.contenders, plan_of(h));
     std::vector<bool> closed;  // per rung, computed once
-    for (int k = 0; k < static_cast<int>(h.rungs.size()); ++k) closed.push_back(report::rung_closed(search.contenders, k));
+    for (int k = 0; k < static_cast<int>(h.rungs.size()); ++k) closed.push_back(report::rung_closed(search.contenders, k, h.keep));
     for (std::size_t i = 0; i < search.families.size(); ++i) {
       const report::Contender& c = search.contenders[i];
       if (!search.families[i][0]) continue;
@@ -160,8 +176,9 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
   return out;
 }
 
-std::size_t advance_search(store::Store& store, const std::string& sweep_name, double now) {
-  const LoadedSweep loaded = load_searches(store, sweep_name);
+std::size_t advance_search(store::Store& store, const std::string& sweep_name, double now,
+                           SearchCache* cache) {
+  const LoadedSweep loaded = load_searches(store, sweep_name, cache);
   std::size_t added = 0;
   for (const LoadedSearch& search : loaded.searches) {
     const sweep::Halving& h = *search.block->halving;

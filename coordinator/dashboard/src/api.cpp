@@ -298,14 +298,19 @@ std::shared_ptr<const Api::Cached> Api::aggregated(store::Store& store, const st
   return slot;
 }
 
+std::vector<broker::SearchStanding> Api::standings(store::Store& store, const std::string& sweep) {
+  std::lock_guard lock(search_mutex_);
+  return broker::search_standings(store, sweep, &search_cache_);
+}
+
 json Api::configurations(const Params& params) {
   auto store = connect();
   const std::string& sweep = sweep_param(*store, params);
   const auto cached = aggregated(*store, sweep);
   const bool is_search = !plans_of(*store, sweep).empty();
   std::map<std::string, const broker::SearchStanding*> standing;
-  const auto standings = is_search ? broker::search_standings(*store, sweep) : std::vector<broker::SearchStanding>{};
-  for (const auto& s : standings) standing[s.configuration] = &s;
+  const auto search = is_search ? standings(*store, sweep) : std::vector<broker::SearchStanding>{};
+  for (const auto& s : search) standing[s.configuration] = &s;
   json out = {{"sweep", sweep}, {"search", is_search},
               {"configurations", json::array()}};
   for (const report::Series& s : cached->paper) {
@@ -455,7 +460,7 @@ json Api::search(const Params& params) {
     blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", h.score}});
   json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
               {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
-  for (const auto& s : broker::search_standings(*store, sweep)) {
+  for (const auto& s : standings(*store, sweep)) {
     json scores = json::array();
     for (double v : s.scores) scores.push_back(score(v));
     out["configurations"].push_back({{"block", s.block}, {"configuration", s.configuration}, {"label", s.label},

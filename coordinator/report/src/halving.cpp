@@ -7,10 +7,28 @@
 
 namespace sprout::report {
 
-bool rung_closed(const std::vector<Contender>& contenders, int k) {
-  return std::all_of(contenders.begin(), contenders.end(), [k](const Contender& c) {
-    return c.admitted < k || static_cast<int>(c.scores.size()) > k;
-  });
+namespace {
+// The admissions from a rung that n contenders completed: floor(n x keep).
+std::size_t quota_of(std::size_t completed, double keep) {
+  return static_cast<std::size_t>(std::floor(static_cast<double>(completed) * keep + 1e-9));
+}
+}  // namespace
+
+bool rung_closed(const std::vector<Contender>& contenders, int k, double keep) {
+  std::size_t admitted_below = 0;  // to rung j - 1
+  for (int j = 0; j <= k; ++j) {
+    std::size_t admitted = 0;
+    for (const auto& c : contenders) {
+      if (c.admitted < j) continue;
+      ++admitted;
+      if (static_cast<int>(c.scores.size()) <= j) return false;  // still running rung j
+    }
+    // Rung j - 1 closed admits at least its best: until that admission is made, rung j can still grow.
+    if (j > 0 && admitted < std::max<std::size_t>(quota_of(admitted_below, keep), admitted_below > 0 ? 1 : 0))
+      return false;
+    admitted_below = admitted;
+  }
+  return true;
 }
 
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan) {
@@ -25,10 +43,10 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
       if (x != y && !std::isnan(x)) return x > y;
       return a->id < b->id;
     });
-    auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed.size()) * plan.keep + 1e-9));
-    // Once every configuration admitted to the rung has completed it, at least the best goes on: a search always
-    // ends with a configuration run to the full budget.
-    if (rung_closed(contenders, k) && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
+    auto quota = quota_of(completed.size(), plan.keep);
+    // Once the rung is closed (no later result can change its ranking), at least the best goes on: a search
+    // always ends with a configuration run to the full budget.
+    if (rung_closed(contenders, k, plan.keep) && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
   }

@@ -30,7 +30,7 @@ RunState state_of(const std::string& job_state) {
 // The job rows of the selection: ?1 a JSON array of sweep names (NULL: every job), ?2 .. ?3 the seed range.
 constexpr const char* kJobsSql =
     "SELECT j.key, j.id, j.configuration, j.spec, j.seed, j.state, m.block, m.label, r.build_id, "
-    "r.diverged_episode FROM jobs j "
+    "r.diverged_episode, r.received FROM jobs j "
     "JOIN (SELECT job, MIN(block) AS block, MIN(label) AS label FROM sweep_jobs "
     "      WHERE ?1 IS NULL OR sweep IN (SELECT s.id FROM sweeps s JOIN json_each(?1) n ON s.name = n.value) "
     "      GROUP BY job) m ON m.job = j.key "
@@ -61,6 +61,16 @@ void describe(Configuration& c, const std::string& spec_text, const std::string&
   c.method = c.spec["transfer"]["method"].get<std::string>();
   c.plan = c.method == "none" ? "" : sweep::plan_label(spec.development.plan);
   c.episodes = static_cast<std::size_t>(spec.budget.learning_episodes);
+}
+
+// The description of a configuration (what describe() fills), from `from` to `to`.
+void copy_description(const Configuration& from, Configuration& to) {
+  to.spec = from.spec;
+  to.env = from.env;
+  to.algorithm = from.algorithm;
+  to.method = from.method;
+  to.plan = from.plan;
+  to.episodes = from.episodes;
 }
 
 // Running sums of the test returns of one learning episode.
@@ -153,7 +163,7 @@ void read_transfers(store::Database& db, const Selection& sel, const std::vector
 
 }  // namespace
 
-std::vector<Configuration> load_configurations(store::Store& store, const Selection& sel) {
+std::vector<Configuration> load_configurations(store::Store& store, const Selection& sel, CurveCache* cache) {
   store::Database& db = store.database();
   for (const std::string& sweep : sel.sweeps) {
     store::Query q = db.query("SELECT 1 FROM sweeps WHERE name = ?1");
@@ -179,25 +189,47 @@ std::vector<Configuration> load_configurations(store::Store& store, const Select
         c.id = q->column_text(2);
         c.block = q->column_text(6);
         c.label = q->column_text(7);
-        describe(c, q->column_text(3), db.path() + ": job " + run.job_id);
+        const auto known = cache ? cache->descriptions_.find(c.id) : std::unordered_map<std::string, Configuration>::iterator{};
+        if (cache && known != cache->descriptions_.end()) {
+          copy_description(known->second, c);
+        } else {
+          describe(c, q->column_text(3), db.path() + ": job " + run.job_id);
+          if (cache) copy_description(c, cache->descriptions_[c.id]);
+        }
       }
       key_of[run.job_id] = q->column_int(0);
+      if (!q->is_null(10)) run.received = q->column_double(10);
       c.runs.push_back(std::move(run));
     }
   }
+  if (cache && cache->returns_ != sel.returns) {
+    cache->runs_.clear();
+    cache->returns_ = sel.returns;
+  }
   // From here on the runs stay where they are, so pointers to them are stable.
-  std::vector<std::pair<std::int64_t, Run*>> by_key;  // the runs with a result
+  std::vector<std::pair<std::int64_t, Run*>> by_key;  // the runs with a result to read
   for (auto& [id, c] : configs) {
     std::sort(c.runs.begin(), c.runs.end(), [](const Run& a, const Run& b) { return a.seed < b.seed; });
     for (Run& run : c.runs) {
       if (run.state != RunState::completed && run.state != RunState::diverged) continue;
+      if (cache) {
+        const auto hit = cache->runs_.find(run.job_id);
+        if (hit != cache->runs_.end() && hit->second.received == run.received) {
+          run = hit->second;  // the same job, state and result: its curves
+          continue;
+        }
+      }
       run.train.assign(c.episodes, kNaN);
       run.test.assign(c.episodes, kNaN);
       by_key.emplace_back(key_of.at(run.job_id), &run);
     }
   }
-  read_curves(db, sel, by_key);
-  read_transfers(db, sel, by_key);
+  if (!by_key.empty()) {
+    read_curves(db, sel, by_key);
+    read_transfers(db, sel, by_key);
+  }
+  if (cache)
+    for (const auto& [key, run] : by_key) cache->runs_[run->job_id] = *run;
   std::vector<Configuration> out;
   for (auto& [id, c] : configs) out.push_back(std::move(c));
   std::sort(out.begin(), out.end(), [](const Configuration& a, const Configuration& b) {

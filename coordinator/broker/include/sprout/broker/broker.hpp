@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 
+#include "sprout/broker/search.hpp"
 #include "sprout/broker/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
 #include "sprout/store/store.hpp"
@@ -204,6 +205,8 @@ class Broker {
   std::map<std::string, Held> leases_;
   std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_, last_search_, last_publish_;
   std::set<std::string> searches_due_;  // sweeps with a search whose results changed since its last decisions
+  std::chrono::steady_clock::duration search_interval_ = std::chrono::seconds(1);  // between decisions
+  SearchCache search_cache_;            // what the searches' decisions read so far: each reads only new results
   std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;

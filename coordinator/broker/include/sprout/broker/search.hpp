@@ -5,16 +5,30 @@
 // is stored (results, and the rungs already added), so a restarted coordinator makes the same ones.
 #include <cstddef>
 #include <string>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
+#include "sprout/report/load.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 
 namespace sprout::broker {
 
+// What a caller keeps between the decisions (or standings) of searches, so that each reads and scores only what
+// is new: the curves read so far, and each complete rung's score under the results it was computed from.
+// Not thread-safe.
+struct SearchCache {
+  report::CurveCache curves;
+  std::unordered_map<std::string, std::pair<std::string, double>> scores;  // rung's configuration id -> (results, score)
+};
+
 // Adds the next-rung jobs that the sweep's results promote now; returns how many. Nothing for a sweep without a
-// halving block. Throws util::InputError when the stored sweep source does not parse.
-std::size_t advance_search(store::Store& store, const std::string& sweep, double now);
+// halving block. With `cache`, only the results stored since the last call are read and scored (a decision at the
+// paper's size reads 2 million curve rows otherwise: bench_decision). Throws util::InputError when the stored sweep
+// source does not parse.
+std::size_t advance_search(store::Store& store, const std::string& sweep, double now,
+                           SearchCache* cache = nullptr);
 
 // Where one configuration of a search stands.
 struct SearchStanding {
@@ -34,6 +48,7 @@ struct SearchStanding {
 std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& store, const std::string& sweep);
 
 // Every configuration of the sweep's halving blocks, in block order; empty without one.
-std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep);
+std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep,
+                                             SearchCache* cache = nullptr);
 
 }  // namespace sprout::broker

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/broker/broker.hpp"
+#include "sprout/broker/search.hpp"
 #include "sprout/store/store.hpp"
 
 namespace sprout::dashboard {
@@ -59,6 +60,7 @@ class Api {
   Connection connect();
   std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
   std::shared_ptr<const broker::LiveSnapshot> live(store::Store& store) const;
+  std::vector<broker::SearchStanding> standings(store::Store& store, const std::string& sweep);
 
   std::string db_path_;
   std::shared_ptr<const broker::LiveBoard> board_;
@@ -67,6 +69,8 @@ class Api {
   mutable std::mutex cache_mutex_;  // guards cache_ and serializes aggregations: one core at most
   std::map<std::string, std::shared_ptr<const Cached>> cache_;  // by sweep
   std::int64_t aggregations_ = 0;
+  std::mutex search_mutex_;             // guards search_cache_
+  broker::SearchCache search_cache_;    // the searches' curves and scores read so far: a page reads only new results
 };
 
 }  // namespace sprout::dashboard

@@ -38,6 +38,7 @@ struct Run {
   std::vector<double> test;                // mean over the test episodes after that learning episode
   std::vector<std::int64_t> transfers;     // transfers[k-1]: the first learning episode of stage k
   std::vector<protocol::TransferShock> shocks;  // shocks[k-1]: the returns around transfer k (undiscounted)
+  double received = 0;                     // when its result was stored (0 without one)
 };
 
 // The per-episode statistics over runs, for episodes 0 .. size-1.

@@ -35,8 +35,9 @@ struct Promotion {
   bool operator==(const Promotion&) const = default;
 };
 
-// True once every contender admitted to rung k has completed it: no later result can change that rung's ranking.
-bool rung_closed(const std::vector<Contender>& contenders, int k);
+// True once no later result can change rung k's ranking: rung k-1 is closed (for k > 0) and its last admissions
+// to rung k were made, and every contender admitted to rung k has completed it. `keep` is the plan's fraction.
+bool rung_closed(const std::vector<Contender>& contenders, int k, double keep);
 
 // The admissions due now: for each rung k below the last, the best floor(n_k × keep) of the n_k contenders that
 // completed rung k (by their score there, higher first, NaN last, then by id), those not yet admitted beyond it;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -32,9 +33,27 @@ struct Selection {
   Returns returns = Returns::discounted;
 };
 
-// The configurations of the selection, ordered by block, label and id. Throws util::InputError for an unknown
-// sweep (naming the database file) and store::StoreError on a SQLite failure.
-std::vector<Configuration> load_configurations(store::Store& store, const Selection& selection);
+// What was read before, for a caller that loads the same selection again and again (a search's decisions, the
+// dashboard's standings): configurations' descriptions (a configuration id is the hash of its spec, so they never
+// change) and runs' curves. A stored result never changes either, so a run whose result is in the cache is not
+// read again; runs are keyed by job id and the result's arrival time, so a retried job's new result is read anew.
+// Holds the returns of one kind (a load of the other kind empties it). Not thread-safe.
+class CurveCache {
+ public:
+  std::size_t size() const { return runs_.size(); }
+
+ private:
+  friend std::vector<Configuration> load_configurations(store::Store&, const Selection&, CurveCache*);
+  Returns returns_ = Returns::discounted;
+  std::unordered_map<std::string, Run> runs_;  // by job id
+  std::unordered_map<std::string, Configuration> descriptions_;  // by configuration id, without runs
+};
+
+// The configurations of the selection, ordered by block, label and id; with `cache`, only the curves of runs
+// not in it are read (and then added). Throws util::InputError for an unknown sweep (naming the database file)
+// and store::StoreError on a SQLite failure.
+std::vector<Configuration> load_configurations(store::Store& store, const Selection& selection,
+                                               CurveCache* cache = nullptr);
 
 // The value of a dotted key ("algorithm.params.tau") in a configuration's spec; null when absent.
 nlohmann::json spec_value(const Configuration& c, const std::string& dotted_key);
