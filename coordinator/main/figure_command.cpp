@@ -10,10 +10,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "commands.hpp"
 #include "query_common.hpp"
 #include "report_options.hpp"
+#include "sprout/broker/search.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -183,6 +185,27 @@ std::vector<report::Configuration> only_blocks(std::vector<report::Configuration
   return configs;
 }
 
+// A search's configurations as one series each: its highest rung's (whose curve continues the rungs before),
+// the label marked with where it stands ("stopped at rung 0, 80 episodes"). Other configurations are kept as they are.
+std::vector<report::Configuration> one_per_search_configuration(std::vector<report::Configuration> configs,
+                                                                store::Store& store, const std::string& sweep) {
+  const auto standings = broker::search_standings(store, sweep);
+  if (standings.empty()) return configs;
+  std::map<std::string, const broker::SearchStanding*> top;  // highest rung's configuration id -> its standing
+  for (const auto& s : standings) top[s.at_rung] = &s;
+  std::set<std::string> blocks;
+  for (const auto& s : standings) blocks.insert(s.block);
+  std::erase_if(configs, [&](const report::Configuration& c) { return blocks.count(c.block) && !top.count(c.id); });
+  for (auto& c : configs) {
+    const auto it = top.find(c.id);
+    if (it == top.end()) continue;
+    const broker::SearchStanding& s = *it->second;
+    const std::string where = s.state == "finished" ? "finished" : s.state + " at rung " + std::to_string(s.rung);
+    c.label += (c.label.empty() ? "" : " ") + ("[" + where + ", " + std::to_string(s.episodes) + " episodes]");
+  }
+  return configs;
+}
+
 int run_figure(const FigureCommand& o) {
   if (!o.paper && o.sweeps.size() != 1)
     throw util::InputError("give one --sweep S, or --paper (with any number of --sweep)",
@@ -199,7 +222,8 @@ int run_figure(const FigureCommand& o) {
     write_figures(paper_figures(report::load_configurations(store, sel), o), o);
     return kExitOk;
   }
-  auto configs = only_blocks(report::load_configurations(store, sel), o);
+  auto configs = one_per_search_configuration(only_blocks(report::load_configurations(store, sel), o), store,
+                                             o.sweeps[0]);
   if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});
   write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
   return kExitOk;

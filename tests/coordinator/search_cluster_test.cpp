@@ -93,6 +93,24 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
   }
   CHECK(finished == promoted);
   CHECK(stopped == 6 - promoted);
+  // `sprout figure` draws each search configuration once, its longest curve, marked with where it stands.
+  Process figure({SPROUT_CLI_EXE, "figure", "--db", c.db(), "--sweep", "race", "--out", c.file("fig"), "--no-png"},
+                 c.file("figure.log"));
+  REQUIRE(figure.wait_exit(30s) == 0);
+  int drawn = 0, marked_finished = 0, marked_stopped = 0;
+  for (const auto& entry : fs::directory_iterator(c.file("fig"))) {
+    if (entry.path().extension() != ".json") continue;
+    const auto doc = nlohmann::json::parse(slurp(entry.path().string()));
+    for (const auto& series : doc["series"]) {
+      const std::string legend = series["legend"];
+      ++drawn;
+      marked_finished += legend.find("[finished, 6 episodes]") != std::string::npos;
+      marked_stopped += legend.find("[stopped at rung 0, 3 episodes]") != std::string::npos;
+    }
+  }
+  CHECK(drawn == 6);
+  CHECK(marked_finished == promoted);
+  CHECK(marked_stopped == 6 - promoted);
   // `sprout status` counts a search's jobs per rung.
   Process status({SPROUT_CLI_EXE, "status", "--db", c.db(), "--json"}, c.file("status.log"));
   REQUIRE(status.wait_exit(30s) == 0);

@@ -169,7 +169,7 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
       const int rung = c.admitted;
       const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
       const report::Configuration& top = *search.families[i][rung];
-      out.push_back({search.block->name, c.id, top.label, rung, h.rungs[rung], c.scores,
+      out.push_back({search.block->name, c.id, top.id, top.label, rung, h.rungs[rung], c.scores,
                      state_of(c, h.rungs.size(), promotion_due, closed[rung])});
     }
   }

@@ -34,6 +34,7 @@ std::size_t advance_search(store::Store& store, const std::string& sweep, double
 struct SearchStanding {
   std::string block;
   std::string configuration;  // its first rung's configuration id
+  std::string at_rung;        // the configuration id of its highest rung's jobs (their curves are the longest)
   std::string label;          // its assignment label
   int rung = 0;               // the highest rung it was admitted to
   int episodes = 0;           // that rung's budget
