@@ -3,10 +3,11 @@
 # the shared filesystem for worker.sbatch, and consistent snapshots of the database copied to the shared
 # filesystem at intervals and once more on exit.
 #
-#   export SPROUT_SHARED=/shared/project/sprout SPROUT_INSECURE=1
+#   export SPROUT_SHARED=/shared/project/sprout SPROUT_KEYS=$HOME/.sprout/keys   # CURVE keys (below)
 #   sbatch docker/slurm/coordinator.sbatch
 #   sbatch --array=0-15 --dependency=after:$COORD_JOB docker/slurm/worker.sbatch
-#   sprout submit -c "$(head -n 1 $SPROUT_SHARED/coordinator.endpoint)" sweeps/X.json
+#   sprout submit -c "$(head -n 1 $SPROUT_SHARED/coordinator.endpoint)" sweeps/X.json \
+#     --curve-server-key $SPROUT_KEYS/coordinator.pub --curve-secret $SPROUT_KEYS/client.key
 #
 # Environment (sbatch passes the submitting shell's environment on by default):
 #   SPROUT_SHARED       required: a directory on the shared filesystem (created when missing). Written there:
@@ -20,8 +21,13 @@
 #   SPROUT_PORT         TCP port (default 5555)
 #   SPROUT_BIND_HOST    address to bind (default *, every interface); 127.0.0.1 for a single-node test
 #   SPROUT_ADVERTISE_HOST  the host name workers use (default: this node's host name; 127.0.0.1 for a loopback bind)
-#   SPROUT_INSECURE=1   required for a non-loopback bind: the traffic is not encrypted (no CURVE yet). Use it on
-#                       a trusted cluster network only.
+#   SPROUT_KEYS         CURVE encryption and authentication: a directory (readable by you only) holding
+#                       coordinator.key (`sprout keygen --out coordinator`), coordinator.pub, authorized/ (the
+#                       *.pub of the workers and clients let in) and client.key (a client whose .pub is in
+#                       authorized/, used here to see that the coordinator answers): the layout of docker/keys/
+#                       (docker/README.md). worker.sbatch takes the same SPROUT_KEYS (coordinator.pub, worker.key)
+#   SPROUT_INSECURE=1   without SPROUT_KEYS, required for a non-loopback bind: the traffic is not encrypted. Use it
+#                       on a trusted cluster network only.
 #   SPROUT_SERVE_ARGS   extra arguments for `sprout serve` (e.g. "--lease-s 600 --max-attempts 3")
 #   SPROUT_BIN_DIR      the directory holding sprout (default: found on PATH); SPROUT_BIN names the executable
 #
@@ -66,12 +72,23 @@ db=$db_dir/sprout.db
 port=${SPROUT_PORT:-5555}
 bind_host=${SPROUT_BIND_HOST:-*}
 serve_args=(serve --db "$db" --bind "tcp://$bind_host:$port")
+probe_args=() # what `sprout status` needs to reach this coordinator
+keys=${SPROUT_KEYS:-}
+if [[ -n $keys ]]; then
+  for f in coordinator.key coordinator.pub client.key authorized; do
+    [[ -e $keys/$f ]] || die "SPROUT_KEYS=$keys has no $f (expected the layout of docker/keys/: coordinator.key, coordinator.pub, client.key, authorized/)"
+  done
+  serve_args+=(--curve-secret "$keys/coordinator.key" --authorized-keys "$keys/authorized")
+  probe_args=(--curve-server-key "$keys/coordinator.pub" --curve-secret "$keys/client.key")
+fi
 case $bind_host in
   127.* | localhost) advertise=${SPROUT_ADVERTISE_HOST:-127.0.0.1} ;;
   *)
-    [[ ${SPROUT_INSECURE:-0} == 1 ]] ||
-      die "binding tcp://$bind_host:$port is not loopback: set SPROUT_INSECURE=1 to serve unencrypted (trusted network only), or SPROUT_BIND_HOST=127.0.0.1"
-    serve_args+=(--insecure)
+    if [[ -z $keys ]]; then
+      [[ ${SPROUT_INSECURE:-0} == 1 ]] ||
+        die "binding tcp://$bind_host:$port is not loopback: set SPROUT_KEYS for CURVE, or SPROUT_INSECURE=1 to serve unencrypted (trusted network only), or SPROUT_BIND_HOST=127.0.0.1"
+      serve_args+=(--insecure)
+    fi
     advertise=${SPROUT_ADVERTISE_HOST:-$(hostname)}
     ;;
 esac
@@ -130,7 +147,9 @@ trap on_signal TERM INT
 published=0
 for _ in $(seq 1 30); do
   kill -0 "$serve_pid" 2>/dev/null || break
-  if "$sprout" status -c "tcp://127.0.0.1:$port" >/dev/null 2>&1; then
+  probe_host=$bind_host
+  [[ $probe_host == "*" ]] && probe_host=127.0.0.1
+  if "$sprout" status -c "tcp://$probe_host:$port" "${probe_args[@]}" >/dev/null 2>&1; then
     printf '%s\n# sprout coordinator, Slurm job %s on %s, since %s, database %s\n' "$endpoint" "${SLURM_JOB_ID:-?}" \
       "$(hostname)" "$(date '+%F %T')" "$db" >"$endpoint_file.tmp.$$" && mv "$endpoint_file.tmp.$$" "$endpoint_file"
     published=1

@@ -22,6 +22,8 @@
 #   SPROUT_BIN_DIR      the directory holding sprout-worker (default: found on PATH); SPROUT_WORKER names the
 #                       executable itself
 #   SPROUT_EXIT_WHEN_IDLE=1  exit (and free the node) when no job has been offered for 3 s
+#   SPROUT_KEYS         CURVE: a directory holding coordinator.pub and worker.key (a worker key pair whose .pub is
+#                       in the coordinator's authorized/): the layout of docker/keys/, as for coordinator.sbatch
 #   SPROUT_WORKER_ARGS  extra arguments for `sprout-worker connect`
 #   SPROUT_LOG_LEVEL    the worker's log level (default info: one line per lease, result and hand-back)
 #
@@ -70,6 +72,12 @@ fi
 slots=${SLURM_CPUS_PER_TASK:-1}
 args=(--log-level "${SPROUT_LOG_LEVEL:-info}" connect "$endpoint" --slots "$slots")
 [[ ${SPROUT_EXIT_WHEN_IDLE:-0} == 1 ]] && args+=(--exit-when-idle)
+if [[ -n ${SPROUT_KEYS:-} ]]; then
+  for f in coordinator.pub worker.key; do
+    [[ -e $SPROUT_KEYS/$f ]] || die "SPROUT_KEYS=$SPROUT_KEYS has no $f (expected the layout of docker/keys/)"
+  done
+  args+=(--curve-server-key "$SPROUT_KEYS/coordinator.pub" --curve-secret "$SPROUT_KEYS/worker.key")
+fi
 # Deliberately unquoted: SPROUT_WORKER_ARGS is a list of words.
 # shellcheck disable=SC2206
 [[ -n ${SPROUT_WORKER_ARGS:-} ]] && args+=($SPROUT_WORKER_ARGS)
