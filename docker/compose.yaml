@@ -16,6 +16,8 @@
 # key, the authorised public keys and a client key pair for `sprout submit/status/...` run inside it; a worker
 # the coordinator's public key and its own secret key. All workers here share one key pair (docker/keys/worker.*);
 # give each machine its own when workers run elsewhere (docker/README.md).
+# The key files are in docker/keys/, or in the folder that SPROUT_KEYS names (an absolute path, or one relative to
+# docker/): docker/container-test keeps its keys in a temporary folder that way.
 #
 # Linted with dclint (npm), minus no-build-and-image: "image" next to "build" names the built image, which the
 # keygen service and docker/k8s/ reuse.
@@ -36,20 +38,20 @@ services:
     volumes:
       - sprout-db:/data
       - type: bind
-        source: ./keys/coordinator.key
+        source: ${SPROUT_KEYS:-./keys}/coordinator.key
         target: /keys/coordinator.key
         read_only: true
       - type: bind
-        source: ./keys/authorized
+        source: ${SPROUT_KEYS:-./keys}/authorized
         target: /keys/authorized
         read_only: true
       # For the client commands run in this container (submit, status, cancel, retry, drain).
       - type: bind
-        source: ./keys/coordinator.pub
+        source: ${SPROUT_KEYS:-./keys}/coordinator.pub
         target: /keys/coordinator.pub
         read_only: true
       - type: bind
-        source: ./keys/client.key
+        source: ${SPROUT_KEYS:-./keys}/client.key
         target: /keys/client.key
         read_only: true
       # Sweep files for `sprout submit /sweeps/...` inside the container.
@@ -83,7 +85,7 @@ services:
     image: sprout-coordinator:${SPROUT_TAG:-latest}
     volumes:
       - type: bind
-        source: ./keys
+        source: ${SPROUT_KEYS:-./keys}
         target: /keys
     command:
       - >-
@@ -114,11 +116,11 @@ services:
       - coordinator
     volumes:
       - type: bind
-        source: ./keys/coordinator.pub
+        source: ${SPROUT_KEYS:-./keys}/coordinator.pub
         target: /keys/coordinator.pub
         read_only: true
       - type: bind
-        source: ./keys/worker.key
+        source: ${SPROUT_KEYS:-./keys}/worker.key
         target: /keys/worker.key
         read_only: true
     command:

@@ -13,3 +13,17 @@ catch_discover_tests(sprout_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPER
 add_test(NAME slurm_single_node
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-test --sprout $<TARGET_FILE:sprout> --worker $<TARGET_FILE:sprout-worker>)
 set_tests_properties(slurm_single_node PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# A multi-node Slurm cluster on this machine: four network namespaces on a bridge (slurmctld and the coordinator
+# on one, a slurmd on each of the others), a worker array with CURVE and shared checkpoints, and the faults: a slow
+# link, a partition, a preemption, the coordinator's node rebooting, a node's power loss. Needs root (skipped
+# otherwise) and takes about 90 s.
+add_test(NAME slurm_multi_node
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/cluster-test --sprout $<TARGET_FILE:sprout> --worker $<TARGET_FILE:sprout-worker>)
+set_tests_properties(slurm_multi_node PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# The images and docker/compose.yaml with podman-compose and CURVE keys: the smoke sweep in a coordinator and two
+# worker containers, the images' contents, a restart. Needs root and the images (docker/build-images, which
+# .ci/run runs first); skipped otherwise. Takes about a minute.
+add_test(NAME containers COMMAND ${PROJECT_SOURCE_DIR}/docker/container-test)
+set_tests_properties(containers PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
