@@ -488,7 +488,11 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
         forget_job(job_id);
         after_search_result(m, job_id);
         break;
-      case store::RecordOutcome::duplicate: outcome = "duplicate"; break;
+      case store::RecordOutcome::duplicate:
+        outcome = "duplicate";
+        spdlog::info("job {}: a late result from {}, not stored: the first result stands", job_id,
+                     bounded(m.string_field("worker_id"), 64));
+        break;
       case store::RecordOutcome::unknown_job: break;
     }
   } catch (const std::exception& e) {

@@ -259,6 +259,8 @@ class Client {
     const auto sent = unacked_.find(job_id);
     const bool finished = sent != unacked_.end() && sent->second.value("type", "") == msg::kResult &&
                           (outcome == "recorded" || outcome == "duplicate");
+    // A duplicate: another run of the job was stored first (this worker was cut off past its lease), which stands.
+    if (outcome == "duplicate") spdlog::info("job {}: the coordinator already had its result; the first one stands", job_id);
     if (sent != unacked_.end()) unacked_.erase(sent);
     const auto files = job_checkpoints_.find(job_id);
     if (files == job_checkpoints_.end() || jobs_.count(job_id)) return;
