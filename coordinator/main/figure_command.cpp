@@ -189,7 +189,11 @@ std::vector<report::Configuration> only_blocks(std::vector<report::Configuration
 // the label marked with where it stands ("stopped at rung 0, 80 episodes"). Other configurations are kept as they are.
 std::vector<report::Configuration> one_per_search_configuration(std::vector<report::Configuration> configs,
                                                                 store::Store& store, const std::string& sweep) {
-  const auto standings = broker::search_standings(store, sweep);
+  std::vector<broker::SearchStanding> standings;
+  try {
+    if (!broker::search_plans(store, sweep).empty()) standings = broker::search_standings(store, sweep);
+  } catch (const util::InputError&) {  // a stored source that is no sweep file (databases of early versions)
+  }
   if (standings.empty()) return configs;
   std::map<std::string, const broker::SearchStanding*> top;  // highest rung's configuration id -> its standing
   for (const auto& s : standings) top[s.at_rung] = &s;
