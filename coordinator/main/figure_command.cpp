@@ -187,11 +187,13 @@ std::vector<report::Configuration> only_blocks(std::vector<report::Configuration
 
 // A search's configurations as one series each: its highest rung's (whose curve continues the rungs before),
 // the label marked with where it stands ("stopped at rung 0, 80 episodes"). Other configurations are kept as they are.
+// `cache` holds the curves the figure read, so that the standings do not read them again.
 std::vector<report::Configuration> one_per_search_configuration(std::vector<report::Configuration> configs,
-                                                                store::Store& store, const std::string& sweep) {
-  std::vector<broker::SearchStanding> standings;
+                                                                store::Store& store, const std::string& sweep,
+                                                                broker::SearchCache& cache) {
+  std::vector<broker::SearchStanding> standings;  // empty for a sweep without a halving block
   try {
-    if (!broker::search_plans(store, sweep).empty()) standings = broker::search_standings(store, sweep);
+    standings = broker::search_standings(store, sweep, &cache);
   } catch (const util::InputError&) {  // a stored source that is no sweep file (databases of early versions)
   }
   if (standings.empty()) return configs;
@@ -226,8 +228,9 @@ int run_figure(const FigureCommand& o) {
     write_figures(paper_figures(report::load_configurations(store, sel), o), o);
     return kExitOk;
   }
-  auto configs = one_per_search_configuration(only_blocks(report::load_configurations(store, sel), o), store,
-                                             o.sweeps[0]);
+  broker::SearchCache cache;
+  auto configs = one_per_search_configuration(only_blocks(report::load_configurations(store, sel, &cache.curves), o),
+                                             store, o.sweeps[0], cache);
   if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});
   write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
   return kExitOk;

@@ -8,9 +8,11 @@
 namespace sprout::report {
 
 namespace {
-// The admissions from a rung that n contenders completed: floor(n x keep).
-std::size_t quota_of(std::size_t completed, double keep) {
-  return static_cast<std::size_t>(std::floor(static_cast<double>(completed) * keep + 1e-9));
+// The admissions from a rung that `completed` contenders completed: floor(completed x keep), and once the rung is
+// closed at least its best, so that a search always ends with a configuration run to the full budget.
+std::size_t quota_of(std::size_t completed, double keep, bool closed) {
+  const auto quota = static_cast<std::size_t>(std::floor(static_cast<double>(completed) * keep + 1e-9));
+  return closed && completed > 0 ? std::max<std::size_t>(quota, 1) : quota;
 }
 }  // namespace
 
@@ -23,9 +25,8 @@ bool rung_closed(const std::vector<Contender>& contenders, int k, double keep) {
       ++admitted;
       if (static_cast<int>(c.scores.size()) <= j) return false;  // still running rung j
     }
-    // Rung j - 1 closed admits at least its best: until that admission is made, rung j can still grow.
-    if (j > 0 && admitted < std::max<std::size_t>(quota_of(admitted_below, keep), admitted_below > 0 ? 1 : 0))
-      return false;
+    // Rung j - 1 is closed: until its last admissions are made, rung j can still grow.
+    if (j > 0 && admitted < quota_of(admitted_below, keep, /*closed=*/true)) return false;
     admitted_below = admitted;
   }
   return true;
@@ -43,10 +44,7 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
       if (x != y && !std::isnan(x)) return x > y;
       return a->id < b->id;
     });
-    auto quota = quota_of(completed.size(), plan.keep);
-    // Once the rung is closed (no later result can change its ranking), at least the best goes on: a search
-    // always ends with a configuration run to the full budget.
-    if (rung_closed(contenders, k, plan.keep) && !completed.empty()) quota = std::max<std::size_t>(quota, 1);
+    const std::size_t quota = quota_of(completed.size(), plan.keep, rung_closed(contenders, k, plan.keep));
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
   }

@@ -189,9 +189,11 @@ std::vector<Configuration> load_configurations(store::Store& store, const Select
         c.id = q->column_text(2);
         c.block = q->column_text(6);
         c.label = q->column_text(7);
-        const auto known = cache ? cache->descriptions_.find(c.id) : std::unordered_map<std::string, Configuration>::iterator{};
-        if (cache && known != cache->descriptions_.end()) {
-          copy_description(known->second, c);
+        const Configuration* known = nullptr;
+        if (cache)
+          if (const auto it = cache->descriptions_.find(c.id); it != cache->descriptions_.end()) known = &it->second;
+        if (known) {
+          copy_description(*known, c);
         } else {
           describe(c, q->column_text(3), db.path() + ": job " + run.job_id);
           if (cache) copy_description(c, cache->descriptions_[c.id]);
