@@ -1,6 +1,7 @@
 // `sprout query search --sweep S`: where each configuration of a successive-halving search stands (issue 12): the
 // highest rung it reached, its score at each rung it completed, and whether it finished the full budget, is running,
 // waits for the rung's other configurations, was promoted, or stopped at its rung.
+#include <algorithm>
 #include <cmath>
 
 #include "query_common.hpp"
@@ -13,14 +14,19 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
   auto store = open_for_query(qo.db);
   require_sweep(store, qo.db, sweep, "--sweep");
   Table t;
+  const auto standings = broker::search_standings(store, sweep);
+  // A stage-wise search's configurations also give their race and the stages it fixed.
+  const bool races = std::any_of(standings.begin(), standings.end(), [](const auto& s) { return s.race >= 0; });
   t.columns = {"block", "label", "state", "rung", "episodes", "scores", "configuration"};
+  if (races) t.columns.insert(t.columns.begin() + 1, {"race", "fixed"});
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
-  for (const broker::SearchStanding& s : broker::search_standings(store, sweep)) {
+  for (const broker::SearchStanding& s : standings) {
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
     t.rows.push_back({text(s.block), text(s.label), text(s.state), integer(s.rung), integer(s.episodes), text(scores),
                       text(s.configuration)});
+    if (races) t.rows.back().insert(t.rows.back().begin() + 1, {integer(s.race), text(s.fixed)});
   }
   return emit(store, qo, t);
 }

@@ -46,3 +46,29 @@ TEST_CASE("sprout run carries a halving search through its rungs with checkpoint
   CHECK(c.count("SELECT COUNT(*) FROM results r JOIN jobs j ON j.key = r.job WHERE j.rung = 2 "
                 "AND r.resumed_from = '[2,4]'") == 2);  // its run continued at episode 2, then at 4
 }
+
+TEST_CASE("sprout run carries a stage-wise plan search through its races to the end", "[cluster]") {
+  Cluster c;
+  const std::string sweep_file = c.file("stages.json");
+  nlohmann::json sweep = dummy_sweep("stages", 1, 0, 4);
+  sweep["base"]["env"] = {{"name", "point_mass"}, {"params", {{"dims", 2}}}};
+  sweep["base"]["transfer"] = {{"method", "initialization"}};
+  sweep["grid"] = nlohmann::json::array({{{"name", "plans"},
+                                          {"plans", {{"stagewise", {{"groups", {"dim0", "dim1"}}, {"split", true}}}}},
+                                          {"halving", {{"rungs", {2, 4}}, {"keep", 0.5}}}}});
+  std::ofstream(sweep_file) << sweep.dump();
+  Process run({SPROUT_CLI_EXE, "run", sweep_file, "--db", c.db(), "--workers", "2"}, c.file("run.log"));
+  REQUIRE(run.wait_exit(60s) == 0);
+  // The first race's 8 plans, then a race per stage fixed while its best beats the one before: every job once.
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") >= 8);
+  CHECK(c.count("SELECT COUNT(*) FROM results") == c.count("SELECT COUNT(*) FROM jobs"));
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE state != 'done'") == 0);
+  Process query({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "search", "--sweep", "stages"}, c.file("query.log"));
+  REQUIRE(query.wait_exit(30s) == 0);
+  const auto standings = nlohmann::json::parse(query.log());
+  REQUIRE(standings.size() >= 8);
+  for (const auto& s : standings) {
+    CHECK((s["state"] == "finished" || s["state"] == "stopped"));
+    CHECK(s.contains("race"));
+  }
+}

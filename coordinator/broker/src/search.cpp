@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
+
+#include <spdlog/spdlog.h>
 
 #include "sprout/broker/broker.hpp"
 #include "sprout/protocol/job_json.hpp"
@@ -59,17 +62,28 @@ std::vector<store::NewJob> next_rung_jobs(store::Store& store, const report::Con
 
 namespace {
 
-// One halving block of a sweep, loaded: its configurations grouped into families, and where each stands.
+// One race of a sweep's halving block, loaded: its configurations grouped into families, and where each stands.
+// A plain search is one race; a stage-wise one has a race per stage fixed so far.
 struct LoadedSearch {
   const sweep::Block* block = nullptr;
+  int race = -1;                               // the stage-wise race, -1 for a plain search
+  sweep::Plan fixed;                           // the stages the race's plans share (stage-wise)
   std::vector<Family> families;                // in the order of their first rung's configuration
   std::vector<report::Contender> contenders;   // one per family
+};
+
+// A stage-wise race whose jobs are due: the race before it has closed with a new best configuration.
+struct NextRace {
+  const sweep::Block* block = nullptr;
+  int race = 0;
+  sweep::Plan fixed;
 };
 
 struct LoadedSweep {
   sweep::SweepFile file;
   std::vector<report::Configuration> configurations;
   std::vector<LoadedSearch> searches;
+  std::vector<NextRace> next;
 };
 
 // The stored sweep file, parsed; nullopt for an unknown sweep.
@@ -96,6 +110,77 @@ double score_of(const report::Configuration& rung, const sweep::Halving& h, Sear
   return score;
 }
 
+// The block's configurations grouped into run families (by the spec without its budget), with their standing.
+LoadedSearch load_block(const sweep::Block& block, const std::vector<report::Configuration>& configurations,
+                        SearchCache* cache) {
+  const sweep::Halving& h = *block.halving;
+  LoadedSearch search{&block, -1, {}, {}, {}};
+  std::map<std::string, std::size_t> family_of;
+  for (const auto& c : configurations) {
+    const int rung = sweep::rung_of(h, static_cast<int>(c.episodes));
+    if (c.block != block.name || rung < 0) continue;
+    nlohmann::json any_length = c.spec;
+    any_length["budget"].erase("learning_episodes");
+    const auto [it, fresh] = family_of.try_emplace(any_length.dump(), search.families.size());
+    if (fresh) search.families.emplace_back(h.rungs.size(), nullptr);
+    search.families[it->second][rung] = &c;
+  }
+  for (const Family& family : search.families) {
+    report::Contender c{family[0] ? family[0]->id : "", {}, 0};
+    for (std::size_t k = 0; k < family.size() && family[0] && family[k]; ++k) {
+      c.admitted = static_cast<int>(k);
+      const auto& runs = family[k]->runs;
+      const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
+      if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, cache));
+    }
+    search.contenders.push_back(std::move(c));
+  }
+  return search;
+}
+
+sweep::Plan development_plan(const Family& family) {
+  return family[0] ? sweep::plan_from_json(family[0]->spec["development"]["plan"]) : sweep::Plan{};
+}
+
+// Splits a stage-wise block into its races, in order: the first race's plans are those of the stored sweep; each
+// closed race's best, when it beats the best of the races before (a tie keeps the earlier, shorter split) and
+// leaves parts to split, fixes one more stage for the next race. The races are disjoint, so a closed race's
+// results, and so its decisions, never change. The next race is due when its jobs are not stored yet.
+void split_races(LoadedSearch all, LoadedSweep& out) {
+  const sweep::PlanGeneration& g = *all.block->plans.generation;
+  const report::HalvingPlan halving = plan_of(*all.block->halving);
+  const int last = static_cast<int>(halving.rungs.size()) - 1;
+  std::vector<std::string> labels;  // of each family's plan
+  for (const Family& f : all.families) labels.push_back(sweep::plan_label(development_plan(f)));
+  sweep::Plan fixed = sweep::stagewise_start(g);
+  std::optional<double> best;  // the best race winner's score so far
+  for (int race = 0;; ++race) {
+    std::set<std::string> candidates;
+    for (const auto& plan : sweep::stage_candidates(g, fixed)) candidates.insert(sweep::plan_label(plan));
+    LoadedSearch s{all.block, race, fixed, {}, {}};
+    for (std::size_t i = 0; i < all.families.size(); ++i)
+      if (candidates.count(labels[i])) {
+        s.families.push_back(all.families[i]);
+        s.contenders.push_back(all.contenders[i]);
+      }
+    if (candidates.empty()) return;  // nothing left to split
+    if (s.families.empty()) {
+      out.next.push_back({all.block, race, fixed});
+      return;
+    }
+    const bool closed = report::rung_closed(s.contenders, last, halving.keep);
+    const report::Contender* won = closed ? report::winner(s.contenders, halving) : nullptr;
+    std::size_t w = 0;
+    while (won && s.contenders[w].id != won->id) ++w;
+    const sweep::Plan plan = won ? development_plan(s.families[w]) : sweep::Plan{};
+    out.searches.push_back(std::move(s));
+    const double score = won ? won->scores[last] : 0.0;
+    if (!won || (best && !(score > *best)) || plan.size() != fixed.size() + 2) return;
+    best = score;
+    fixed.assign(plan.begin(), plan.end() - 1);
+  }
+}
+
 // The sweep's halving blocks with their results so far (none: no halving block, or an unknown sweep).
 LoadedSweep load_searches(store::Store& store, const std::string& sweep_name, SearchCache* cache) {
   LoadedSweep out;
@@ -109,31 +194,28 @@ LoadedSweep load_searches(store::Store& store, const std::string& sweep_name, Se
   out.configurations = report::load_configurations(store, selection, cache ? &cache->curves : nullptr);
   for (const auto& block : out.file.grid) {
     if (!block.halving) continue;
-    const sweep::Halving& h = *block.halving;
-    LoadedSearch search{&block, {}, {}};
-    std::map<std::string, std::size_t> family_of;  // by the spec without its budget
-    for (const auto& c : out.configurations) {
-      const int rung = sweep::rung_of(h, static_cast<int>(c.episodes));
-      if (c.block != block.name || rung < 0) continue;
-      nlohmann::json any_length = c.spec;
-      any_length["budget"].erase("learning_episodes");
-      const auto [it, fresh] = family_of.try_emplace(any_length.dump(), search.families.size());
-      if (fresh) search.families.emplace_back(h.rungs.size(), nullptr);
-      search.families[it->second][rung] = &c;
-    }
-    for (const Family& family : search.families) {
-      report::Contender c{family[0] ? family[0]->id : "", {}, 0};
-      for (std::size_t k = 0; k < family.size() && family[0] && family[k]; ++k) {
-        c.admitted = static_cast<int>(k);
-        const auto& runs = family[k]->runs;
-        const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
-        if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, cache));
-      }
-      search.contenders.push_back(std::move(c));
-    }
-    out.searches.push_back(std::move(search));
+    LoadedSearch search = load_block(block, out.configurations, cache);
+    if (block.plans.stagewise)
+      split_races(std::move(search), out);
+    else
+      out.searches.push_back(std::move(search));
   }
   return out;
+}
+
+// The first-rung jobs of a stage-wise race: the block's expansion with the race's plans.
+std::vector<store::NewJob> race_jobs(store::Store& store, const sweep::SweepFile& file, const std::string& sweep_name,
+                                     const NextRace& next) {
+  sweep::SweepFile one = file;
+  sweep::settle_spec_version(one, store.sweep_spec_version(sweep_name));
+  sweep::Block block = *next.block;
+  block.plans.options.clear();
+  for (const auto& plan : sweep::stage_candidates(*block.plans.generation, next.fixed))
+    block.plans.options.push_back({sweep::plan_to_json(plan), sweep::plan_label(plan), block.plans.path});
+  one.grid = {std::move(block)};
+  std::vector<store::NewJob> jobs;
+  for (const auto& job : sweep::expand(one).jobs) jobs.push_back(to_new_job(job, one));
+  return jobs;
 }
 
 // Where a contender stands, given the promotions due now.
@@ -170,7 +252,8 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
       const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
       const report::Configuration& top = *search.families[i][rung];
       out.push_back({search.block->name, c.id, top.id, top.label, rung, h.rungs[rung], c.scores,
-                     state_of(c, h.rungs.size(), promotion_due, closed[rung])});
+                     state_of(c, h.rungs.size(), promotion_due, closed[rung]), search.race,
+                     search.race < 0 ? "" : sweep::plan_label(search.fixed)});
     }
   }
   return out;
@@ -196,6 +279,16 @@ std::size_t advance_search(store::Store& store, const std::string& sweep_name, d
       tx.commit();
       added += jobs.size();
     }
+  }
+  for (const NextRace& next : loaded.next) {
+    const std::vector<store::NewJob> jobs = race_jobs(store, loaded.file, sweep_name, next);
+    store::Transaction tx(store.database());
+    store::AddSweepReport report;
+    store.add_sweep_jobs(sweep_name, jobs.data(), jobs.size(), now, report);
+    tx.commit();
+    spdlog::info("sweep {}: block {}: race {} of its stage-wise plan search, after {}: {} job(s)", sweep_name,
+                 next.block->name, next.race, sweep::plan_label(next.fixed), jobs.size());
+    added += jobs.size();
   }
   return added;
 }

@@ -325,11 +325,12 @@ json Api::configurations(const Params& params) {
               {"max", scored ? score(s.ranking.max_median) : json()},
               {"max_episode", scored ? json(s.ranking.max_episode) : json()},
               {"area", scored ? score(s.ranking.area) : json()}, {"rung", json()}, {"rung_episodes", json()},
-              {"search_state", json()}};
+              {"search_state", json()}, {"race", json()}};
     if (const auto it = standing.find(c.id); it != standing.end()) {
       e["rung"] = it->second->rung;
       e["rung_episodes"] = it->second->episodes;
       e["search_state"] = it->second->state;
+      if (it->second->race >= 0) e["race"] = it->second->race;
     }
     out["configurations"].push_back(std::move(e));
   }

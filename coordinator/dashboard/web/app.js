@@ -449,7 +449,8 @@
       hint: c => (isNumber(c.max_episode) ? `at episode ${c.max_episode}` : undefined)},
     {key: 'area', title: 'Area', num: true, show: c => score(c.area)},
     {key: 'rung', title: 'Rung', num: true, search: true,
-      hint: c => (isNumber(c.rung_episodes) ? `${c.rung_episodes} episodes` : undefined)},
+      hint: c => (isNumber(c.rung_episodes)
+        ? `${c.rung_episodes} episodes` + (isNumber(c.race) ? `, stage-wise race ${c.race}` : '') : undefined)},
     {key: 'search_state', title: 'Search', search: true, badge: true},
   ];
 

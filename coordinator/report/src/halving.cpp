@@ -32,18 +32,31 @@ bool rung_closed(const std::vector<Contender>& contenders, int k, double keep) {
   return true;
 }
 
+namespace {
+// The contenders that completed rung k, best first.
+std::vector<const Contender*> ranked_at(const std::vector<Contender>& contenders, int k) {
+  std::vector<const Contender*> completed;
+  for (const auto& c : contenders)
+    if (static_cast<int>(c.scores.size()) > k) completed.push_back(&c);
+  std::sort(completed.begin(), completed.end(), [k](const Contender* a, const Contender* b) {
+    const double x = a->scores[k], y = b->scores[k];
+    if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
+    if (x != y && !std::isnan(x)) return x > y;
+    return a->id < b->id;
+  });
+  return completed;
+}
+}  // namespace
+
+const Contender* winner(const std::vector<Contender>& contenders, const HalvingPlan& plan) {
+  const auto ranked = ranked_at(contenders, static_cast<int>(plan.rungs.size()) - 1);
+  return ranked.empty() ? nullptr : ranked.front();
+}
+
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan) {
   std::vector<Promotion> out;
   for (int k = 0; k + 1 < static_cast<int>(plan.rungs.size()); ++k) {
-    std::vector<const Contender*> completed;
-    for (const auto& c : contenders)
-      if (static_cast<int>(c.scores.size()) > k) completed.push_back(&c);
-    std::sort(completed.begin(), completed.end(), [k](const Contender* a, const Contender* b) {
-      const double x = a->scores[k], y = b->scores[k];
-      if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
-      if (x != y && !std::isnan(x)) return x > y;
-      return a->id < b->id;
-    });
+    const std::vector<const Contender*> completed = ranked_at(contenders, k);
     const std::size_t quota = quota_of(completed.size(), plan.keep, rung_closed(contenders, k, plan.keep));
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});

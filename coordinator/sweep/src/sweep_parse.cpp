@@ -164,7 +164,7 @@ void parse_generated_plans(const json& v, const At& at, PlanChoice& out) {
   }
   std::vector<Plan> plans;
   try {
-    plans = generate_plans(g);
+    plans = out.stagewise ? stage_candidates(g, stagewise_start(g)) : generate_plans(g);
   } catch (const std::length_error& e) {
     detail::fail(at, v, std::string("too many plans to generate (") + e.what() + ")",
                  "at most " + std::to_string(kMaxGeneratedPlans) + " plans and " + std::to_string(kMaxPlanParts) +
@@ -181,14 +181,16 @@ PlanChoice parse_plans(const json& v, const At& at) {
   ObjectReader r(v, at, "plans");
   const json* listed = r.find("explicit");
   const json* generated = r.find("generate");
+  const json* stagewise = r.find("stagewise");
   r.finish();
-  if (!listed == !generated)
-    detail::fail(at, v, "plans need exactly one of \"explicit\" and \"generate\"",
-                 "{\"explicit\": [PLAN, ...]} or {\"generate\": {\"groups\": [...], ...}}");
+  if ((listed != nullptr) + (generated != nullptr) + (stagewise != nullptr) != 1)
+    detail::fail(at, v, "plans need exactly one of \"explicit\", \"generate\" and \"stagewise\"",
+                 "{\"explicit\": [PLAN, ...]}, {\"generate\": {\"groups\": [...], ...}} or {\"stagewise\": {...}}");
+  out.stagewise = stagewise != nullptr;
   if (listed)
     parse_explicit_plans(*listed, at / "explicit", out);
   else
-    parse_generated_plans(*generated, at / "generate", out);
+    parse_generated_plans(generated ? *generated : *stagewise, at / (generated ? "generate" : "stagewise"), out);
   return out;
 }
 
@@ -277,6 +279,9 @@ Block parse_block(const json& v, const At& at, std::size_t index) {
     }
   }
   if (plans) b.plans = parse_plans(*plans, at / "plans");
+  if (b.plans.stagewise && !b.halving)
+    detail::fail(at / "plans" / "stagewise", plans->at("stagewise"), "a stage-wise plan search races its candidates by halving",
+                 "a block with \"halving\" too");
   if (seeds) b.seeds = parse_seeds(*seeds, at / "seeds");
   if (exclude) b.exclude = parse_exclusions(*exclude, at / "exclude");
   return b;

@@ -43,6 +43,8 @@ struct SearchStanding {
   // the coordinator adds its next rung's jobs within a second), waiting (completed its rung, which is still open:
   // later configurations may promote it), stopped (completed its rung, closed without it)
   std::string state;
+  int race = -1;              // a stage-wise search's race (0, 1, ...), -1 for a plain search
+  std::string fixed;          // the stages its race fixed, as a plan label ("[ankles.state]"); "" in the first race
 };
 
 // The sweep's halving blocks: (block name, its plan), in block order; empty without one.

@@ -44,6 +44,9 @@ bool rung_closed(const std::vector<Contender>& contenders, int k, double keep);
 // at least the best one once every contender admitted to rung k has completed it.
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan);
 
+// The best of the contenders that completed the last rung (ranked as promotions ranks them), or null.
+const Contender* winner(const std::vector<Contender>& contenders, const HalvingPlan& plan);
+
 // A configuration's score at `budget` episodes: its runs' curves cut there, aggregated under the best-so-far
 // metric, ranked.
 double rung_score(const std::vector<Run>& runs, int budget, Score score);

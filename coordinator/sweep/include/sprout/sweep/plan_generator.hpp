@@ -43,8 +43,27 @@ inline constexpr std::size_t kMaxPlanParts = 16;
 // std::invalid_argument when there is no unit or a unit has no group. Thread-safe.
 std::vector<Plan> generate_plans(const PlanGeneration& generation, std::size_t limit = kMaxGeneratedPlans);
 
+// A stage-wise search (issue 12; sweeps/README.md "Stage-wise plan searches") picks a plan one stage at a time,
+// for plan spaces too large to enumerate: each race fixes one more stage. A race's candidates are the stages
+// `fixed` so far, then a choice S of the next stage, then every part left in one last stage: [fixed..., S, rest].
+// stagewise_start is the first race's `fixed`: none, or the empty stage 0 with start_empty.
+Plan stagewise_start(const PlanGeneration& generation);
+
+// The plans of the race after `fixed`, in a fixed order (S in increasing bitmask order of the parts). S is any
+// subset of what is left (the empty one too in stage 0) that keeps the split order, but never all of it: that
+// plan, [fixed..., rest], is the previous race's candidate (in the first race after an empty stage 0, which has
+// none, [[], all] is a candidate). Every plan of a race is valid under generate_plans' rule, and no plan is in two
+// races. Empty when nothing is left to split. Throws as generate_plans does, and std::invalid_argument when
+// `fixed` names a group that is none of the units'.
+std::vector<Plan> stage_candidates(const PlanGeneration& generation, const Plan& fixed);
+
 // The JSON form of a plan (the job spec's development.plan).
 nlohmann::json plan_to_json(const Plan& plan);
+
+// The plan of a JSON form (as plan_to_json writes it, or a canonical job spec's development.plan, which is the
+// same for generated plans): entries "group", "group.state", "group.action". Throws std::invalid_argument when
+// it is not a list of lists of strings.
+Plan plan_from_json(const nlohmann::json& plan);
 
 // A short text form of a plan for labels: each stage in brackets, entries comma-separated:
 // "[][ankles][knees.state][knees.action]".

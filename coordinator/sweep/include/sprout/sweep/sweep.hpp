@@ -55,6 +55,9 @@ struct PlanOption {
 struct PlanChoice {
   std::vector<PlanOption> options;          // empty: the block does not set development.plan
   std::optional<PlanGeneration> generation; // set when generated; options are then its plans
+  // A stage-wise search (a halving block only): options are the first race's plans (stage_candidates after
+  // stagewise_start); the coordinator adds each later race's when the one before has closed.
+  bool stagewise = false;
   std::vector<std::string> groups;          // generation: the chosen groups (ties included), for env checks
   std::string path;                         // "/grid/0/plans"
 };
