@@ -95,6 +95,11 @@ TEST_CASE("a configuration is ranked by its median over seeds, so one lucky seed
   // Cut at a rung: only the first 2 episodes count.
   CHECK(rung_score(steady, 2, Score::final) == Approx(5.0));
   CHECK(rung_score(steady, 2, Score::area) == Approx(1.0 + 5.0));
+  // The per-episode test return sees a fall after the best, which the best-so-far curve hides.
+  const std::vector<Run> falls = {run_with({1, 9, 2, 2}), run_with({1, 9, 3, 2}), run_with({1, 9, 2, 3})};
+  CHECK(rung_score(falls, 4, Score::final) == Approx(9.0));
+  CHECK(rung_score(falls, 4, Score::final, Metric::test) == Approx(2.0));
+  CHECK(rung_score(falls, 4, Score::final, Metric::test) < rung_score(steady, 4, Score::final, Metric::test));
 }
 
 TEST_CASE("a halving plan without rungs, with falling budgets or a keep outside (0, 1) is refused", "[report]") {

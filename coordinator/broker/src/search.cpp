@@ -21,7 +21,9 @@ namespace {
 report::HalvingPlan plan_of(const sweep::Halving& h) {
   const report::Score score = h.score == "max" ? report::Score::max
                               : h.score == "area" ? report::Score::area : report::Score::final;
-  return {h.rungs, h.keep, score};
+  const report::Metric metric = h.metric == "test"    ? report::Metric::test
+                                : h.metric == "train" ? report::Metric::train : report::Metric::best;
+  return {h.rungs, h.keep, score, metric};
 }
 
 std::string stored_source(store::Store& store, const std::string& sweep) {
@@ -98,9 +100,12 @@ std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::str
 // The score of a complete rung's configuration, from the cache when its runs' results are those it was computed
 // from.
 double score_of(const report::Configuration& rung, const sweep::Halving& h, SearchCache* cache) {
-  const auto compute = [&] { return report::rung_score(rung.runs, static_cast<int>(rung.episodes), plan_of(h).score); };
+  const auto compute = [&] {
+    const report::HalvingPlan plan = plan_of(h);
+    return report::rung_score(rung.runs, static_cast<int>(rung.episodes), plan.score, plan.metric);
+  };
   if (!cache) return compute();
-  std::string results = h.score;
+  std::string results = h.score + " " + h.metric;
   for (const auto& run : rung.runs) results += " " + run.job_id + "@" + std::to_string(run.received);
   auto& [seen, score] = cache->scores[rung.id];
   if (seen != results) {

@@ -64,8 +64,8 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
   return out;
 }
 
-double rung_score(const std::vector<Run>& runs, int budget, Score score) {
-  const Ranking r = rank(aggregate(runs, Metric::best, static_cast<std::size_t>(budget)).band);
+double rung_score(const std::vector<Run>& runs, int budget, Score score, Metric metric) {
+  const Ranking r = rank(aggregate(runs, metric, static_cast<std::size_t>(budget)).band);
   switch (score) {
     case Score::max: return r.max_median;
     case Score::area: return r.area;

@@ -220,6 +220,7 @@ Halving parse_halving(const json& v, const At& at) {
   const json* rungs = r.find("rungs");
   const json* keep = r.find("keep");
   const json* score = r.find("score");
+  const json* metric = r.find("metric");
   r.finish();
   if (!rungs) detail::fail(at, v, "missing key \"rungs\"", "the rung budgets, e.g. [100, 300, 800]");
   const json& list = detail::read_array(*rungs, at / "rungs");
@@ -237,6 +238,11 @@ Halving parse_halving(const json& v, const At& at) {
     h.score = detail::read_string(*score, at / "score");
     if (h.score != "final" && h.score != "max" && h.score != "area")
       detail::fail(at / "score", *score, "unknown score", "one of final, max, area");
+  }
+  if (metric) {
+    h.metric = detail::read_string(*metric, at / "metric");
+    if (h.metric != "best" && h.metric != "test" && h.metric != "train")
+      detail::fail(at / "metric", *metric, "unknown metric", "one of best, test, train");
   }
   return h;
 }

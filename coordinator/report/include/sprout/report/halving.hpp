@@ -20,6 +20,7 @@ struct HalvingPlan {
   std::vector<int> rungs;   // increasing learning-episode budgets; the last one is the full budget
   double keep = 1.0 / 3.0;  // the fraction of a rung's completed configurations admitted to the next
   Score score = Score::final;
+  Metric metric = Metric::best;  // the curve scored: the paper's best so far, or the per-episode test return
 };
 
 // One configuration in a search.
@@ -47,9 +48,9 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
 // The best of the contenders that completed the last rung (ranked as promotions ranks them), or null.
 const Contender* winner(const std::vector<Contender>& contenders, const HalvingPlan& plan);
 
-// A configuration's score at `budget` episodes: its runs' curves cut there, aggregated under the best-so-far
-// metric, ranked.
-double rung_score(const std::vector<Run>& runs, int budget, Score score);
+// A configuration's score at `budget` episodes: its runs' curves cut there, aggregated under `metric` (the
+// best-so-far curve by default), ranked.
+double rung_score(const std::vector<Run>& runs, int budget, Score score, Metric metric = Metric::best);
 
 // Checks a plan: at least one rung, increasing positive budgets, keep in (0, 1). Throws util::InputError naming the
 // field of `where`.

@@ -70,6 +70,7 @@ struct Halving {
   std::vector<int> rungs;       // increasing learning-episode budgets, the last the full one
   double keep = 1.0 / 3.0;      // the fraction admitted to the next rung
   std::string score = "final";  // final | max | area
+  std::string metric = "best";  // best | test | train: the curve scored, as `sprout query best --metric`
   std::string path;             // "/grid/0/halving"
 };
 
