@@ -234,6 +234,7 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   for (const auto& s : search["configurations"]) {
     finished += s["state"] == "finished";
     stopped += s["state"] == "stopped";
+    CHECK(s["race"].is_null());  // not a stage-wise search
   }
   CHECK(finished == 1);  // the best goes through every rung
   CHECK(stopped == 2);

@@ -458,7 +458,7 @@ json Api::search(const Params& params) {
   if (plans.empty()) throw ApiError(404, "sweep " + sweep + " is not a search (no halving block)");
   json blocks = json::array();
   for (const auto& [block, h] : plans)
-    blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", h.score}});
+    blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", h.score}, {"metric", h.metric}});
   json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
               {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
   for (const auto& s : standings(*store, sweep)) {
@@ -466,7 +466,8 @@ json Api::search(const Params& params) {
     for (double v : s.scores) scores.push_back(score(v));
     out["configurations"].push_back({{"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
                                      {"rung", s.rung}, {"episodes", s.episodes}, {"scores", scores},
-                                     {"state", s.state}});
+                                     {"state", s.state}, {"race", s.race < 0 ? json() : json(s.race)},
+                                     {"fixed", s.race < 0 ? json() : json(s.fixed)}});
   }
   return out;
 }
