@@ -1,20 +1,31 @@
-// bench_search: how often a search finds the best configuration, and at what cost (issue 12). Synthetic
-// configurations with a known true quality: run (c, s) has the test return q_c (1 - exp(-(t + 1) / tau_c)) + a
-// seed offset (normal, sd seed_sd) + episode noise (normal, sd episode_sd) at learning episode t, so slow starters
-// overtake fast ones and seeds disagree, as in RL. The true best is the configuration with the highest noise-free
-// return at the full budget. Per repetition, three searches see the same curves:
+// bench_search: how often a search finds the best configuration, and at what cost (issue 12), on real jobs: the
+// dummy env (kSteps-step episodes) and the dummy agent's quality curve (dummy_agent.hpp), run in-process through
+// the worker's runner. Per repetition, configuration c has a known true quality q_c ~ U(0, 100) and time constant
+// tau_c ~ U(50, 400) learning episodes, and runs on S seeds with a seed offset (sd seed_sd) and episode noise (sd
+// episode_sd): the test return after learning episode t is an increasing affine function of
+// q_c (1 - exp(-(t + 1) / tau_c)) + offset + noise, so slow starters overtake fast ones and seeds disagree, as in
+// RL. Every run has a job seed of its own: configurations sharing seeds would share their offsets and noise, a
+// paired comparison that real RL does not give. Each run is run once, to the full budget: a job resumed from a
+// checkpoint is bit-identical to an uninterrupted one (tests/runner/checkpoint_test.cpp), so a rung's curve is the
+// prefix of the full run's. The true best is the configuration with the highest noise-free level at the full
+// budget. Per repetition, three searches see the same curves:
 //   grid             every configuration and seed to the full budget; the best median final score wins
 //   halving          report::promotions over configurations (all seeds together), asynchronous: W simulated
 //                    workers, a promoted configuration's seeds continue from their checkpoints at the front of the
 //                    queue; the best at the last rung wins
 //   per-run halving  the same rule over single runs (one lucky or unlucky seed decides, as in ASHA or Optuna's
 //                    pruners with seeds as trials); the configuration of the best run at the last rung wins
-// Scores are report::rung_score (the `sprout query best` final score of the median best-so-far curve).
+// Scores are report::rung_score over the discounted test returns (what a search reads from the store: the
+// `sprout query best` final score of the median best-so-far curve).
 // Prints one JSON object: p_best_* (the fraction of repetitions that chose the true best), regret_* (its mean gap
-// in true quality), episodes_fraction (halving's episodes over the grid's) and episodes_fraction_per_run.
-// Usage: bench_search [repetitions (200)] [configurations (27)] [seeds (3)] [workers (8)]
+// in true quality), episodes_fraction (halving's episodes over the grid's), episodes_fraction_per_run, the env and
+// agent, and the learning episodes the runner played.
+// The repetitions are paired (the three searches see the same curves), so diff_halving_grid, halving's p_best minus
+// the grid's, has the paired standard error diff_se = sqrt(discordant repetitions) / repetitions.
+// Usage: bench_search [repetitions (200)] [configurations (27)] [seeds (3)] [workers (8)] [keep (1/3)]
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
@@ -25,36 +36,65 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/report/halving.hpp"
+#include "sprout/runner/runner.hpp"
 
 using namespace sprout;
 
 namespace {
 
+constexpr int kSteps = 10;  // per episode: short, the curve is set by the agent alone
 constexpr double kSeedSd = 20.0, kEpisodeSd = 10.0;
-const report::HalvingPlan kPlan{{100, 300, 800}, 1.0 / 3.0, report::Score::final};
+const report::HalvingPlan kDefaultPlan{{100, 300, 800}, 1.0 / 3.0, report::Score::final};
+report::HalvingPlan kPlan = kDefaultPlan;  // main() sets keep from the command line
 
 struct World {
-  std::vector<double> quality;                     // noise-free return at the full budget, per configuration
+  std::vector<double> quality;                     // noise-free level at the full budget, per configuration
   std::vector<std::vector<report::Run>> runs;      // [configuration][seed], full-budget curves
 };
 
-World make_world(int configs, int seeds, std::mt19937_64& rng) {
+protocol::JobSpec quality_job(double quality, double tau, std::uint64_t seed) {
+  const nlohmann::json params = {{"quality", quality}, {"tau", tau}, {"seed_sd", kSeedSd}, {"episode_sd", kEpisodeSd}};
+  return protocol::parse_job_spec({{"env", {{"name", "dummy"}, {"params", {{"steps", kSteps}}}}},
+                                   {"algorithm", {{"name", "dummy"}, {"params", params}}},
+                                   {"seed", seed},
+                                   {"budget", {{"learning_episodes", kPlan.rungs.back()}, {"test_episodes", 1}}}},
+                                  "bench_search");
+}
+
+// A result's curves as a search loads them (report/load.cpp): discounted returns, tests averaged per episode.
+report::Run to_run(const protocol::JobResult& result) {
+  report::Run r;
+  r.state = report::RunState::completed;
+  r.train.assign(result.learning.size(), 0.0);
+  r.test.assign(result.learning.size(), 0.0);
+  std::vector<int> tests(result.learning.size(), 0);
+  for (const auto& e : result.learning) r.train[e.episode] = e.discounted_return;
+  for (const auto& e : result.tests) r.test[e.episode] += e.discounted_return, ++tests[e.episode];
+  for (std::size_t e = 0; e < tests.size(); ++e) r.test[e] /= tests[e];
+  return r;
+}
+
+// Where the repetitions' configurations and job seeds come from, and what their runs cost.
+struct Source {
+  std::mt19937_64 rng{12};
+  std::uint64_t next_seed = 0;  // every run its own job seed
+  long long episodes_run = 0;   // learning episodes played by the runner
+};
+
+World make_world(int configs, int seeds, Source& source) {
   std::uniform_real_distribution<double> q(0.0, 100.0), tau(50.0, 400.0);
-  std::normal_distribution<double> seed_noise(0.0, kSeedSd), episode_noise(0.0, kEpisodeSd);
   const int budget = kPlan.rungs.back();
   World w;
   for (int c = 0; c < configs; ++c) {
-    const double qc = q(rng), tc = tau(rng);
+    const double qc = q(source.rng), tc = tau(source.rng);
     w.quality.push_back(qc * (1.0 - std::exp(-budget / tc)));
     std::vector<report::Run> runs;
     for (int s = 0; s < seeds; ++s) {
-      report::Run r;
-      r.state = report::RunState::completed;
-      const double offset = seed_noise(rng);
-      for (int t = 0; t < budget; ++t) r.test.push_back(qc * (1.0 - std::exp(-(t + 1) / tc)) + offset + episode_noise(rng));
-      r.train = r.test;
-      runs.push_back(std::move(r));
+      const protocol::JobResult result = runner::run_job(quality_job(qc, tc, source.next_seed++));
+      source.episodes_run += static_cast<long long>(result.learning.size());
+      runs.push_back(to_run(result));
     }
     w.runs.push_back(std::move(runs));
   }
@@ -145,27 +185,32 @@ int main(int argc, char** argv) {
   const int configs = argc > 2 ? std::atoi(argv[2]) : 27;
   const int seeds = argc > 3 ? std::atoi(argv[3]) : 3;
   const int workers = argc > 4 ? std::atoi(argv[4]) : 8;
-  std::mt19937_64 rng(12);
-  int hits_grid = 0, hits_halving = 0, hits_per_run = 0;
+  if (argc > 5) kPlan.keep = std::atof(argv[5]);
+  Source source;
+  int hits_grid = 0, hits_halving = 0, hits_per_run = 0, discordant = 0;
   double regret_grid = 0, regret_halving = 0, regret_per_run = 0;
   long long episodes_grid = 0, episodes_halving = 0, episodes_per_run = 0;
   for (int rep = 0; rep < repetitions; ++rep) {
-    const World w = make_world(configs, seeds, rng);
+    const World w = make_world(configs, seeds, source);
     const int truth = argmax(w.quality);
     const auto score = [&](const Outcome& o, int& hits, double& regret, long long& episodes) {
       hits += o.chosen == truth;
       regret += w.quality[truth] - w.quality[o.chosen];
       episodes += o.episodes;
     };
-    score(grid(w), hits_grid, regret_grid, episodes_grid);
-    score(halving(w, false, workers), hits_halving, regret_halving, episodes_halving);
+    const Outcome by_grid = grid(w), by_halving = halving(w, false, workers);
+    discordant += (by_grid.chosen == truth) != (by_halving.chosen == truth);
+    score(by_grid, hits_grid, regret_grid, episodes_grid);
+    score(by_halving, hits_halving, regret_halving, episodes_halving);
     score(halving(w, true, workers), hits_per_run, regret_per_run, episodes_per_run);
   }
   const double n = repetitions;
   const nlohmann::json out = {
       {"repetitions", repetitions}, {"configurations", configs}, {"seeds", seeds}, {"workers", workers},
       {"rungs", kPlan.rungs}, {"keep", kPlan.keep}, {"seed_sd", kSeedSd}, {"episode_sd", kEpisodeSd},
+      {"env", "dummy"}, {"env_steps", kSteps}, {"agent", "dummy"}, {"learning_episodes_run", source.episodes_run},
       {"p_best_grid", hits_grid / n}, {"p_best_halving", hits_halving / n}, {"p_best_per_run_halving", hits_per_run / n},
+      {"diff_halving_grid", (hits_halving - hits_grid) / n}, {"diff_se", std::sqrt(discordant) / n},
       {"regret_grid", regret_grid / n}, {"regret_halving", regret_halving / n},
       {"regret_per_run_halving", regret_per_run / n},
       {"episodes_fraction", static_cast<double>(episodes_halving) / static_cast<double>(episodes_grid)},

@@ -68,6 +68,18 @@ TEST_CASE("bad job specs give InputError with file, path, value and expectation"
       {R"({"algorithm": {"params": {"noise": "gaussian"}}})", "/algorithm/params/noise", "ou, truncated_gaussian"},
       {R"({"algorithm": {"name": "nfac", "params": {"lambda": 1.5}}})", "/algorithm/params/lambda", "<= 1"},
       {R"({"algorithm": {"name": "sac"}})", "/algorithm/name", "ddpg, nfac, dummy"},
+      // the dummy agent's quality curve (its knobs are checked with or without a quality)
+      {R"({"algorithm": {"name": "dummy", "params": {"quality": 50, "tau": 0}}})", "/algorithm/params/tau", "> 0"},
+      {R"({"algorithm": {"name": "dummy", "params": {"tau": -3}}})", "/algorithm/params/tau", "> 0"},
+      {R"({"algorithm": {"name": "dummy", "params": {"quality": 50, "seed_sd": -1}}})", "/algorithm/params/seed_sd",
+       ">= 0"},
+      {R"({"algorithm": {"name": "dummy", "params": {"quality": 50, "episode_sd": -0.5}}})",
+       "/algorithm/params/episode_sd", ">= 0"},
+      {R"({"algorithm": {"name": "dummy", "params": {"quality": 1001}}})", "/algorithm/params/quality",
+       "[-1000, 1000]"},
+      {R"({"algorithm": {"name": "dummy", "params": {"quality": "high"}}})", "/algorithm/params/quality",
+       "[-1000, 1000]"},
+      {R"({"algorithm": {"params": {"quality": 50}}})", "/algorithm/params/quality", "tau"},
       {R"({"network": {"activation": "gelu"}})", "/network/activation", "leaky_relu"},
       {R"({"network": {"critic_hidden": [50, 0]}})", "/network/critic_hidden/1", "[1, 100000]"},
       {R"({"network": {"init_std": 0}})", "/network/init_std", "(0, 10]"},
@@ -157,6 +169,24 @@ TEST_CASE("NaN and infinities are rejected wherever a real is read", "[protocol]
     beta["transfer"]["ewc"]["beta"] = bad;  // unbounded above, but still finite
     CHECK_THROWS_AS(parse_job_spec(beta, "nan.json"), InputError);
   }
+}
+
+TEST_CASE("the dummy agent's quality fields refuse NaN and infinities naming the field", "[protocol]") {
+  for (const char* field : {"quality", "tau", "seed_sd", "episode_sd"}) {
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+      json spec = {{"algorithm", {{"name", "dummy"}, {"params", {{"quality", 50.0}}}}}};
+      spec["algorithm"]["params"][field] = bad;
+      INFO(field << " = " << bad);
+      CHECK_THROWS_WITH(parse_job_spec(spec, "nan.json"), Catch::Contains(std::string("/algorithm/params/") + field));
+    }
+  }
+  JobSpec hand_built;  // built in memory: canonicalising writes its fields and reads them back, checked
+  hand_built.algorithm.name = Algorithm::dummy;
+  hand_built.algorithm.dummy.quality = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(to_json(hand_built), Catch::Contains("/algorithm/params/quality"));
+  hand_built.algorithm.dummy.quality = 50.0;
+  hand_built.algorithm.dummy.tau = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(job_id(hand_built), Catch::Contains("/algorithm/params/tau"));
 }
 
 TEST_CASE("a transfer method other than none needs a plan - stage 0 alone is a plan", "[protocol]") {

@@ -201,3 +201,51 @@ TEST_CASE("load_job_spec names the file on unreadable or invalid JSON", "[protoc
   }
   std::filesystem::remove(path);
 }
+
+namespace {
+// The dummy-env EWC job that tests/coordinator/sweep_test.cpp pins through a sweep (seed 0), with `params` as its
+// dummy algorithm's params.
+json pinned_dummy_job(const json& params) {
+  return {{"env", {{"name", "dummy"}, {"params", {{"obs_dim", 3}}}}},
+          {"algorithm", {{"name", "dummy"}, {"params", params}}},
+          {"transfer", {{"method", "ewc"}, {"ewc", {{"beta", 0.1}}}}},
+          {"development", {{"plan", json::parse(R"([[], ["all.state"], ["all.action"]])")}}}};
+}
+}  // namespace
+
+TEST_CASE("a dummy job without a quality keeps its canonical text and job id", "[protocol]") {
+  const std::string pinned = "dca63c81d801b6dcccc53c06f0d21e0a";
+  const JobSpec spec = parse_job_spec(pinned_dummy_job(json::object()), "dummy.json");
+  CHECK(job_id(spec) == pinned);
+  CHECK_FALSE(spec.algorithm.dummy.quality.has_value());
+  CHECK_THAT(canonical_text(spec), Catch::Contains(R"("params":{"diverge_at":-1,"fail_at":-1,"sleep_ms":0}})"));
+  // The quality curve's other knobs cannot matter without a quality: dropped, as in the canonical form.
+  const JobSpec knobs_only =
+      parse_job_spec(pinned_dummy_job({{"tau", 7.0}, {"seed_sd", 3.0}, {"episode_sd", 2.0}}), "knobs.json");
+  CHECK(knobs_only == spec);
+  CHECK(job_id(knobs_only) == pinned);
+}
+
+TEST_CASE("the dummy agent's quality fields round-trip and change the job id", "[protocol]") {
+  const json with_quality = pinned_dummy_job({{"quality", 50}, {"tau", 200}, {"seed_sd", 20}, {"episode_sd", 10}});
+  const JobSpec spec = parse_job_spec(with_quality, "quality.json");
+  CHECK(spec.algorithm.dummy.quality == 50.0);
+  CHECK(spec.algorithm.dummy.tau == 200.0);
+  CHECK(spec.algorithm.dummy.seed_sd == 20.0);
+  CHECK(spec.algorithm.dummy.episode_sd == 10.0);
+  CHECK(parse_job_spec(to_json(spec), "canonical") == spec);
+  CHECK(parse_job_spec(json::parse(canonical_text(spec)), "text") == spec);
+  const std::string text = canonical_text(spec);
+  CHECK_THAT(text, Catch::Contains(R"("episode_sd":10.0)") && Catch::Contains(R"("quality":50.0)") &&
+                       Catch::Contains(R"("seed_sd":20.0)") && Catch::Contains(R"("tau":200.0)"));
+  const std::string without = job_id(parse_job_spec(pinned_dummy_job(json::object()), "without.json"));
+  CHECK(job_id(spec) != without);
+  // A late field at its default is left out, so a quality alone writes only the quality.
+  const JobSpec quality_only = parse_job_spec(pinned_dummy_job({{"quality", 50}}), "quality_only.json");
+  CHECK(quality_only.algorithm.dummy.tau == 100.0);
+  CHECK_THAT(canonical_text(quality_only),
+             Catch::Contains(R"("params":{"diverge_at":-1,"fail_at":-1,"quality":50.0,"sleep_ms":0}})"));
+  CHECK(job_id(quality_only) == job_id(parse_job_spec(pinned_dummy_job({{"quality", 50}, {"tau", 100}}), "tau.json")));
+  CHECK(job_id(quality_only) != without);
+  CHECK(job_id(quality_only) != job_id(spec));
+}

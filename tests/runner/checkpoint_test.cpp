@@ -234,3 +234,20 @@ TEST_CASE("a run continued to a larger budget from the shorter job's last checkp
   cut["budget"] = {{"learning_episodes", 5}};
   CHECK_THROWS_WITH(resume(point_mass_job("ddpg", cut), checkpoint), Catch::Contains("outside the budget"));
 }
+
+TEST_CASE("a dummy job with a quality curve resumed from a checkpoint gives the uninterrupted result bit for bit",
+          "[runner]") {
+  const auto spec = protocol::parse_job_spec(
+      {{"env", {{"name", "dummy"}, {"params", {{"action_dim", 2}}}}},
+       {"algorithm", {{"name", "dummy"}, {"params", {{"quality", 60}, {"tau", 5}, {"seed_sd", 20}, {"episode_sd", 10}}}}},
+       {"seed", 3},
+       {"budget", {{"learning_episodes", 12}, {"test_episodes", 2}}}},
+      "dummy quality job");
+  const protocol::JobResult uninterrupted = runner::run_job(spec);
+  Dir dir;
+  CHECK(result_text(run_keeping_checkpoints(spec, dir)) == result_text(uninterrupted));
+  for (int done : {1, 6, 11}) {
+    INFO("resumed after " << done << " episodes");
+    CHECK(result_text(resume(spec, dir.file("after-" + std::to_string(done) + ".state"))) == result_text(uninterrupted));
+  }
+}

@@ -51,11 +51,15 @@ const FieldTable<NfacSpec>& nfac_fields() {
 
 const FieldTable<DummyAgentSpec>& dummy_fields() {
   using S = DummyAgentSpec;
-  static const FieldTable<S> t{{},
+  constexpr bool late = true;
+  static const FieldTable<S> t{{{"tau", &S::tau, {0.0, kInf, true, false}, late},
+                                {"seed_sd", &S::seed_sd, {0.0, kInf}, late},
+                                {"episode_sd", &S::episode_sd, {0.0, kInf}, late}},
                                {{"sleep_ms", &S::sleep_ms, 0, 3600000},
                                 {"fail_at", &S::fail_at, -1, INT_MAX},
                                 {"diverge_at", &S::diverge_at, -1, INT_MAX}},
-                               {}};
+                               {},
+                               {{"quality", &S::quality, {-S::kMaxQuality, S::kMaxQuality}}}};
   return t;
 }
 

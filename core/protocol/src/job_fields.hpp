@@ -1,6 +1,7 @@
 #pragma once
 // The job spec's scalar fields as tables (internal): JSON key, struct member, bounds. Reading and writing go
 // through the same tables, so the two cannot disagree on a key or a type.
+#include <optional>
 #include <vector>
 
 #include "sprout/protocol/json_read.hpp"
@@ -13,6 +14,15 @@ struct FieldTable {
   struct Real {
     const char* key;
     double S::*member;
+    RealRange range;
+    // Added after spec version 1: left out of the canonical form while it holds its default, so older job ids stay
+    // valid (PROTOCOL.md 1.3 rule 7).
+    bool late = false;
+  };
+  // A real with no default: absent means unset, and it is written only when set (a late field by nature).
+  struct OptionalReal {
+    const char* key;
+    std::optional<double> S::*member;
     RealRange range;
   };
   struct Int {
@@ -30,6 +40,7 @@ struct FieldTable {
   std::vector<Real> reals;
   std::vector<Int> ints;
   std::vector<Bool> bools;
+  std::vector<OptionalReal> optional_reals = {};
 };
 
 // Reads every field of `table` present in `reader` into `out` (absent fields keep their value).
@@ -38,15 +49,22 @@ void read_fields(ObjectReader& reader, S& out, const FieldTable<S>& table) {
   for (const auto& f : table.reals) reader.real(f.key, out.*f.member, f.range);
   for (const auto& f : table.ints) reader.integer(f.key, out.*f.member, f.lo, f.hi);
   for (const auto& f : table.bools) reader.boolean(f.key, out.*f.member);
+  for (const auto& f : table.optional_reals)
+    if (const json* v = reader.find(f.key)) out.*f.member = read_real(*v, reader.at(f.key), f.range);
 }
 
-// Writes every field of `table` into the object `out`: reals as JSON reals, ints as JSON integers.
+// Writes every field of `table` into the object `out` (but late ones at their default, and unset optional ones):
+// reals as JSON reals, ints as JSON integers.
 template <class S>
 void write_fields(json& out, const S& in, const FieldTable<S>& table) {
-  for (const auto& f : table.reals) out[f.key] = static_cast<double>(in.*f.member);
+  static const S defaults{};
+  for (const auto& f : table.reals)
+    if (!f.late || in.*f.member != defaults.*f.member) out[f.key] = static_cast<double>(in.*f.member);
   for (const auto& f : table.ints) out[f.key] = static_cast<int>(in.*f.member);
   for (const auto& f : table.bools)
     if (in.*f.member || !f.omitted_when_false) out[f.key] = static_cast<bool>(in.*f.member);
+  for (const auto& f : table.optional_reals)
+    if (in.*f.member) out[f.key] = static_cast<double>(*(in.*f.member));
 }
 
 const FieldTable<DdpgSpec>& ddpg_fields();

@@ -56,6 +56,15 @@ const CatalogueEntry& parse_env(const json& v, const Where& at, EnvSpec& out) {
   return *entry;
 }
 
+// Canonical form: without a quality, the knobs of its curve cannot affect the run (PROTOCOL.md 1.3).
+void drop_unused_quality_knobs(DummyAgentSpec& s) {
+  if (s.quality) return;
+  const DummyAgentSpec defaults;
+  s.tau = defaults.tau;
+  s.seed_sd = defaults.seed_sd;
+  s.episode_sd = defaults.episode_sd;
+}
+
 void parse_algorithm(const json& v, const Where& at, AlgorithmSpec& out) {
   ObjectReader r(v, at);
   r.name("name", out.name, detail::algorithm_names());
@@ -69,7 +78,10 @@ void parse_algorithm(const json& v, const Where& at, AlgorithmSpec& out) {
                      "a number in (0, 10]");
       break;
     case Algorithm::nfac: detail::read_fields(p, out.nfac, detail::nfac_fields()); break;
-    case Algorithm::dummy: detail::read_fields(p, out.dummy, detail::dummy_fields()); break;
+    case Algorithm::dummy:
+      detail::read_fields(p, out.dummy, detail::dummy_fields());
+      drop_unused_quality_knobs(out.dummy);
+      break;
   }
   p.finish(std::string(algorithm_name(out.name)) + " params");
   r.finish("algorithm");

@@ -3,6 +3,12 @@
 // deterministic function of the seed and the episode, so curves differ between seeds. Knobs: sleep_ms per
 // learning episode, fail_at (throws std::runtime_error at that learning episode), diverge_at (reports
 // divergence at that learning episode).
+// A known true quality (late fields quality, tau, seed_sd, episode_sd): after n learning episodes the agent aims
+// at the level L(n) = quality (1 - exp(-n / tau)) + offset + noise(n), the offset ~ N(0, seed_sd) drawn from the
+// job seed and noise(n) ~ N(0, episode_sd) from the seed and n; it plays the constant action whose per-step
+// reward under a -sum a^2 reward (the dummy env's) is min(L, 1000) / 1000 - 1, so an episode's return is
+// steps (L / 1000 - 1): increasing affine in L, and never above 0. The test episodes after learning episode t
+// thus see L(t + 1). Both are functions of the seed and n alone, so a checkpoint needs no more than n.
 #include "sprout/agents/agent.hpp"
 #include "sprout/protocol/job_spec.hpp"
 
@@ -24,8 +30,13 @@ class DummyAgent final : public Agent {
   void load(util::StateReader& in) override;
 
  private:
+  void set_quality_action();
+  void set_sine_action();
+
   protocol::DummyAgentSpec knobs_;
   std::uint64_t seed_;
+  double seed_offset_ = 0.0;              // of the quality curve
+  std::uint64_t episode_noise_seed_ = 0;  // of the quality curve
   int learning_episode_ = 0;
   bool learning_ = false;
   std::vector<double> action_;

@@ -4,6 +4,7 @@
 // The defaults below are DEFAULTS.md's; PROTOCOL.md documents every field.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -82,11 +83,19 @@ struct NfacSpec {
   bool operator==(const NfacSpec&) const = default;
 };
 
-// The `dummy` agent's knobs, for the sweep system's tests: no learning, deterministic curves.
+// The `dummy` agent's knobs, for the sweep system's tests and benchmarks: no learning, deterministic curves.
 struct DummyAgentSpec {
   int sleep_ms = 0;       // per learning episode
   int fail_at = -1;       // throw at this learning episode (-1: never)
   int diverge_at = -1;    // report divergence at this learning episode (-1: never)
+  // Late fields (PROTOCOL.md 1.3 rule 7): a known true quality. With quality set, the return after n learning
+  // episodes is an increasing affine function of quality (1 - exp(-n / tau)) + a per-seed offset (sd seed_sd) +
+  // per-episode noise (sd episode_sd); unset, the agent behaves as before and the other three are ignored.
+  std::optional<double> quality;  // in [-kMaxQuality, kMaxQuality]
+  double tau = 100.0;       // learning episodes
+  double seed_sd = 0.0;
+  double episode_sd = 0.0;
+  static constexpr double kMaxQuality = 1000.0;  // also where the agent's reward reaches 0 (dummy_agent.hpp)
 
   bool operator==(const DummyAgentSpec&) const = default;
 };
