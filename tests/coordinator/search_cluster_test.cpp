@@ -148,10 +148,16 @@ TEST_CASE("kill -9 of the coordinator mid-search: restarted, it keeps its decisi
   INFO("rung-0 jobs not finished at the kill: " << rung0_left);
   std::this_thread::sleep_for(2s);
   c.start_coordinator({}, port);
-  REQUIRE(eventually([&] { return c.finished("race") && c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0 AND "
-                                                                "state = 'done'") == 12; }, 90s));
-  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
-  REQUIRE(c.finished("race"));
+  // Finished, and still so 3 s later: the decision due at the last result comes up to a pacing interval (1 s, more
+  // under load) after it, and may add the last admissions of the closed rung 0.
+  const auto done = [&] {
+    return c.finished("race") && c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0 AND state = 'done'") == 12;
+  };
+  REQUIRE(eventually([&] {
+    if (!done()) return false;
+    std::this_thread::sleep_for(3s);
+    return done();
+  }, 90s));
   // A decision taken before the kill stands; the promoted configurations run all their seeds, once.
   const auto after = promoted_configurations(c);
   for (const auto& config : before) CHECK(std::find(after.begin(), after.end(), config) != after.end());

@@ -113,6 +113,9 @@ TEST_CASE("a halving block with bad rungs, keep or score is refused naming the f
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "metric": "median"})"), "s.json"),
                     Catch::Contains("/grid/0/halving/metric") && Catch::Contains("best, test, train"));
   CHECK(sweep::parse_sweep(with(R"({"rungs": [10, 20], "metric": "test"})"), "s.json").grid[0].halving->metric == "test");
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "admit_ties": 1})"), "s.json"),
+                    Catch::Contains("/grid/0/halving/admit_ties"));
+  CHECK(sweep::parse_sweep(with(R"({"rungs": [10, 20], "admit_ties": true})"), "s.json").grid[0].halving->admit_ties);
 }
 
 TEST_CASE("a coordinator started on a search with undecided results decides at once", "[search]") {

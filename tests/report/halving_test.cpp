@@ -83,6 +83,12 @@ TEST_CASE("halving's decisions depend on the scores only: order, ties and NaN", 
     std::shuffle(cs.begin(), cs.end(), rng);
     CHECK(ids(promotions(cs, kPlan), 1) == expected);  // a restarted coordinator lists them in another order
   }
+  // Admitting ties: every 7 goes on with c0, the last one the quota admits; the 6 below them does not.
+  HalvingPlan ties = kPlan;
+  ties.admit_ties = true;
+  auto admitted = ids(promotions(cs, ties), 1);
+  std::sort(admitted.begin(), admitted.end());
+  CHECK(admitted == std::vector<std::string>{"c0", "c3", "c6", "c7", "c8", "top"});
 }
 
 TEST_CASE("a configuration is ranked by its median over seeds, so one lucky seed does not carry it", "[report]") {

@@ -23,7 +23,7 @@ report::HalvingPlan plan_of(const sweep::Halving& h) {
                               : h.score == "area" ? report::Score::area : report::Score::final;
   const report::Metric metric = h.metric == "test"    ? report::Metric::test
                                 : h.metric == "train" ? report::Metric::train : report::Metric::best;
-  return {h.rungs, h.keep, score, metric};
+  return {h.rungs, h.keep, score, metric, h.admit_ties};
 }
 
 std::string stored_source(store::Store& store, const std::string& sweep) {

@@ -57,7 +57,9 @@ std::vector<Promotion> promotions(const std::vector<Contender>& contenders, cons
   std::vector<Promotion> out;
   for (int k = 0; k + 1 < static_cast<int>(plan.rungs.size()); ++k) {
     const std::vector<const Contender*> completed = ranked_at(contenders, k);
-    const std::size_t quota = quota_of(completed.size(), plan.keep, rung_closed(contenders, k, plan.keep));
+    std::size_t quota = quota_of(completed.size(), plan.keep, rung_closed(contenders, k, plan.keep));
+    if (plan.admit_ties && quota > 0)
+      while (quota < completed.size() && completed[quota]->scores[k] == completed[quota - 1]->scores[k]) ++quota;
     for (std::size_t i = 0; i < quota && i < completed.size(); ++i)
       if (completed[i]->admitted <= k) out.push_back({completed[i]->id, k + 1});
   }

@@ -221,6 +221,7 @@ Halving parse_halving(const json& v, const At& at) {
   const json* keep = r.find("keep");
   const json* score = r.find("score");
   const json* metric = r.find("metric");
+  const json* admit_ties = r.find("admit_ties");
   r.finish();
   if (!rungs) detail::fail(at, v, "missing key \"rungs\"", "the rung budgets, e.g. [100, 300, 800]");
   const json& list = detail::read_array(*rungs, at / "rungs");
@@ -244,6 +245,7 @@ Halving parse_halving(const json& v, const At& at) {
     if (h.metric != "best" && h.metric != "test" && h.metric != "train")
       detail::fail(at / "metric", *metric, "unknown metric", "one of best, test, train");
   }
+  if (admit_ties) h.admit_ties = detail::read_bool(*admit_ties, at / "admit_ties");
   return h;
 }
 

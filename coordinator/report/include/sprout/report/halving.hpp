@@ -21,6 +21,7 @@ struct HalvingPlan {
   double keep = 1.0 / 3.0;  // the fraction of a rung's completed configurations admitted to the next
   Score score = Score::final;
   Metric metric = Metric::best;  // the curve scored: the paper's best so far, or the per-episode test return
+  bool admit_ties = false;  // admit also those tied exactly with the last one admitted (else the id decides)
 };
 
 // One configuration in a search.
@@ -42,7 +43,8 @@ bool rung_closed(const std::vector<Contender>& contenders, int k, double keep);
 
 // The admissions due now: for each rung k below the last, the best floor(n_k × keep) of the n_k contenders that
 // completed rung k (by their score there, higher first, NaN last, then by id), those not yet admitted beyond it;
-// at least the best one once every contender admitted to rung k has completed it.
+// at least the best one once every contender admitted to rung k has completed it; with admit_ties, also every
+// contender whose score equals the last admitted one's.
 std::vector<Promotion> promotions(const std::vector<Contender>& contenders, const HalvingPlan& plan);
 
 // The best of the contenders that completed the last rung (ranked as promotions ranks them), or null.

@@ -71,6 +71,7 @@ struct Halving {
   double keep = 1.0 / 3.0;      // the fraction admitted to the next rung
   std::string score = "final";  // final | max | area
   std::string metric = "best";  // best | test | train: the curve scored, as `sprout query best --metric`
+  bool admit_ties = false;      // admit those tied exactly with the last one admitted (plans sharing a first stage)
   std::string path;             // "/grid/0/halving"
 };
 
