@@ -24,7 +24,22 @@ std::set<std::string> labels(const std::vector<sweep::Plan>& plans) {
   return out;
 }
 
-sweep::Plan fixed_of(const std::string& json) { return sweep::plan_from_json(nlohmann::json::parse(json)); }
+// A plan of whole groups and parts: {{"a"}, {"b.state"}} is [a][b.state].
+sweep::Plan fixed_of(const std::vector<std::vector<std::string>>& stages) {
+  sweep::Plan out;
+  for (const auto& stage : stages) {
+    protocol::Stage entries;
+    for (const auto& e : stage) {
+      const auto dot = e.find('.');
+      const auto part = dot == std::string::npos   ? protocol::StageEntry::Part::both
+                        : e.substr(dot + 1) == "state" ? protocol::StageEntry::Part::state
+                                                       : protocol::StageEntry::Part::action;
+      entries.push_back({e.substr(0, dot), part});
+    }
+    out.push_back(std::move(entries));
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -53,16 +68,16 @@ TEST_CASE("a stage-wise race's candidates are valid plans, one more stage fixed 
     }
   }
   CHECK(seen == all);  // every plan is reachable by exactly one chain of races
-  CHECK(labels(sweep::stage_candidates(g, fixed_of(R"([["a"]])"))) ==
+  CHECK(labels(sweep::stage_candidates(g, fixed_of({{"a"}}))) ==
         std::set<std::string>{"[a][b.state][b.action]"});
-  CHECK(sweep::stage_candidates(g, fixed_of(R"([["a"], ["b.state"]])")).empty());  // one part left: nothing to split
+  CHECK(sweep::stage_candidates(g, fixed_of({{"a"}, {"b.state"}})).empty());  // one part left: nothing to split
 }
 
 TEST_CASE("with start_empty, the first race picks the first transfer's stage", "[stagewise]") {
   const auto g = sweep::PlanGeneration{{{"a"}, {"b"}}, false, true};
   CHECK(labels(sweep::stage_candidates(g, sweep::stagewise_start(g))) ==
         std::set<std::string>{"[][a][b]", "[][b][a]", "[][a,b]"});
-  CHECK(sweep::stage_candidates(g, fixed_of(R"([[], ["a"]])")).empty());
+  CHECK(sweep::stage_candidates(g, fixed_of({{}, {"a"}})).empty());
 }
 
 TEST_CASE("a stage-wise plan search needs halving and known groups", "[stagewise]") {
@@ -99,13 +114,11 @@ struct StoredJob {
 };
 
 std::vector<StoredJob> stored_jobs(store::Store& s) {
-  auto q = s.database().query("SELECT id, spec, rung FROM jobs ORDER BY key");
+  // The label is "plan=[...]", the plan's label.
+  auto q = s.database().query("SELECT j.id, sj.label, j.rung FROM jobs j JOIN sweep_jobs sj ON sj.job = j.key "
+                              "ORDER BY j.key");
   std::vector<StoredJob> out;
-  while (q->step()) {
-    const auto spec = nlohmann::json::parse(q->column_text(1));
-    out.push_back({q->column_text(0), sweep::plan_label(sweep::plan_from_json(spec["development"]["plan"])),
-                   static_cast<int>(q->column_int(2))});
-  }
+  while (q->step()) out.push_back({q->column_text(0), q->column_text(1).substr(5), static_cast<int>(q->column_int(2))});
   return out;
 }
 

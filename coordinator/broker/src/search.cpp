@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <map>
 #include <optional>
-#include <set>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -99,9 +98,9 @@ std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::str
 
 // The score of a complete rung's configuration, from the cache when its runs' results are those it was computed
 // from.
-double score_of(const report::Configuration& rung, const sweep::Halving& h, SearchCache* cache) {
+double score_of(const report::Configuration& rung, const sweep::Halving& h, const report::HalvingPlan& plan,
+                SearchCache* cache) {
   const auto compute = [&] {
-    const report::HalvingPlan plan = plan_of(h);
     return report::rung_score(rung.runs, static_cast<int>(rung.episodes), plan.score, plan.metric);
   };
   if (!cache) return compute();
@@ -119,6 +118,7 @@ double score_of(const report::Configuration& rung, const sweep::Halving& h, Sear
 LoadedSearch load_block(const sweep::Block& block, const std::vector<report::Configuration>& configurations,
                         SearchCache* cache) {
   const sweep::Halving& h = *block.halving;
+  const report::HalvingPlan plan = plan_of(h);
   LoadedSearch search{&block, -1, {}, {}, {}};
   std::map<std::string, std::size_t> family_of;
   for (const auto& c : configurations) {
@@ -136,15 +136,11 @@ LoadedSearch load_block(const sweep::Block& block, const std::vector<report::Con
       c.admitted = static_cast<int>(k);
       const auto& runs = family[k]->runs;
       const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
-      if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, cache));
+      if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, plan, cache));
     }
     search.contenders.push_back(std::move(c));
   }
   return search;
-}
-
-sweep::Plan development_plan(const Family& family) {
-  return family[0] ? sweep::plan_from_json(family[0]->spec["development"]["plan"]) : sweep::Plan{};
 }
 
 // Splits a stage-wise block into its races, in order: the first race's plans are those of the stored sweep; each
@@ -155,29 +151,30 @@ void split_races(LoadedSearch all, LoadedSweep& out) {
   const sweep::PlanGeneration& g = *all.block->plans.generation;
   const report::HalvingPlan halving = plan_of(*all.block->halving);
   const int last = static_cast<int>(halving.rungs.size()) - 1;
-  std::vector<std::string> labels;  // of each family's plan
-  for (const Family& f : all.families) labels.push_back(sweep::plan_label(development_plan(f)));
+  // Each family's plan as its canonical JSON, which is plan_to_json's for a generated plan.
+  std::vector<std::string> plans;
+  for (const Family& f : all.families) plans.push_back(f[0] ? f[0]->spec["development"]["plan"].dump() : "");
   sweep::Plan fixed = sweep::stagewise_start(g);
   std::optional<double> best;  // the best race winner's score so far
   for (int race = 0;; ++race) {
-    std::set<std::string> candidates;
-    for (const auto& plan : sweep::stage_candidates(g, fixed)) candidates.insert(sweep::plan_label(plan));
+    std::map<std::string, sweep::Plan> candidates;  // by their JSON
+    for (auto& plan : sweep::stage_candidates(g, fixed)) candidates.emplace(sweep::plan_to_json(plan).dump(), std::move(plan));
+    if (candidates.empty()) return;  // nothing left to split
     LoadedSearch s{all.block, race, fixed, {}, {}};
+    std::vector<const sweep::Plan*> race_plans;  // of s.families
     for (std::size_t i = 0; i < all.families.size(); ++i)
-      if (candidates.count(labels[i])) {
+      if (const auto it = candidates.find(plans[i]); it != candidates.end()) {
         s.families.push_back(all.families[i]);
         s.contenders.push_back(all.contenders[i]);
+        race_plans.push_back(&it->second);
       }
-    if (candidates.empty()) return;  // nothing left to split
     if (s.families.empty()) {
       out.next.push_back({all.block, race, fixed});
       return;
     }
     const bool closed = report::rung_closed(s.contenders, last, halving.keep);
     const report::Contender* won = closed ? report::winner(s.contenders, halving) : nullptr;
-    std::size_t w = 0;
-    while (won && s.contenders[w].id != won->id) ++w;
-    const sweep::Plan plan = won ? development_plan(s.families[w]) : sweep::Plan{};
+    const sweep::Plan plan = won ? *race_plans[won - s.contenders.data()] : sweep::Plan{};
     out.searches.push_back(std::move(s));
     const double score = won ? won->scores[last] : 0.0;
     if (!won || (best && !(score > *best)) || plan.size() != fixed.size() + 2) return;

@@ -13,6 +13,7 @@ using Mask = std::uint32_t;
 
 // Parts are numbered: group level, part i is unit i; split, part 2i is unit i's state and 2i+1 its action.
 std::size_t parts_of(const PlanGeneration& g) { return g.units.size() * (g.split ? 2 : 1); }
+Mask all_parts(const PlanGeneration& g) { return static_cast<Mask>((Mask{1} << parts_of(g)) - 1); }
 
 // With split, every action part in `chosen` has its state part in `placed | chosen`.
 bool order_ok(const PlanGeneration& g, Mask chosen, Mask placed) {
@@ -124,7 +125,7 @@ void check_generation(const PlanGeneration& g) {
 
 std::vector<Plan> generate_plans(const PlanGeneration& generation, std::size_t limit) {
   check_generation(generation);
-  Enumerator e{generation, limit, static_cast<Mask>((Mask{1} << parts_of(generation)) - 1), {}, {}};
+  Enumerator e{generation, limit, all_parts(generation), {}, {}};
   e.run();
   return std::move(e.out);
 }
@@ -135,10 +136,9 @@ Plan stagewise_start(const PlanGeneration& generation) {
 
 std::vector<Plan> stage_candidates(const PlanGeneration& g, const Plan& fixed) {
   check_generation(g);
-  const Mask all = static_cast<Mask>((Mask{1} << parts_of(g)) - 1);
   Mask placed = 0;
   for (const auto& stage : fixed) placed |= to_mask(g, stage);
-  const Mask left = all & ~placed;
+  const Mask left = all_parts(g) & ~placed;
   const bool first = fixed == stagewise_start(g);
   std::vector<Plan> out;
   for_each_subset(left, [&](Mask s) {
@@ -159,27 +159,6 @@ nlohmann::json plan_to_json(const Plan& plan) {
     nlohmann::json s = nlohmann::json::array();
     for (const auto& entry : stage) s.push_back(protocol::stage_entry_text(entry));
     out.push_back(std::move(s));
-  }
-  return out;
-}
-
-Plan plan_from_json(const nlohmann::json& plan) {
-  const auto bad = [] { throw std::invalid_argument("a plan is a list of stages, each a list of entries"); };
-  if (!plan.is_array()) bad();
-  Plan out;
-  for (const auto& stage : plan) {
-    if (!stage.is_array()) bad();
-    protocol::Stage entries;
-    for (const auto& e : stage) {
-      if (!e.is_string()) bad();
-      const std::string text = e.get<std::string>();
-      const auto dot = text.find('.');
-      const std::string part = dot == std::string::npos ? "" : text.substr(dot + 1);
-      entries.push_back({text.substr(0, dot), part == "state"    ? protocol::StageEntry::Part::state
-                                              : part == "action" ? protocol::StageEntry::Part::action
-                                                                 : protocol::StageEntry::Part::both});
-    }
-    out.push_back(std::move(entries));
   }
   return out;
 }

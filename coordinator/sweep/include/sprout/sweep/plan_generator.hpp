@@ -57,13 +57,8 @@ Plan stagewise_start(const PlanGeneration& generation);
 // `fixed` names a group that is none of the units'.
 std::vector<Plan> stage_candidates(const PlanGeneration& generation, const Plan& fixed);
 
-// The JSON form of a plan (the job spec's development.plan).
+// The JSON form of a plan (the job spec's development.plan; for a generated plan, its canonical form).
 nlohmann::json plan_to_json(const Plan& plan);
-
-// The plan of a JSON form (as plan_to_json writes it, or a canonical job spec's development.plan, which is the
-// same for generated plans): entries "group", "group.state", "group.action". Throws std::invalid_argument when
-// it is not a list of lists of strings.
-Plan plan_from_json(const nlohmann::json& plan);
 
 // A short text form of a plan for labels: each stage in brackets, entries comma-separated:
 // "[][ankles][knees.state][knees.action]".
