@@ -12,7 +12,9 @@
 //   grid             every configuration and seed to the full budget; the best median final score wins
 //   halving          report::promotions over configurations (all seeds together), asynchronous: W simulated
 //                    workers, a promoted configuration's seeds continue from their checkpoints at the front of the
-//                    queue; the best at the last rung wins
+//                    queue; the best at the last rung wins. With seeds per rung, a configuration promoted to rung k
+//                    also starts its next seeds, up to rung_seeds[k], from episode 0: the last decisions, among a few
+//                    configurations, see more seeds than the grid's
 //   per-run halving  the same rule over single runs (one lucky or unlucky seed decides, as in ASHA or Optuna's
 //                    pruners with seeds as trials); the configuration of the best run at the last rung wins
 // Scores are report::rung_score over the discounted test returns (what a search reads from the store: the
@@ -23,12 +25,14 @@
 // The repetitions are paired (the three searches see the same curves), so diff_halving_grid, halving's p_best minus
 // the grid's, has the paired standard error diff_se = sqrt(discordant repetitions) / repetitions.
 // Usage: bench_search [repetitions (200)] [configurations (27)] [seeds (3)] [workers (8)] [keep (1/3)]
+//                     [rungs (100,300,800)] [halving's seeds per rung (the grid's at every rung), e.g. 3,3,6,6]
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <exception>
 #include <map>
 #include <random>
 #include <string>
@@ -47,7 +51,8 @@ namespace {
 constexpr int kSteps = 10;  // per episode: short, the curve is set by the agent alone
 constexpr double kSeedSd = 20.0, kEpisodeSd = 10.0;
 const report::HalvingPlan kDefaultPlan{{100, 300, 800}, 1.0 / 3.0, report::Score::final};
-report::HalvingPlan kPlan = kDefaultPlan;  // main() sets keep from the command line
+report::HalvingPlan kPlan = kDefaultPlan;  // main() sets keep and the rungs from the command line
+std::vector<int> kRungSeeds;                // halving's seeds per rung (empty: the grid's at every rung)
 
 struct World {
   std::vector<double> quality;                     // noise-free level at the full budget, per configuration
@@ -101,6 +106,17 @@ World make_world(int configs, int seeds, Source& source) {
   return w;
 }
 
+// "60,160,400,800" -> {60, 160, 400, 800}
+std::vector<int> int_list(const std::string& text) {
+  std::vector<int> out;
+  for (std::size_t at = 0; at <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    out.push_back(std::atoi(text.substr(at, comma - at).c_str()));
+    at = comma + 1;
+  }
+  return out;
+}
+
 int argmax(const std::vector<double>& v) { return static_cast<int>(std::max_element(v.begin(), v.end()) - v.begin()); }
 
 struct Outcome {
@@ -108,48 +124,58 @@ struct Outcome {
   long long episodes = 0;
 };
 
-Outcome grid(const World& w) {
+Outcome grid(const World& w, int seeds) {
   std::vector<double> scores;
   long long episodes = 0;
-  for (const auto& runs : w.runs) {
+  for (const auto& all : w.runs) {
+    const std::vector<report::Run> runs(all.begin(), all.begin() + seeds);
     scores.push_back(report::rung_score(runs, kPlan.rungs.back(), kPlan.score));
-    episodes += static_cast<long long>(runs.size()) * kPlan.rungs.back();
+    episodes += static_cast<long long>(seeds) * kPlan.rungs.back();
   }
   return {argmax(scores), episodes};
 }
 
-// Asynchronous halving over contenders, each a group of runs (a configuration's seeds, or one run).
-Outcome halving(const World& w, bool per_run, int workers) {
+// Asynchronous halving over contenders, each a group of runs (a configuration's seeds, or one run). At rung k a
+// configuration runs its first rung_seeds[k] seeds (all `seeds` when rung_seeds is empty): those of the rung before
+// continue, the others start at episode 0.
+Outcome halving(const World& w, bool per_run, int workers, int seeds) {
   struct Group {
     int config;
     std::vector<const report::Run*> runs;
     std::vector<int> done;  // per run, the rungs completed
   };
   std::vector<Group> groups;
+  const std::size_t pooled = kRungSeeds.empty() ? seeds : kRungSeeds.back();
   for (int c = 0; c < static_cast<int>(w.runs.size()); ++c) {
     if (per_run) {
-      for (const auto& r : w.runs[c]) groups.push_back({c, {&r}, {0}});
+      for (int s = 0; s < seeds; ++s) groups.push_back({c, {&w.runs[c][s]}, {0}});
     } else {
       Group g{c, {}, {}};
-      for (const auto& r : w.runs[c]) g.runs.push_back(&r), g.done.push_back(0);
+      for (std::size_t s = 0; s < pooled; ++s) g.runs.push_back(&w.runs[c][s]), g.done.push_back(0);
       groups.push_back(std::move(g));
     }
   }
+  const auto seeds_at = [&](const Group& g, int rung) {
+    return per_run || kRungSeeds.empty() ? g.runs.size() : static_cast<std::size_t>(kRungSeeds[rung]);
+  };
   std::vector<report::Contender> contenders;
   for (std::size_t g = 0; g < groups.size(); ++g) contenders.push_back({std::to_string(1000000 + g), {}, 0});
   struct Job { std::size_t group, run; int rung; };
   std::deque<Job> queue;
   for (std::size_t g = 0; g < groups.size(); ++g)
-    for (std::size_t r = 0; r < groups[g].runs.size(); ++r) queue.push_back({g, r, 0});
+    for (std::size_t r = 0; r < seeds_at(groups[g], 0); ++r) queue.push_back({g, r, 0});
   std::multimap<long long, Job> running;  // by finishing time
   long long now = 0, episodes = 0;
-  const auto cost = [](int rung) { return kPlan.rungs[rung] - (rung > 0 ? kPlan.rungs[rung - 1] : 0); };
+  const auto cost = [&](const Job& j) {
+    const bool continues = j.rung > 0 && j.run < seeds_at(groups[j.group], j.rung - 1);
+    return kPlan.rungs[j.rung] - (continues ? kPlan.rungs[j.rung - 1] : 0);
+  };
   for (;;) {
     while (static_cast<int>(running.size()) < workers && !queue.empty()) {
       const Job j = queue.front();
       queue.pop_front();
-      episodes += cost(j.rung);
-      running.emplace(now + cost(j.rung), j);
+      episodes += cost(j);
+      running.emplace(now + cost(j), j);
     }
     if (running.empty()) break;
     const auto [t, job] = *running.begin();
@@ -157,14 +183,15 @@ Outcome halving(const World& w, bool per_run, int workers) {
     now = t;
     Group& g = groups[job.group];
     g.done[job.run] = job.rung + 1;
-    if (std::all_of(g.done.begin(), g.done.end(), [&](int d) { return d == job.rung + 1; })) {
+    const std::size_t n = seeds_at(g, job.rung);
+    if (std::all_of(g.done.begin(), g.done.begin() + static_cast<long>(n), [&](int d) { return d == job.rung + 1; })) {
       std::vector<report::Run> runs;
-      for (const auto* r : g.runs) runs.push_back(*r);
+      for (std::size_t r = 0; r < n; ++r) runs.push_back(*g.runs[r]);
       contenders[job.group].scores.push_back(report::rung_score(runs, kPlan.rungs[job.rung], kPlan.score));
       for (const auto& p : report::promotions(contenders, kPlan)) {
         const std::size_t id = std::stoul(p.id) - 1000000;
         contenders[id].admitted = p.rung;
-        for (std::size_t r = groups[id].runs.size(); r-- > 0;) queue.push_front({id, r, p.rung});  // promotions first
+        for (std::size_t r = seeds_at(groups[id], p.rung); r-- > 0;) queue.push_front({id, r, p.rung});  // promotions first
       }
     }
   }
@@ -186,28 +213,42 @@ int main(int argc, char** argv) {
   const int seeds = argc > 3 ? std::atoi(argv[3]) : 3;
   const int workers = argc > 4 ? std::atoi(argv[4]) : 8;
   if (argc > 5) kPlan.keep = std::atof(argv[5]);
+  if (argc > 6) kPlan.rungs = int_list(argv[6]);
+  if (argc > 7) kRungSeeds = int_list(argv[7]);
+  try {
+    report::check_plan(kPlan, "bench_search's arguments");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_search: %s\n", e.what());
+    return 2;
+  }
+  for (std::size_t k = 0; k < kRungSeeds.size(); ++k)
+    if (kRungSeeds.size() != kPlan.rungs.size() || kRungSeeds[k] < (k == 0 ? 1 : kRungSeeds[k - 1])) {
+      std::fprintf(stderr, "bench_search: RUNG_SEEDS: one non-decreasing count per rung, at least 1\n");
+      return 2;
+    }
+  const int pooled = std::max(seeds, kRungSeeds.empty() ? 0 : kRungSeeds.back());
   Source source;
   int hits_grid = 0, hits_halving = 0, hits_per_run = 0, discordant = 0;
   double regret_grid = 0, regret_halving = 0, regret_per_run = 0;
   long long episodes_grid = 0, episodes_halving = 0, episodes_per_run = 0;
   for (int rep = 0; rep < repetitions; ++rep) {
-    const World w = make_world(configs, seeds, source);
+    const World w = make_world(configs, pooled, source);
     const int truth = argmax(w.quality);
     const auto score = [&](const Outcome& o, int& hits, double& regret, long long& episodes) {
       hits += o.chosen == truth;
       regret += w.quality[truth] - w.quality[o.chosen];
       episodes += o.episodes;
     };
-    const Outcome by_grid = grid(w), by_halving = halving(w, false, workers);
+    const Outcome by_grid = grid(w, seeds), by_halving = halving(w, false, workers, seeds);
     discordant += (by_grid.chosen == truth) != (by_halving.chosen == truth);
     score(by_grid, hits_grid, regret_grid, episodes_grid);
     score(by_halving, hits_halving, regret_halving, episodes_halving);
-    score(halving(w, true, workers), hits_per_run, regret_per_run, episodes_per_run);
+    score(halving(w, true, workers, seeds), hits_per_run, regret_per_run, episodes_per_run);
   }
   const double n = repetitions;
   const nlohmann::json out = {
       {"repetitions", repetitions}, {"configurations", configs}, {"seeds", seeds}, {"workers", workers},
-      {"rungs", kPlan.rungs}, {"keep", kPlan.keep}, {"seed_sd", kSeedSd}, {"episode_sd", kEpisodeSd},
+      {"rungs", kPlan.rungs}, {"rung_seeds", kRungSeeds}, {"keep", kPlan.keep}, {"seed_sd", kSeedSd}, {"episode_sd", kEpisodeSd},
       {"env", "dummy"}, {"env_steps", kSteps}, {"agent", "dummy"}, {"learning_episodes_run", source.episodes_run},
       {"p_best_grid", hits_grid / n}, {"p_best_halving", hits_halving / n}, {"p_best_per_run_halving", hits_per_run / n},
       {"diff_halving_grid", (hits_halving - hits_grid) / n}, {"diff_se", std::sqrt(discordant) / n},

@@ -22,13 +22,20 @@ void print_summary(const sweep::SweepFile& file, const sweep::Expansion& e) {
     std::printf("  %-*s %12zu %9zu %7zu %9zu %7s\n", static_cast<int>(width), b.name.c_str(), b.combinations,
                 b.excluded, b.jobs, b.new_jobs,
                 b.plans == 0 ? "-" : (std::to_string(b.plans) + (b.plans_generated ? " gen" : "")).c_str());
-  for (const auto& b : file.grid)
+  for (const auto& b : file.grid) {
     if (b.plans.stagewise)
       std::printf("  %s: a stage-wise plan search: the first race's plans; the coordinator adds each next race's\n",
                   b.name.c_str());
     else if (b.halving)
       std::printf("  %s: a halving search: the first rung's jobs; the coordinator adds the promoted ones'\n",
                   b.name.c_str());
+    if (b.halving && !b.halving->seeds.empty()) {
+      std::string counts;
+      for (const int n : b.halving->seeds) counts.append(counts.empty() ? "" : " / ").append(std::to_string(n));
+      std::printf("  %s: seeds per rung %s (the promoted configurations' new seeds start at episode 0)\n",
+                  b.name.c_str(), counts.c_str());
+    }
+  }
   std::printf("plans generated: %zu\n", e.plans_generated);
   std::printf("distinct configurations: %zu\n", e.configurations);
   std::printf("total jobs: %zu\n", e.jobs.size());

@@ -133,6 +133,40 @@ TEST_CASE("a halving search promotes whole configurations, whose seeds continue 
 }
 
 
+TEST_CASE("seeds per rung: the promoted configurations' new seeds run from episode 0 beside the continued ones",
+          "[cluster]") {
+  Cluster c;
+  nlohmann::json sweep = search_sweep();
+  sweep["seeds"] = 3;
+  sweep["grid"][0]["halving"]["seeds"] = {1, 3};  // one seed at the first rung, all three at the last
+  c.submit(sweep);
+  c.start_coordinator();
+  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", c.file("checkpoints")});
+  REQUIRE(eventually([&] {
+    return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") >= 6 &&
+           c.count("SELECT COUNT(*) FROM jobs WHERE state NOT IN ('done', 'diverged')") == 0;
+  }, 60s));
+  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") == 6);
+  const auto promoted = c.count("SELECT COUNT(DISTINCT configuration) FROM jobs WHERE rung = 1");
+  CHECK(promoted >= 2);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") == 3 * promoted);
+  CHECK(c.count("SELECT COUNT(*) FROM results") == c.count("SELECT COUNT(*) FROM jobs"));  // one result each
+  // Per promoted configuration: its first seed continued from episode 3, the two new ones started at 0.
+  CHECK(c.count("SELECT COUNT(*) FROM jobs j JOIN results r ON r.job = j.key WHERE j.rung = 1 "
+                "AND r.resumed_from = '[3]'") == promoted);
+  CHECK(c.count("SELECT COUNT(*) FROM jobs j JOIN results r ON r.job = j.key WHERE j.rung = 1 "
+                "AND r.resumed_from IS NULL") == 2 * promoted);
+  CHECK(c.count("SELECT COUNT(DISTINCT json_extract(spec, '$.seed')) FROM jobs WHERE rung = 1") == 3);
+  Process query({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "search", "--sweep", "race"}, c.file("search.log"));
+  REQUIRE(query.wait_exit(30s) == 0);
+  const std::string text = query.log();
+  int finished = 0;
+  for (const auto& st : nlohmann::json::parse(text.substr(text.find('['))))
+    finished += st["state"] == "finished" && st["seeds"] == 3;
+  CHECK(finished == promoted);
+}
+
 TEST_CASE("kill -9 of the coordinator mid-search: restarted, it keeps its decisions and nothing runs twice", "[cluster]") {
   Cluster c;
   const std::string dir = c.file("checkpoints");

@@ -179,3 +179,83 @@ TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also a
   for (const auto& j : jobs(store))
     if (j.rung == 1) CHECK(j.sleep_ms == 3);
 }
+
+TEST_CASE("seeds per rung: a promoted configuration's new seeds start at episode 0 and its rung closes with them",
+          "[search]") {
+  // Seeds 7..10; the first rung runs 7 and 8, the later ones all four.
+  const char* text = R"({"name": "grow", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"},
+    "budget": {"test_episodes": 1}}, "seeds": [7, 8, 9, 10],
+    "grid": [{"name": "race", "axes": {"algorithm.params.sleep_ms": [1, 2, 3]},
+              "halving": {"rungs": [2, 4, 8], "keep": 0.34, "seeds": [2, 4, 4]}}]})";
+  testing::TempDir dir;
+  auto store = store::Store::open(dir.file("grow.db"));
+  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(text), "grow.json"), text, 1.0);
+  const auto seed_of = [&](const std::string& id) {
+    auto q = store.database().query("SELECT spec FROM jobs WHERE id = ?1");
+    q->bind(1, id);
+    REQUIRE(q->step());
+    return nlohmann::json::parse(q->column_text(0)).value("seed", 0);
+  };
+  const auto first = jobs(store);
+  REQUIRE(first.size() == 6);  // 3 configurations x the first 2 seeds
+  for (const auto& j : first) CHECK((seed_of(j.id) == 7 || seed_of(j.id) == 8));
+
+  finish_rung(store, 0);
+  for (const auto& j : first)
+    if (j.sleep_ms == 2) store.record_checkpoint(j.id, {2, "/ck/" + j.id + ".state", 10, "w1"}, 3.0);
+  CHECK(broker::advance_search(store, "grow", 4.0) == 4);  // its 2 seeds continue, 2 more start
+  CHECK(broker::advance_search(store, "grow", 4.5) == 0);
+  auto now = jobs(store);
+  REQUIRE(now.size() == 10);
+  std::vector<std::uint64_t> continued, fresh;
+  for (std::size_t i = 6; i < now.size(); ++i) {
+    CHECK(now[i].sleep_ms == 2);
+    CHECK(now[i].episodes == 4);
+    CHECK(now[i].rung == 1);
+    CHECK(now[i].keep_state);
+    (store.checkpoint_of(now[i].id) ? continued : fresh).push_back(seed_of(now[i].id));
+  }
+  std::sort(continued.begin(), continued.end());
+  std::sort(fresh.begin(), fresh.end());
+  CHECK(continued == std::vector<std::uint64_t>{7, 8});  // from their rung-0 checkpoints
+  CHECK(fresh == std::vector<std::uint64_t>{9, 10});     // new seeds: no checkpoint, episode 0
+
+  // The rung is complete only once all four seeds finished it: the two continued ones are not enough.
+  for (const auto& j : now)
+    if (j.rung == 1 && (seed_of(j.id) == 7 || seed_of(j.id) == 8))
+      (void)store.record_result(testing::make_result(j.id, j.episodes, 1, 100.0), 5.0);
+  CHECK(broker::advance_search(store, "grow", 6.0) == 0);
+  finish_rung(store, 1);
+  CHECK(broker::advance_search(store, "grow", 7.0) == 4);  // the full budget, on the same four seeds
+  now = jobs(store);
+  REQUIRE(now.size() == 14);
+  for (std::size_t i = 10; i < now.size(); ++i) {
+    CHECK(now[i].episodes == 8);
+    CHECK_FALSE(now[i].keep_state);
+  }
+  const auto standings = broker::search_standings(store, "grow");
+  const auto top = std::find_if(standings.begin(), standings.end(), [](const auto& s) { return s.rung == 2; });
+  REQUIRE(top != standings.end());
+  CHECK(top->scores.size() == 2);
+}
+
+TEST_CASE("seed counts per rung that do not fit the rungs or the block's seeds are refused naming the field",
+          "[search]") {
+  const auto with = [](const std::string& seeds, const std::string& halving_seeds) {
+    return nlohmann::json::parse(R"({"name": "s", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"}},)" +
+                                 seeds + R"("grid": [{"name": "b", "halving": {"rungs": [10, 20, 40], "seeds": )" +
+                                 halving_seeds + "}}]}");
+  };
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"("seeds": 4,)", "[2, 4]"), "s.json"),
+                    Catch::Contains("/grid/0/halving/seeds") && Catch::Contains("3 counts"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"("seeds": 4,)", "[2, 1, 4]"), "s.json"),
+                    Catch::Contains("/grid/0/halving/seeds/1"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with(R"("seeds": 4,)", "[2, 4, 6]"), "s.json"),
+                    Catch::Contains("/grid/0/halving/seeds/2") && Catch::Contains("4 seeds of /seeds"));
+  CHECK_THROWS_WITH(sweep::parse_sweep(with("", "[1, 1, 2]"), "s.json"),
+                    Catch::Contains("/grid/0/halving/seeds") && Catch::Contains("seed list"));
+  const auto ok = sweep::parse_sweep(with(R"("seeds": {"from": 1000, "to": 1005},)", "[2, 3, 6]"), "s.json");
+  CHECK(ok.grid[0].seeds->seeds == std::vector<std::uint64_t>{1000, 1001});  // the first rung's
+  CHECK(ok.grid[0].halving->seed_pool.size() == 6);
+  CHECK(sweep::expand(ok).jobs.size() == 2);
+}

@@ -1,8 +1,10 @@
 #include "sprout/broker/search.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -44,19 +46,37 @@ bool finished(const report::Run& r) {
   return r.state == report::RunState::completed || r.state == report::RunState::diverged;
 }
 
-// The next rung's job of each seed of `from`, continuing from that seed's checkpoint.
+// The next rung's job of each seed of `from` (in the order of its runs: each continues from its seed's checkpoint),
+// then those of the seeds the rung adds (they start at episode 0).
 std::vector<store::NewJob> next_rung_jobs(store::Store& store, const report::Configuration& from, int rung,
                                           const sweep::Halving& h) {
   std::vector<store::NewJob> jobs;
-  for (const auto& run : from.runs) {
-    nlohmann::json spec = protocol::parse_json(job_spec_text(store, run.job_id), {"the stored job " + run.job_id});
+  std::set<std::uint64_t> seeds;
+  nlohmann::json spec;
+  const auto add = [&](const std::string& source) {
     spec["budget"]["learning_episodes"] = h.rungs[rung];
-    store::NewJob job = to_new_job(protocol::parse_job_spec(spec, "the stored job " + run.job_id), from.block, from.label);
+    store::NewJob job = to_new_job(protocol::parse_job_spec(spec, source), from.block, from.label);
     job.rung = rung;
     job.keep_state = rung + 1 < static_cast<int>(h.rungs.size());
     jobs.push_back(std::move(job));
+  };
+  for (const auto& run : from.runs) {
+    spec = protocol::parse_json(job_spec_text(store, run.job_id), {"the stored job " + run.job_id});
+    seeds.insert(spec.value("seed", std::uint64_t{0}));
+    add("the stored job " + run.job_id);
   }
+  const std::size_t wanted = h.seeds.empty() ? 0 : static_cast<std::size_t>(h.seeds[rung]);
+  for (std::size_t i = 0; i < wanted && i < h.seed_pool.size() && !from.runs.empty(); ++i)
+    if (seeds.insert(h.seed_pool[i]).second) {
+      spec["seed"] = h.seed_pool[i];
+      add("a new seed of the stored job " + from.runs.front().job_id);
+    }
   return jobs;
+}
+
+// How many seeds a configuration runs at rung k: all its first rung's, or the block's count for the rung.
+std::size_t seeds_at(const sweep::Halving& h, const Family& family, std::size_t k) {
+  return h.seeds.empty() ? family[0]->runs.size() : static_cast<std::size_t>(h.seeds[k]);
 }
 
 }  // namespace
@@ -135,7 +155,7 @@ LoadedSearch load_block(const sweep::Block& block, const std::vector<report::Con
     for (std::size_t k = 0; k < family.size() && family[0] && family[k]; ++k) {
       c.admitted = static_cast<int>(k);
       const auto& runs = family[k]->runs;
-      const bool complete = runs.size() == family[0]->runs.size() && std::all_of(runs.begin(), runs.end(), finished);
+      const bool complete = runs.size() == seeds_at(h, family, k) && std::all_of(runs.begin(), runs.end(), finished);
       if (complete && c.scores.size() == k) c.scores.push_back(score_of(*family[k], h, plan, cache));
     }
     search.contenders.push_back(std::move(c));
@@ -253,7 +273,8 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
       const int rung = c.admitted;
       const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
       const report::Configuration& top = *search.families[i][rung];
-      out.push_back({search.block->name, c.id, top.id, top.label, rung, h.rungs[rung], c.scores,
+      out.push_back({search.block->name, c.id, top.id, top.label, rung, h.rungs[rung],
+                     static_cast<int>(top.runs.size()), c.scores,
                      state_of(c, h.rungs.size(), promotion_due, closed[rung]), search.race,
                      search.race < 0 ? "" : sweep::plan_label(search.fixed)});
     }
@@ -275,7 +296,7 @@ std::size_t advance_search(store::Store& store, const std::string& sweep_name, d
       store::Transaction tx(store.database());
       store::AddSweepReport report;
       store.add_sweep_jobs(sweep_name, jobs.data(), jobs.size(), now, report);
-      for (std::size_t s = 0; s < jobs.size(); ++s)  // each seed continues from its run's final state
+      for (std::size_t s = 0; s < from.runs.size(); ++s)  // each seed continues from its run's final state
         if (const auto checkpoint = store.checkpoint_of(from.runs[s].job_id))
           store.record_checkpoint(jobs[s].id, *checkpoint, now);
       tx.commit();

@@ -222,6 +222,7 @@ Halving parse_halving(const json& v, const At& at) {
   const json* score = r.find("score");
   const json* metric = r.find("metric");
   const json* admit_ties = r.find("admit_ties");
+  const json* seeds = r.find("seeds");
   r.finish();
   if (!rungs) detail::fail(at, v, "missing key \"rungs\"", "the rung budgets, e.g. [100, 300, 800]");
   const json& list = detail::read_array(*rungs, at / "rungs");
@@ -246,7 +247,34 @@ Halving parse_halving(const json& v, const At& at) {
       detail::fail(at / "metric", *metric, "unknown metric", "one of best, test, train");
   }
   if (admit_ties) h.admit_ties = detail::read_bool(*admit_ties, at / "admit_ties");
+  if (seeds) {
+    const json& counts = detail::read_array(*seeds, at / "seeds");
+    if (counts.size() != h.rungs.size())
+      detail::fail(at / "seeds", *seeds, "not one seed count per rung", std::to_string(h.rungs.size()) + " counts");
+    for (std::size_t k = 0; k < counts.size(); ++k) {
+      const std::int64_t lo = k == 0 ? 1 : h.seeds.back();
+      h.seeds.push_back(static_cast<int>(detail::read_integer(counts[k], at / "seeds" / k, lo, kMaxSeedCount)));
+    }
+  }
   return h;
+}
+
+// A halving block with seed counts per rung: its jobs are the first rung's seeds, the first of its seed list; the
+// coordinator draws the later rungs' from the rest. Returns the block's seeds, now its own.
+const SeedList* draw_rung_seeds(Block& b, const SeedList* seeds, const std::string& source) {
+  Halving& h = *b.halving;
+  const std::string where = h.path + "/seeds";
+  if (!seeds)
+    throw util::InputError("seed counts per rung need a seed list", {source, where, "", "\"seeds\" in the block or the file"});
+  if (static_cast<std::size_t>(h.seeds.back()) > seeds->seeds.size())
+    throw util::InputError("more seeds than the block has",
+                           {source, where + "/" + std::to_string(h.seeds.size() - 1), std::to_string(h.seeds.back()),
+                            "at most the " + std::to_string(seeds->seeds.size()) + " seeds of " + seeds->path});
+  h.seed_pool = seeds->seeds;
+  SeedList first = *seeds;
+  first.seeds.resize(static_cast<std::size_t>(h.seeds.front()));
+  b.seeds = std::move(first);
+  return &*b.seeds;
 }
 
 Block parse_block(const json& v, const At& at, std::size_t index) {
@@ -353,6 +381,7 @@ SweepFile parse_sweep(const json& document, const std::string& source) {
     std::vector<KeyUse> uses;  // plans and seeds first, so that a clash is reported at the set or axis key
     if (!b.plans.options.empty()) uses.push_back({"/development/plan", "development.plan", b.plans.path});
     const SeedList* s = b.seeds ? &*b.seeds : (out.seeds ? &*out.seeds : nullptr);
+    if (b.halving && !b.halving->seeds.empty()) s = draw_rung_seeds(b, s, out.source);
     if (s) uses.push_back({"/seed", "seed", s->path});
     for (const auto& a : b.set) uses.push_back({detail::dotted_to_pointer(a.key), a.key, a.path});
     for (const auto& a : b.axes) uses.push_back({detail::dotted_to_pointer(a.key), a.key, a.path});

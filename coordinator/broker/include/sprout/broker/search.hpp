@@ -38,6 +38,7 @@ struct SearchStanding {
   std::string label;          // its assignment label
   int rung = 0;               // the highest rung it was admitted to
   int episodes = 0;           // that rung's budget
+  int seeds = 0;              // the seeds it runs there
   std::vector<double> scores; // its score at each rung it completed
   // finished (the last rung completed), running (its rung's jobs are not all done), promoted (a promotion is due:
   // the coordinator adds its next rung's jobs within a second), waiting (completed its rung, which is still open:

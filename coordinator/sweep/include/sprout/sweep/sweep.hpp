@@ -72,6 +72,11 @@ struct Halving {
   std::string score = "final";  // final | max | area
   std::string metric = "best";  // best | test | train: the curve scored, as `sprout query best --metric`
   bool admit_ties = false;      // admit those tied exactly with the last one admitted (plans sharing a first stage)
+  // Per rung, how many of the block's seeds run it (empty: all of them at every rung). A promoted configuration's
+  // seeds continue and the next ones of seed_pool start at episode 0: the last decisions, among few
+  // configurations, see more seeds (bench_search).
+  std::vector<int> seeds;
+  std::vector<std::uint64_t> seed_pool;  // the block's seeds, in order: rung k runs the first seeds[k]
   std::string path;             // "/grid/0/halving"
 };
 
