@@ -24,6 +24,8 @@
 // agent, and the learning episodes the runner played.
 // The repetitions are paired (the three searches see the same curves), so diff_halving_grid, halving's p_best minus
 // the grid's, has the paired standard error diff_se = sqrt(discordant repetitions) / repetitions.
+// true_best_rungs_completed[k]: the repetitions in which halving ran the true best through k rungs (k = the rung
+// count: to the full budget), which tells a miss by an early stop from one at the last rung.
 // Usage: bench_search [repetitions (200)] [configurations (27)] [seeds (3)] [workers (8)] [keep (1/3)]
 //                     [rungs (100,300,800)] [halving's seeds per rung (the grid's at every rung), e.g. 3,3,6,6]
 #include <algorithm>
@@ -122,6 +124,7 @@ int argmax(const std::vector<double>& v) { return static_cast<int>(std::max_elem
 struct Outcome {
   int chosen = -1;
   long long episodes = 0;
+  std::vector<int> completed;  // per configuration, the rungs all its seeds completed (halving)
 };
 
 Outcome grid(const World& w, int seeds) {
@@ -202,7 +205,10 @@ Outcome halving(const World& w, bool per_run, int workers, int seeds) {
     const auto& b = contenders[best].scores;
     if (a.size() > b.size() || (a.size() == b.size() && !a.empty() && a.back() > b.back())) best = i;
   }
-  return {groups[best].config, episodes};
+  Outcome out{groups[best].config, episodes, std::vector<int>(w.runs.size(), 0)};
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    out.completed[groups[g].config] = std::max(out.completed[groups[g].config], static_cast<int>(contenders[g].scores.size()));
+  return out;
 }
 
 }  // namespace
@@ -231,6 +237,7 @@ int main(int argc, char** argv) {
   int hits_grid = 0, hits_halving = 0, hits_per_run = 0, discordant = 0;
   double regret_grid = 0, regret_halving = 0, regret_per_run = 0;
   long long episodes_grid = 0, episodes_halving = 0, episodes_per_run = 0;
+  std::vector<int> true_best_completed(kPlan.rungs.size() + 1, 0);  // repetitions, by the rungs halving ran it
   for (int rep = 0; rep < repetitions; ++rep) {
     const World w = make_world(configs, pooled, source);
     const int truth = argmax(w.quality);
@@ -241,6 +248,7 @@ int main(int argc, char** argv) {
     };
     const Outcome by_grid = grid(w, seeds), by_halving = halving(w, false, workers, seeds);
     discordant += (by_grid.chosen == truth) != (by_halving.chosen == truth);
+    ++true_best_completed[by_halving.completed[truth]];
     score(by_grid, hits_grid, regret_grid, episodes_grid);
     score(by_halving, hits_halving, regret_halving, episodes_halving);
     score(halving(w, true, workers, seeds), hits_per_run, regret_per_run, episodes_per_run);
@@ -253,7 +261,7 @@ int main(int argc, char** argv) {
       {"p_best_grid", hits_grid / n}, {"p_best_halving", hits_halving / n}, {"p_best_per_run_halving", hits_per_run / n},
       {"diff_halving_grid", (hits_halving - hits_grid) / n}, {"diff_se", std::sqrt(discordant) / n},
       {"regret_grid", regret_grid / n}, {"regret_halving", regret_halving / n},
-      {"regret_per_run_halving", regret_per_run / n},
+      {"regret_per_run_halving", regret_per_run / n}, {"true_best_rungs_completed", true_best_completed},
       {"episodes_fraction", static_cast<double>(episodes_halving) / static_cast<double>(episodes_grid)},
       {"episodes_fraction_per_run", static_cast<double>(episodes_per_run) / static_cast<double>(episodes_grid)}};
   std::printf("%s\n", out.dump().c_str());

@@ -44,20 +44,26 @@ std::vector<std::string> promoted_configurations(const Cluster& c) {
   return out;
 }
 
+// Submits `sweep`, starts the coordinator and two workers, and waits until at least `promoted_jobs` jobs of rung 1
+// were added and every job finished, and a little more: a decision still due would add jobs then.
+void run_search(Cluster& c, const nlohmann::json& sweep, const std::string& checkpoints, int promoted_jobs) {
+  c.submit(sweep);
+  c.start_coordinator();
+  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", checkpoints});
+  REQUIRE(eventually([&] {
+    return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") >= promoted_jobs &&
+           c.count("SELECT COUNT(*) FROM jobs WHERE state NOT IN ('done', 'diverged')") == 0;
+  }, 60s));
+  std::this_thread::sleep_for(1500ms);
+}
+
 }  // namespace
 
 TEST_CASE("a halving search promotes whole configurations, whose seeds continue from their first rung", "[cluster]") {
   Cluster c;
   const std::string dir = c.file("checkpoints");
-  c.submit(search_sweep());
-  c.start_coordinator();
-  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", dir});
   // Rung 0 (12 jobs), then the promoted configurations' seeds at rung 1, all finished.
-  REQUIRE(eventually([&] {
-    return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") >= 4 &&
-           c.count("SELECT COUNT(*) FROM jobs WHERE state NOT IN ('done', 'diverged')") == 0;
-  }, 60s));
-  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
+  run_search(c, search_sweep(), dir, 4);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") == 12);
   const auto promoted = c.count("SELECT COUNT(DISTINCT configuration) FROM jobs WHERE rung = 1");
   CHECK(promoted >= 2);  // a third of 6, asynchronously: possibly one more promoted before all had finished
@@ -139,14 +145,7 @@ TEST_CASE("seeds per rung: the promoted configurations' new seeds run from episo
   nlohmann::json sweep = search_sweep();
   sweep["seeds"] = 3;
   sweep["grid"][0]["halving"]["seeds"] = {1, 3};  // one seed at the first rung, all three at the last
-  c.submit(sweep);
-  c.start_coordinator();
-  for (const char* id : {"w1", "w2"}) c.start_worker(id, 1, {"--checkpoint-dir", c.file("checkpoints")});
-  REQUIRE(eventually([&] {
-    return c.count("SELECT COUNT(*) FROM jobs WHERE rung = 1") >= 6 &&
-           c.count("SELECT COUNT(*) FROM jobs WHERE state NOT IN ('done', 'diverged')") == 0;
-  }, 60s));
-  std::this_thread::sleep_for(1500ms);  // a decision still due would add jobs now
+  run_search(c, sweep, c.file("checkpoints"), 6);
   CHECK(c.count("SELECT COUNT(*) FROM jobs WHERE rung = 0") == 6);
   const auto promoted = c.count("SELECT COUNT(DISTINCT configuration) FROM jobs WHERE rung = 1");
   CHECK(promoted >= 2);
