@@ -221,7 +221,7 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   json sweep = cluster_test::dummy_sweep("race", 2, 0, 8);
   sweep["grid"] = json::array({{{"name", "race"},
                                 {"axes", {{"algorithm.params.sleep_ms", {1, 2, 3}}}},
-                                {"halving", {{"rungs", {2, 4, 8}}, {"keep", 0.34}}}}});
+                                {"halving", {{"rungs", {2, 4, 8}}, {"keep", 0.34}, {"seeds", {1, 2, 2}}}}}});
   std::ofstream(c.file("race.json")) << sweep.dump();
   cluster_test::Process run({SPROUT_CLI_EXE, "run", c.file("race.json"), "--db", c.db(), "--workers", "2",
                              "--checkpoint-dir", c.file("checkpoints")}, c.file("run.log"));
@@ -229,11 +229,12 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   dashboard::Api api(c.db(), nullptr);
   const json search = json::parse(api.answer("search", {{"sweep", "race"}}));
   CHECK(search["rungs"] == json::array({2, 4, 8}));
+  CHECK(search["blocks"][0]["seeds"] == json::array({1, 2, 2}));
   REQUIRE(search["configurations"].size() == 3);
   int finished = 0, stopped = 0;
   for (const auto& s : search["configurations"]) {
-    finished += s["state"] == "finished";
-    stopped += s["state"] == "stopped";
+    finished += s["state"] == "finished" && s["seeds"] == 2;  // its second seed joined at rung 1
+    stopped += s["state"] == "stopped" && s["seeds"] == 1;
     CHECK(s["race"].is_null());  // not a stage-wise search
   }
   CHECK(finished == 1);  // the best goes through every rung

@@ -602,10 +602,16 @@
     }
   }
 
+  // " · seeds per rung 3, 3, 6" when a block grows its seeds (the first such block's).
+  function seedsPerRung(blocks) {
+    const growing = (blocks || []).find(b => Array.isArray(b.seeds));
+    return growing ? ` · seeds per rung ${growing.seeds.join(', ')}` : '';
+  }
+
   function searchSection(search) {
     const rungs = search.rungs || [];
-    const titles = ['Block', 'Label', 'State', 'Rung', 'Episodes', ...rungs.map((budget, k) => `Score r${k} (${budget} ep)`), 'Configuration'];
-    const numeric = titles.filter(t => t === 'Rung' || t === 'Episodes' || t.startsWith('Score'));
+    const titles = ['Block', 'Label', 'State', 'Rung', 'Episodes', 'Seeds', ...rungs.map((budget, k) => `Score r${k} (${budget} ep)`), 'Configuration'];
+    const numeric = titles.filter(t => t === 'Rung' || t === 'Episodes' || t === 'Seeds' || t.startsWith('Score'));
     const configurations = search.configurations || [];
     const rows = configurations.length ? configurations.map(c => h('tr', {dataset: {configuration: c.configuration}},
       td(plain(c.block), {field: 'block'}),
@@ -613,12 +619,14 @@
       td(badge(c.state), {field: 'state'}),
       td(count(c.rung), {num: true, field: 'rung'}),
       td(count(c.episodes), {num: true, field: 'episodes'}),
+      td(count(c.seeds), {num: true, field: 'seeds'}),
       rungs.map((_, k) => td(score((c.scores || [])[k]), {num: true, field: `score${k}`})),
       td(shortId(c.configuration), {className: 'mono', title: c.configuration, field: 'configuration'})))
       : emptyRow(titles.length, 'No configuration has entered the search yet.');
     return h('section', {className: 'search'},
       h('h2', {}, 'Search standings'),
-      h('p', {className: 'muted'}, `successive halving over rungs of ${rungs.join(', ')} episodes · keeps ${plain(search.keep)} per rung · score: ${plain(search.score)}`),
+      h('p', {className: 'muted'}, `successive halving over rungs of ${rungs.join(', ')} episodes · keeps ${plain(search.keep)} per rung · score: ${plain(search.score)}` +
+        seedsPerRung(search.blocks)),
       h('div', {className: 'scroll'}, h('table', {id: 'search', className: 'grid'}, headRow(titles, numeric), h('tbody', {}, rows))));
   }
 
