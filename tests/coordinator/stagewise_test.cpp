@@ -190,3 +190,25 @@ TEST_CASE("a stage-wise race whose best loses to the race before ends the search
   CHECK(plans_of_race(store, 1).count("[][dim0][dim1]"));
   CHECK(plans_of_race(store, 2).empty());
 }
+
+TEST_CASE("a stage-wise search with seeds per rung starts each race on the first rung's seeds", "[stagewise]") {
+  nlohmann::json doc = nlohmann::json::parse(kStagewise);
+  doc["seeds"] = 2;
+  doc["grid"][0]["halving"]["seeds"] = {1, 2};  // one seed at rung 0, both at rung 1
+  const std::string text = doc.dump();
+  const std::map<std::string, double> value{{"[][dim0,dim1]", 10.0}, {"[][dim0][dim1]", 20.0}};
+  testing::TempDir dir;
+  auto store = store::Store::open(dir.file("stages.db"));
+  (void)broker::store_sweep(store, sweep::parse_sweep(doc, "s.json"), text, 1.0);
+  REQUIRE(stored_jobs(store).size() == 8);
+  double now = 2.0;
+  while (finish_and_decide(store, value, now) > 0) {}
+  REQUIRE_FALSE(plans_of_race(store, 1).empty());
+  std::map<std::pair<std::string, int>, int> runs;  // (plan, rung) -> its jobs
+  for (const auto& j : stored_jobs(store)) ++runs[{j.plan, j.rung}];
+  for (const auto& [at, n] : runs) {
+    INFO(at.first << " at rung " << at.second);
+    CHECK(n == (at.second == 0 ? 1 : 2));
+  }
+  for (const auto& st : broker::search_standings(store, "stages")) CHECK(st.seeds == (st.rung == 0 ? 1 : 2));
+}
