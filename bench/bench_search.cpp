@@ -135,7 +135,7 @@ Outcome grid(const World& w, int seeds) {
     scores.push_back(report::rung_score(runs, kPlan.rungs.back(), kPlan.score));
     episodes += static_cast<long long>(seeds) * kPlan.rungs.back();
   }
-  return {argmax(scores), episodes};
+  return {argmax(scores), episodes, {}};
 }
 
 // Asynchronous halving over contenders, each a group of runs (a configuration's seeds, or one run). At rung k a
@@ -148,13 +148,12 @@ Outcome halving(const World& w, bool per_run, int workers, int seeds) {
     std::vector<int> done;  // per run, the rungs completed
   };
   std::vector<Group> groups;
-  const std::size_t pooled = kRungSeeds.empty() ? seeds : kRungSeeds.back();
   for (int c = 0; c < static_cast<int>(w.runs.size()); ++c) {
     if (per_run) {
       for (int s = 0; s < seeds; ++s) groups.push_back({c, {&w.runs[c][s]}, {0}});
     } else {
       Group g{c, {}, {}};
-      for (std::size_t s = 0; s < pooled; ++s) g.runs.push_back(&w.runs[c][s]), g.done.push_back(0);
+      for (const auto& r : w.runs[c]) g.runs.push_back(&r), g.done.push_back(0);
       groups.push_back(std::move(g));
     }
   }
@@ -227,11 +226,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_search: %s\n", e.what());
     return 2;
   }
-  for (std::size_t k = 0; k < kRungSeeds.size(); ++k)
-    if (kRungSeeds.size() != kPlan.rungs.size() || kRungSeeds[k] < (k == 0 ? 1 : kRungSeeds[k - 1])) {
-      std::fprintf(stderr, "bench_search: RUNG_SEEDS: one non-decreasing count per rung, at least 1\n");
-      return 2;
-    }
+  if (!kRungSeeds.empty() && (kRungSeeds.size() != kPlan.rungs.size() || kRungSeeds.front() < 1 ||
+                              !std::is_sorted(kRungSeeds.begin(), kRungSeeds.end()))) {
+    std::fprintf(stderr, "bench_search: RUNG_SEEDS: one non-decreasing count per rung, at least 1\n");
+    return 2;
+  }
   const int pooled = std::max(seeds, kRungSeeds.empty() ? 0 : kRungSeeds.back());
   Source source;
   int hits_grid = 0, hits_halving = 0, hits_per_run = 0, discordant = 0;
