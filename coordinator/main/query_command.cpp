@@ -119,7 +119,8 @@ int query_curve(const QueryOptions& o, const std::string& job) {
   const Table t = run(store,
       "SELECT c.episode, MAX(c.stage) AS stage, MAX(c.steps) AS steps, MAX(c.train_return) AS train_return, "
       "MAX(c.train_discounted_return) AS train_discounted_return, AVG(c.test_return) AS test_return, "
-      "AVG(c.test_discounted_return) AS test_discounted_return, COUNT(c.test_return) AS tests "
+      "AVG(c.test_discounted_return) AS test_discounted_return, AVG(c.test_steps) AS test_steps, "
+      "AVG(c.test_distance) AS test_distance_m, COUNT(c.test_return) AS tests "
       "FROM curves c WHERE c.job = CAST(?1 AS INTEGER) GROUP BY c.episode ORDER BY c.episode",
       {key});
   if (t.rows.empty())
@@ -228,6 +229,7 @@ void register_query_command(CLI::App& app, Action& action) {
 
   add_query_best(*query, action, o);
   add_query_shocks(*query, action, o);
+  add_query_compare(*query, action, o);
   add_query_search(*query, action, o);
 }
 

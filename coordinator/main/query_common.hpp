@@ -87,6 +87,8 @@ std::string resolve_prefix(store::Store& store, const std::string& db, const std
 void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
 // `query shocks` (query_shocks.cpp).
 void add_query_shocks(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
+// `query compare` (query_compare.cpp): the claims table.
+void add_query_compare(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
 // `query search` (query_search.cpp).
 void add_query_search(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options);
 

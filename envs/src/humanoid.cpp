@@ -84,6 +84,8 @@ std::vector<BodyInfo> Humanoid::bodies() const { return ode::body_infos(sim_->bo
 
 std::vector<Shape> Humanoid::shapes() const { return sim_->scene.shapes(); }
 
+double Humanoid::forward_position() const { return dBodyGetPosition(sim_->body[0])[0]; }
+
 std::span<const double> Humanoid::reset(std::uint64_t) {
   sim_->build(config_);
   t_ = 0;

@@ -16,6 +16,7 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
 #include "sprout/protocol/result_json.hpp"
+#include "sprout/runner/runner.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "store_fixture.hpp"
 
@@ -24,23 +25,25 @@ namespace sprout::broker_test {
 using namespace std::chrono_literals;
 namespace msg = protocol::msg;
 
-// A sweep of `jobs` dummy jobs (seeds 0..jobs-1) of one learning episode.
-inline sweep::Expansion dummy_jobs(int jobs) {
+// A sweep of `jobs` dummy jobs (seeds 0..jobs-1) of `episodes` learning episodes.
+inline sweep::Expansion dummy_jobs(int jobs, int episodes = 1) {
   const nlohmann::json doc = {{"name", "b"},
                               {"base", {{"env", {{"name", "dummy"}}},
                                         {"algorithm", {{"name", "dummy"}}},
-                                        {"budget", {{"learning_episodes", 1}, {"test_episodes", 1}}}}},
+                                        {"budget", {{"learning_episodes", episodes}, {"test_episodes", 1}}}}},
                               {"seeds", jobs},
                               {"grid", nlohmann::json::array({{{"name", "all"}}})}};
   return sweep::expand(sweep::parse_sweep(doc, "broker_test"));
 }
 
-// A complete result of the job `spec`, carrying that spec.
-inline nlohmann::json result_of(const protocol::JobSpec& spec) {
-  protocol::JobResult r = testing::make_result(protocol::job_id(spec), 1);
+// A complete result of the job `spec`, carrying that spec: the real run's (the dummy jobs take microseconds), so
+// that it passes the coordinator's checks against the spec (PROTOCOL.md 2.1).
+inline protocol::JobResult run_result(const protocol::JobSpec& spec) {
+  protocol::JobResult r = runner::run_job(spec);
   r.spec = spec;
-  return protocol::to_json(r);
+  return r;
 }
+inline nlohmann::json result_of(const protocol::JobSpec& spec) { return protocol::to_json(run_result(spec)); }
 
 class Rig;
 
@@ -59,8 +62,9 @@ class Peer {
 
 class Rig {
  public:
-  explicit Rig(int jobs, broker::BrokerOptions options = {}) : store_(store::Store::open(dir_.file("rig.db"))) {
-    const auto expansion = dummy_jobs(jobs);
+  explicit Rig(int jobs, broker::BrokerOptions options = {}, int episodes = 1)
+      : store_(store::Store::open(dir_.file("rig.db"))) {
+    const auto expansion = dummy_jobs(jobs, episodes);
     for (const auto& j : expansion.jobs) specs_.push_back(j.spec);
     (void)store_.add_sweep("b", "", 0, "{}", broker::to_new_jobs(expansion), broker::unix_now());
     options.endpoint = "tcp://127.0.0.1:*";
@@ -130,8 +134,9 @@ inline nlohmann::json heartbeat(const std::string& worker_id, const std::string&
 inline nlohmann::json handback(const std::string& worker_id, const std::string& job_id) {
   return protocol::make_message(msg::kHandback, {{"worker_id", worker_id}, {"job_ids", {job_id}}});
 }
-inline nlohmann::json result(const std::string& worker_id, const std::string& job_id, nlohmann::json body) {
-  return protocol::make_message(msg::kResult, {{"worker_id", worker_id}, {"job_id", job_id}, {"lease_id", "any"},
+inline nlohmann::json result(const std::string& worker_id, const std::string& job_id, nlohmann::json body,
+                             const std::string& lease_id = "any") {
+  return protocol::make_message(msg::kResult, {{"worker_id", worker_id}, {"job_id", job_id}, {"lease_id", lease_id},
                                                {"result", std::move(body)}});
 }
 

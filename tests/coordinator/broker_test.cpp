@@ -3,6 +3,10 @@
 // and only under the job its spec hashes to.
 #include <catch2/catch.hpp>
 
+#include <functional>
+#include <limits>
+#include <tuple>
+
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
 
@@ -520,4 +524,147 @@ TEST_CASE("a job leased again comes with its holder's last checkpoint, and a for
   next->send(result("next", job, result_of(rig.spec(0))));
   CHECK(outcome_of(rig, *next) == "recorded");
   CHECK_FALSE(rig.store().checkpoint_of(job).has_value());
+}
+
+// --- issue 23: results that cannot lie ------------------------------------------------------------------------
+
+namespace {
+// The ACK of a RESULT: its outcome and reason.
+std::pair<std::string, std::string> answer_of(Rig& rig, Peer& peer) {
+  const auto ack = rig.await(peer, msg::kAck);
+  if (!ack) return {"no ACK", ""};
+  return {ack->string_field("outcome"), ack->body.value("reason", "")};
+}
+}  // namespace
+
+TEST_CASE("a RESULT inconsistent with its job's spec is rejected naming the field; the lease stays, nothing is "
+          "charged or stored", "[broker][results]") {
+  Rig rig(1, {}, 5);  // 5 learning episodes, 1 test each
+  auto holder = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id"), lease_id = lease.string_field("lease_id");
+  const protocol::JobResult good = run_result(rig.spec(0));
+  REQUIRE(good.learning.size() == 5);
+  using Mutation = std::function<void(protocol::JobResult&)>;
+  const std::vector<std::tuple<std::string, std::string, Mutation>> cases = {
+      {"no curve rows", "/result/learning/episode", [](auto& r) { r.learning.clear(); r.tests.clear(); }},
+      {"one curve row", "/result/learning/episode", [](auto& r) { r.learning.resize(1); r.tests.resize(1); }},
+      {"50 curve rows", "/result/learning/episode",
+       [](auto& r) { while (r.learning.size() < 50) r.learning.push_back(r.learning.back()); }},
+      {"a repeated (episode, test index) pair", "/result/tests/index/3",
+       [](auto& r) { r.tests[3] = r.tests[2]; }},
+      {"episodes from 1", "/result/learning/episode/0",
+       [](auto& r) { for (auto& l : r.learning) ++l.episode; for (auto& t : r.tests) ++t.episode; }},
+      {"a gap", "/result/learning/episode/2", [](auto& r) { r.learning[2].episode = 3; }},
+      {"a missing test row", "/result/tests/episode", [](auto& r) { r.tests.erase(r.tests.begin() + 1); }},
+      {"a non-finite return of a completed run", "/result/learning/return/2",
+       [](auto& r) { r.learning[2].return_ = std::numeric_limits<double>::quiet_NaN(); }},
+      {"a divergence at episode 1000 of a 5-episode job", "/result/divergence/episode",
+       [](auto& r) { r.status = protocol::JobStatus::diverged; r.diverged_episode = 1000; r.diverged_reason = "x"; }},
+      {"an actor of 1 parameter", "/result/final_actor/parameters", [](auto& r) { r.final_actor.parameters = {0.5}; }},
+      {"a 1 MB build id", "/result/build_id", [](auto& r) { r.build_id = std::string(1 << 20, 'b'); }},
+      {"a long divergence reason", "/result/divergence/reason",
+       [](auto& r) {
+         r.status = protocol::JobStatus::diverged;
+         r.diverged_episode = 4;
+         r.diverged_reason = std::string(protocol::kMaxDivergedReasonChars + 1, 'r');
+       }},
+      {"a transfer without a plan", "/result/transfers/0", [](auto& r) { r.transfers.push_back({2, 1}); }},
+  };
+  for (const auto& [what, field, mutate] : cases) {
+    INFO(what);
+    protocol::JobResult bad = good;
+    mutate(bad);
+    holder->send(result("holder", job, protocol::to_json(bad), lease_id));
+    const auto [outcome, reason] = answer_of(rig, *holder);
+    CHECK(outcome == "rejected");
+    CHECK(reason.find(field) != std::string::npos);
+    CHECK(reason.size() < 2000);  // bounded, even for the 1 MB build id
+  }
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 0);
+  CHECK(rig.count("SELECT COUNT(*) FROM curves") == 0);
+  CHECK(rig.store().job(job)->state == store::JobState::leased);
+  CHECK(rig.store().job(job)->lease_owner == "holder");
+  CHECK(rig.count("SELECT SUM(attempts) FROM jobs") == 0);
+  // A divergence within the budget is a valid result, and so is the untouched one.
+  holder->send(result("holder", job, protocol::to_json(good), lease_id));
+  CHECK(answer_of(rig, *holder).first == "recorded");
+  CHECK(rig.count("SELECT COUNT(*) FROM curves") == 5);
+}
+
+TEST_CASE("a result that a store constraint refuses is an answer, not an exit", "[broker][results]") {
+  Rig rig(1);
+  protocol::JobResult r = run_result(rig.spec(0));
+  r.tests.push_back(r.tests.back());  // the same (episode, test index) twice: the UNIQUE key of curves
+  CHECK_THROWS_AS(rig.store().record_result(r, broker::unix_now()), store::ConstraintError);
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 0);  // the savepoint rolled back
+  auto w = rig.peer();
+  const auto lease = lease_to(rig, *w, "w");
+  w->send(result("w", rig.job(0), protocol::to_json(r), lease.string_field("lease_id")));
+  CHECK(answer_of(rig, *w).first == "rejected");
+  w->send(result("w", rig.job(0), result_of(rig.spec(0)), lease.string_field("lease_id")));  // still serving
+  CHECK(answer_of(rig, *w).first == "recorded");
+}
+
+TEST_CASE("a late RESULT from a former holder is stored but leaves the current holder's lease and slot to it",
+          "[broker][results]") {
+  Rig rig(2);
+  auto former = rig.peer(), current = rig.peer();
+  const auto first = lease_to(rig, *former, "former");
+  const std::string job = first.string_field("job_id");
+  former->send(handback("former", job));  // e.g. its lease expired: the job goes to another worker
+  rig.pump(*former);
+  const auto second = lease_to(rig, *current, "current");
+  REQUIRE(second.string_field("job_id") == job);
+  const std::size_t i = rig.job(0) == job ? 0 : 1;
+
+  former->send(result("former", job, result_of(rig.spec(i)), first.string_field("lease_id")));
+  CHECK(outcome_of(rig, *former) == "recorded");
+  // The current holder is told to stop; its one slot is still its own: no second lease while it runs the job.
+  const auto told = rig.pump(*current, 500ms);
+  const auto cancel = first_of(told, msg::kCancel);
+  REQUIRE(cancel);
+  CHECK(cancel->body["job_ids"] == nlohmann::json::array({job}));
+  CHECK_FALSE(received(told, msg::kLease));
+  // Its own heartbeat without the job frees the slot: it gets the other job, and is not draining.
+  current->send(protocol::make_message(msg::kHeartbeat, {{"worker_id", "current"}, {"jobs", nlohmann::json::array()}}));
+  const auto next = rig.await(*current, msg::kLease);
+  REQUIRE(next);
+  CHECK(next->string_field("job_id") == rig.job(1 - i));
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 1);
+}
+
+TEST_CASE("the holder of a superseded lease that finishes anyway frees its slot with its own duplicate RESULT",
+          "[broker][results]") {
+  Rig rig(2);
+  auto former = rig.peer(), current = rig.peer();
+  const auto first = lease_to(rig, *former, "former");
+  const std::string job = first.string_field("job_id");
+  former->send(handback("former", job));
+  rig.pump(*former);
+  const auto second = lease_to(rig, *current, "current");
+  const std::size_t i = rig.job(0) == job ? 0 : 1;
+  former->send(result("former", job, result_of(rig.spec(i)), first.string_field("lease_id")));
+  CHECK(outcome_of(rig, *former) == "recorded");
+  current->send(result("current", job, result_of(rig.spec(i)), second.string_field("lease_id")));
+  CHECK(outcome_of(rig, *current) == "duplicate");
+  const auto next = rig.await(*current, msg::kLease);
+  REQUIRE(next);
+  CHECK(next->string_field("job_id") == rig.job(1 - i));
+}
+
+TEST_CASE("a HANDBACK of jobs the sender does not hold changes nothing: it is still leased work", "[broker][results]") {
+  Rig rig(2);
+  auto holder = rig.peer(), other = rig.peer();
+  const auto lease = lease_to(rig, *holder, "holder");
+  const std::string job = lease.string_field("job_id");
+  const auto own = lease_to(rig, *other, "other", 2);  // the second job; one slot left free
+  other->send(handback("other", job));
+  CHECK(outcome_of(rig, *other) == "ignored");
+  // The holder hands its job back: the other worker, still accepting, gets it in its free slot.
+  holder->send(handback("holder", job));
+  const auto again = rig.await(*other, msg::kLease);
+  REQUIRE(again);
+  CHECK(again->string_field("job_id") == job);
+  CHECK(own.string_field("job_id") != job);
 }

@@ -246,8 +246,10 @@ void Broker::reply_error(const std::string& peer, const std::string& message, co
   send(peer, protocol::make_message(msg::kError, e));
 }
 
-void Broker::ack(const std::string& peer, const std::string& job_id, const char* outcome) {
-  send(peer, protocol::make_message(msg::kAck, {{"job_id", bounded(job_id, 64)}, {"outcome", outcome}}));
+void Broker::ack(const std::string& peer, const std::string& job_id, const char* outcome, const std::string& reason) {
+  nlohmann::json body = {{"job_id", bounded(job_id, 64)}, {"outcome", outcome}};
+  if (!reason.empty()) body["reason"] = reason;  // why a RESULT was rejected
+  send(peer, protocol::make_message(msg::kAck, body));
 }
 
 namespace {
@@ -434,6 +436,13 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     }
   }
   if (!lost.empty()) send(peer, protocol::make_message(msg::kCancel, {{"job_ids", lost}}));
+  // A superseded lease (its job's result came from another) ends when its holder's heartbeat no longer lists it.
+  std::vector<std::string> stopped;
+  for (const auto& job_id : w->jobs)
+    if (const auto held = leases_.find(job_id); held != leases_.end() && held->second.superseded &&
+        std::none_of(listed.begin(), listed.end(), [&](const store::LeaseKey& l) { return l.job_id == job_id; }))
+      stopped.push_back(job_id);
+  for (const auto& job_id : stopped) forget_job(job_id);
   if (const auto interval = new_heartbeat_ms(*w)) {
     w->heartbeat_ms = *interval;
     return send(peer, protocol::make_message(msg::kHeartbeat, {{"heartbeat_ms", *interval}}));
@@ -447,6 +456,21 @@ std::optional<int> Broker::new_heartbeat_ms(const Worker& w) const {
   const bool far = std::abs(target - w.heartbeat_ms) * 5 > w.heartbeat_ms;
   if (!far && target != options_.heartbeat_ms) return std::nullopt;
   return target;
+}
+
+bool Broker::holder_sent(const std::string& peer, const protocol::Message& m, const std::string& job_id) {
+  const auto it = leases_.find(job_id);
+  const auto lease = m.body.find("lease_id");
+  return it != leases_.end() && sender(peer, m) && it->second.worker_id == m.string_field("worker_id") &&
+         lease != m.body.end() && lease->is_string() && lease->get_ref<const std::string&>() == it->second.lease_id;
+}
+
+void Broker::supersede(const std::string& job_id) {
+  const auto it = leases_.find(job_id);
+  if (it == leases_.end() || it->second.superseded) return;
+  it->second.superseded = true;
+  const auto w = workers_.find(it->second.worker_id);
+  if (w != workers_.end()) send(w->second.peer, protocol::make_message(msg::kCancel, {{"job_ids", {job_id}}}));
 }
 
 void Broker::forget_job(const std::string& job_id) {
@@ -473,6 +497,7 @@ protocol::JobResult checked_result(const protocol::Message& m, const std::string
   const std::string spec_id = protocol::job_id(*result.spec);
   if (spec_id != job_id)
     throw util::InputError("the result's spec is another job's", {"message", "/result/spec", spec_id, job_id});
+  protocol::check_result_against_spec(result, *result.spec);
   return result;
 }
 }  // namespace
@@ -480,26 +505,34 @@ protocol::JobResult checked_result(const protocol::Message& m, const std::string
 void Broker::on_result(const std::string& peer, const protocol::Message& m) {
   const std::string job_id = m.string_field("job_id");
   const char* outcome = "rejected";
+  std::string reason;
   try {
     switch (store_.record_result(checked_result(m, job_id), unix_now())) {
       case store::RecordOutcome::recorded:
         outcome = "recorded";
         ++completed_since_start_;
-        forget_job(job_id);
+        if (holder_sent(peer, m, job_id)) forget_job(job_id);
+        else supersede(job_id);
         after_search_result(m, job_id);
         break;
       case store::RecordOutcome::duplicate:
         outcome = "duplicate";
+        if (holder_sent(peer, m, job_id)) forget_job(job_id);  // the holder of a superseded lease is done with it
         spdlog::info("job {}: a late result from {}, not stored: the first result stands", job_id,
                      bounded(m.string_field("worker_id"), 64));
         break;
       case store::RecordOutcome::unknown_job: break;
     }
   } catch (const std::exception& e) {
-    if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e)) throw;
+    // A result the checks let through but a constraint refuses is the peer's data too: an answer, not an exit
+    // (record_result's savepoint has rolled back). Other store failures propagate.
+    if (!dynamic_cast<const util::InputError*>(&e) && !dynamic_cast<const nlohmann::json::exception*>(&e) &&
+        !dynamic_cast<const store::ConstraintError*>(&e))
+      throw;
     if (log_rejection()) spdlog::warn("rejected result of job {}: {}", bounded(job_id, 64), bounded(e.what()));
+    reason = bounded(e.what());
   }
-  ack(peer, job_id, outcome);
+  ack(peer, job_id, outcome, reason);
 }
 
 // A search's job below its last rung: its final checkpoint (the RESULT's `checkpoint`) is what the next rung's
@@ -552,7 +585,11 @@ void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
       spdlog::warn("job {} failed on {}: {}", job_id, lease.worker_id, bounded(message));
       forget_job(job_id);
       return ack(peer, job_id, "recorded");
-    case store::FailureOutcome::ignored: return ack(peer, job_id, "ignored");
+    case store::FailureOutcome::ignored:
+      if (const auto held = leases_.find(job_id);
+          held != leases_.end() && held->second.superseded && holder_sent(peer, m, job_id))
+        forget_job(job_id);  // the holder of a superseded lease stopped it
+      return ack(peer, job_id, "ignored");
     case store::FailureOutcome::unknown_job: return ack(peer, job_id, "rejected");
   }
 }
@@ -563,11 +600,16 @@ void Broker::on_handback(const std::string& peer, const protocol::Message& m) {
                                             "at most " + std::to_string(options_.max_slots)});
   const auto ids = m.string_array_field("job_ids");
   Worker* w = sender(peer, m);
+  bool handed_back = false;
   for (const auto& id : ids) {
-    if (w && store_.hand_back(id, m.string_field("worker_id"), unix_now())) forget_job(id);
-    else ack(peer, id, "ignored");  // not its job: it stays with its holder
+    if (w && store_.hand_back(id, m.string_field("worker_id"), unix_now())) {
+      forget_job(id);
+      handed_back = true;
+    } else {
+      ack(peer, id, "ignored");  // not its job: it stays with its holder, and nothing else changes
+    }
   }
-  if (w) w->accepting = false;
+  if (handed_back) w->accepting = false;
 }
 
 void Broker::on_bye(const std::string& peer, const protocol::Message& m) {
@@ -605,7 +647,7 @@ bool Broker::store_renewal(const std::string& job_id, Held& held) {
 void Broker::store_renewals(double before) {
   std::vector<std::string> gone;
   for (auto& [job_id, held] : leases_)
-    if (held.stored_expiry < before && !store_renewal(job_id, held)) gone.push_back(job_id);
+    if (!held.superseded && held.stored_expiry < before && !store_renewal(job_id, held)) gone.push_back(job_id);
   for (const auto& job_id : gone) {
     // The store no longer has this lease (another process cancelled or retried its sweep with --db): stop it.
     const auto w = workers_.find(leases_.at(job_id).worker_id);
@@ -656,6 +698,11 @@ void Broker::periodic() {
     spdlog::warn("lease of job {} expired for the last time: failed", id);
     forget_job(id);
   }
+  // A superseded lease whose holder stopped renewing it (the store has no lease to expire: the job is done).
+  std::vector<std::string> lapsed;
+  for (const auto& [job_id, held] : leases_)
+    if (held.superseded && held.expiry < unix_now()) lapsed.push_back(job_id);
+  for (const auto& id : lapsed) forget_job(id);
   if (!searches_due_.empty() && last_periodic_ - last_search_ >= search_interval_) advance_searches();
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
   if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();

@@ -73,32 +73,44 @@ void copy_description(const Configuration& from, Configuration& to) {
   to.episodes = from.episodes;
 }
 
-// Running sums of the test returns of one learning episode.
+// Running sums of the test episodes of one learning episode: return, and with gaits steps, distance and the
+// undiscounted return.
 struct TestSum {
-  double sum = 0;
-  int count = 0;
+  double sum[4] = {0, 0, 0, 0};
+  int count[4] = {0, 0, 0, 0};
 };
 
-// The curve rows of one run, in primary-key order (episode, test index).
-std::string curve_sql(Returns returns) {
-  return returns == Returns::discounted
-             ? "SELECT episode, train_discounted_return, test_discounted_return FROM curves WHERE job = ?1"
-             : "SELECT episode, train_return, test_return FROM curves WHERE job = ?1";
+// The curve rows of one run, in primary-key order (episode, test index): episode, train, test, and with gaits
+// the test episode's steps, distance and undiscounted return.
+std::string curve_sql(const Selection& sel) {
+  std::string sql = sel.returns == Returns::discounted ? "SELECT episode, train_discounted_return, test_discounted_return"
+                                                       : "SELECT episode, train_return, test_return";
+  if (sel.gaits) sql += ", test_steps, test_distance, test_return";
+  return sql + " FROM curves WHERE job = ?1";
 }
 
-// Fills one run's train and test series (test: the mean over the test episodes of each learning episode).
-void read_curve(store::Database& db, const std::string& sql, std::int64_t key, Run& run, std::vector<TestSum>& sums) {
+// Fills one run's train and test series (test: the mean over the test episodes of each learning episode), and
+// with gaits its test_steps, test_distance and test_undiscounted.
+void read_curve(store::Database& db, const std::string& sql, bool gaits, std::int64_t key, Run& run,
+                std::vector<TestSum>& sums) {
   sums.assign(run.test.size(), TestSum{});
   store::Query q = db.query(sql);
   q->bind(1, key);
+  const int columns = gaits ? 4 : 1;
   while (q->step()) {
     const std::int64_t e = q->column_int(0);
     if (e < 0 || static_cast<std::size_t>(e) >= run.train.size()) continue;
     if (!q->is_null(1)) run.train[static_cast<std::size_t>(e)] = q->column_double(1);
-    if (!q->is_null(2)) sums[static_cast<std::size_t>(e)].sum += q->column_double(2), ++sums[static_cast<std::size_t>(e)].count;
+    TestSum& sum = sums[static_cast<std::size_t>(e)];
+    for (int c = 0; c < columns; ++c)
+      if (!q->is_null(2 + c)) sum.sum[c] += q->column_double(2 + c), ++sum.count[c];
   }
-  for (std::size_t e = 0; e < sums.size(); ++e)
-    if (sums[e].count > 0) run.test[e] = sums[e].sum / sums[e].count;
+  std::vector<double>* out[4] = {&run.test, &run.test_steps, &run.test_distance, &run.test_undiscounted};
+  for (int c = 0; c < columns; ++c) {
+    out[c]->assign(sums.size(), kNaN);
+    for (std::size_t e = 0; e < sums.size(); ++e)
+      if (sums[e].count[c] > 0) (*out[c])[e] = sums[e].sum[c] / sums[e].count[c];
+  }
 }
 
 // Reads the runs' curves with one primary-key SELECT per run. The row scan is SQLite's cost (about 150 ns a
@@ -107,12 +119,12 @@ void read_curve(store::Database& db, const std::string& sql, std::int64_t key, R
 constexpr std::size_t kReaders = 4;
 constexpr std::size_t kRunsPerReader = 16;
 void read_curves(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& runs) {
-  const std::string sql = curve_sql(sel.returns);
+  const std::string sql = curve_sql(sel);
   const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
   const std::size_t readers = db.path() == ":memory:" ? 1 : std::min({kReaders, cores, runs.size() / kRunsPerReader + 1});
   auto read_share = [&](store::Database& conn, std::size_t share) {
     std::vector<TestSum> sums;
-    for (std::size_t i = share; i < runs.size(); i += readers) read_curve(conn, sql, runs[i].first, *runs[i].second, sums);
+    for (std::size_t i = share; i < runs.size(); i += readers) read_curve(conn, sql, sel.gaits, runs[i].first, *runs[i].second, sums);
   };
   if (readers == 1) return read_share(db, 0);
   std::vector<std::exception_ptr> errors(readers);
@@ -204,9 +216,10 @@ std::vector<Configuration> load_configurations(store::Store& store, const Select
       c.runs.push_back(std::move(run));
     }
   }
-  if (cache && cache->returns_ != sel.returns) {
+  if (cache && (cache->returns_ != sel.returns || cache->gaits_ != sel.gaits)) {
     cache->runs_.clear();
     cache->returns_ = sel.returns;
+    cache->gaits_ = sel.gaits;
   }
   // From here on the runs stay where they are, so pointers to them are stable.
   std::vector<std::pair<std::int64_t, Run*>> by_key;  // the runs with a result to read

@@ -36,6 +36,9 @@ Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
 Statement::~Statement() { sqlite3_finalize(stmt_); }
 
 void Statement::fail(const char* what) const {
+  if ((sqlite3_extended_errcode(db_) & 0xff) == SQLITE_CONSTRAINT)
+    throw ConstraintError(message_of(db_, std::string(what) + " \"" + sqlite3_sql(stmt_) + "\""),
+                          {file_of(db_), "", "", ""});
   throw StoreError(message_of(db_, std::string(what) + " \"" + sqlite3_sql(stmt_) + "\""), {file_of(db_), "", "", ""});
 }
 

@@ -120,9 +120,9 @@ MergeReport Store::merge(const std::string& from_path, UnixSeconds now) {
       "FROM other.results o JOIN temp.merge_map m ON m.other_key = o.job");
   report.curve_rows = run_counted(*db_,
       "INSERT INTO main.curves (job, episode, test_index, steps, train_return, train_discounted_return, stage, "
-      "test_steps, test_return, test_discounted_return) "
+      "test_steps, test_return, test_discounted_return, test_distance) "
       "SELECT m.main_key, c.episode, c.test_index, c.steps, c.train_return, c.train_discounted_return, c.stage, "
-      "c.test_steps, c.test_return, c.test_discounted_return "
+      "c.test_steps, c.test_return, c.test_discounted_return, c.test_distance "
       "FROM temp.merge_map m JOIN other.curves c ON c.job = m.other_key ORDER BY m.main_key, c.episode, "
       "c.test_index");
   run_counted(*db_,

@@ -1,6 +1,7 @@
 // Store: recording a job's result (results, curves, transfers, actors) in one transaction.
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <numeric>
 
@@ -50,7 +51,8 @@ std::int64_t insert_curves(Database& db, std::int64_t job_key, const JobResult& 
   });
   Query q = db.query(
       "INSERT INTO curves (job, episode, test_index, steps, train_return, train_discounted_return, stage, "
-      "test_steps, test_return, test_discounted_return) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)");
+      "test_steps, test_return, test_discounted_return, test_distance) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
   Statement& s = *q;
   s.bind(1, job_key);
   std::int64_t rows = 0;
@@ -69,8 +71,12 @@ std::int64_t insert_curves(Database& db, std::int64_t job_key, const JobResult& 
       s.bind(8, t->steps);
       s.bind(9, t->return_);
       s.bind(10, t->discounted_return);
+      if (std::isfinite(t->distance))
+        s.bind(11, t->distance);
+      else
+        s.bind(11, std::nullopt);  // not measured (a result of a build before distances)
     } else {
-      for (int c = 8; c <= 10; ++c) s.bind(c, std::nullopt);
+      for (int c = 8; c <= 11; ++c) s.bind(c, std::nullopt);
     }
     s.run();
     s.rewind();  // keeps the bindings: only the changed columns are bound again

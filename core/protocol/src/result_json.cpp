@@ -79,6 +79,10 @@ class Columns {
                    std::to_string(rows_) + " values (as many as \"episode\")");
     return a;
   }
+  // A column that older writers leave out: null when absent.
+  const json* optional_column(const std::string& key) {
+    return reader_.find(key) ? &column(key) : nullptr;
+  }
   Where at(const std::string& key, std::size_t i) const { return reader_.at(key) / i; }
   void finish(const std::string& what) const { reader_.finish(what); }
 
@@ -118,21 +122,24 @@ std::vector<LearningEpisode> read_learning(const json& v, const Where& at) {
 
 json write_tests(const std::vector<TestEpisode>& rows) {
   json episode = json::array(), index = json::array(), steps = json::array(), ret = json::array(),
-       disc = json::array();
+       disc = json::array(), distance = json::array();
   for (const auto& r : rows) {
     episode.push_back(r.episode);
     index.push_back(r.index);
     steps.push_back(r.steps);
     ret.push_back(write_real(r.return_));
     disc.push_back(write_real(r.discounted_return));
+    distance.push_back(write_real(r.distance));
   }
-  return {{"episode", episode}, {"index", index}, {"steps", steps}, {"return", ret}, {"discounted_return", disc}};
+  return {{"episode", episode},          {"index", index}, {"steps", steps}, {"return", ret},
+          {"discounted_return", disc}, {"distance", distance}};
 }
 
 std::vector<TestEpisode> read_tests(const json& v, const Where& at) {
   Columns c(v, at);
   const json &episode = c.column("episode"), &index = c.column("index"), &steps = c.column("steps"),
              &ret = c.column("return"), &disc = c.column("discounted_return");
+  const json* distance = c.optional_column("distance");  // absent from results of builds before it: NaN
   c.finish("test curve");
   std::vector<TestEpisode> out(c.rows());
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -141,6 +148,8 @@ std::vector<TestEpisode> read_tests(const json& v, const Where& at) {
     out[i].steps = detail::read_int(steps[i], c.at("steps", i), 0, INT_MAX);
     out[i].return_ = read_any_real(ret[i], c.at("return", i));
     out[i].discounted_return = read_any_real(disc[i], c.at("discounted_return", i));
+    out[i].distance = distance ? read_any_real((*distance)[i], c.at("distance", i))
+                               : std::numeric_limits<double>::quiet_NaN();
   }
   return out;
 }

@@ -207,7 +207,11 @@ class Client {
       std::vector<std::string>& removable = job_checkpoints_[job_id] = checkpoints.resume_from;
       if (checkpoints.at_end) std::erase(removable, runner::checkpoint_path(checkpoints.dir, job_id));
     } else if (m.type == msg::kAck) {
-      acknowledged(m.string_field("job_id"), m.string_field("outcome"));
+      const std::string outcome = m.string_field("outcome");
+      if (outcome == "rejected")
+        spdlog::error("job {}: the coordinator rejected its result: {}", m.string_field("job_id"),
+                      m.body.value("reason", "no reason given"));
+      acknowledged(m.string_field("job_id"), outcome);
     } else if (m.type == msg::kCancel) {
       for (const auto& id : m.string_array_field("job_ids")) cancel(id);
     } else if (m.type == msg::kDrain) {

@@ -28,6 +28,7 @@ double job_gamma(const protocol::JobSpec& spec) {
 EpisodeOutcome play_episode(envs::Env& env, agents::Agent& agent, std::uint64_t env_seed, bool learning, double gamma) {
   EpisodeOutcome out;
   const auto obs = env.reset(env_seed);
+  const double start_x = env.forward_position();
   const double reset_reward = env.reset_reward();
   agent.begin_episode(obs, reset_reward, learning);
   out.discounted_return = reset_reward;
@@ -35,6 +36,7 @@ EpisodeOutcome play_episode(envs::Env& env, agents::Agent& agent, std::uint64_t 
   for (;;) {
     const envs::StepResult& r = env.step(agent.act());
     ++out.steps;
+    out.distance = env.forward_position() - start_x;
     if (r.diverged) {
       out.diverged = *r.diverged;
       return out;
@@ -152,6 +154,7 @@ void save_curves(util::StateWriter& out, const protocol::JobResult& r) {
   out.reals<double>("test_steps", column(r.tests, &TestEpisode::steps));
   out.reals<double>("test_return", column(r.tests, &TestEpisode::return_));
   out.reals<double>("test_discounted", column(r.tests, &TestEpisode::discounted_return));
+  out.reals<double>("test_distance", column(r.tests, &TestEpisode::distance));
   out.reals<double>("transfer_episode", column(r.transfers, &Transfer::episode));
   out.reals<double>("transfer_stage", column(r.transfers, &Transfer::stage));
   out.reals<double>("best_actor_parameters", r.best_actor.parameters);
@@ -173,6 +176,7 @@ void load_curves(util::StateReader& in, protocol::JobResult& r) {
   read_column(in, "test_steps", r.tests, &TestEpisode::steps);
   read_column(in, "test_return", r.tests, &TestEpisode::return_);
   read_column(in, "test_discounted", r.tests, &TestEpisode::discounted_return);
+  read_column(in, "test_distance", r.tests, &TestEpisode::distance);
   read_column(in, "transfer_episode", r.transfers, &Transfer::episode, true);
   read_column(in, "transfer_stage", r.transfers, &Transfer::stage);
   r.best_actor.parameters = in.reals<double>("best_actor_parameters");
@@ -303,7 +307,7 @@ protocol::JobResult run_job(const protocol::JobSpec& spec, const RunOptions& opt
     progress.test_return = std::numeric_limits<double>::quiet_NaN();
     for (int k = 0; k < spec.budget.test_episodes; ++k) {
       const EpisodeOutcome tested = play_episode(env, agent, job.env_rng.next_u64(), false, gamma);
-      result.tests.push_back({episode, k, tested.steps, tested.return_, tested.discounted_return});
+      result.tests.push_back({episode, k, tested.steps, tested.return_, tested.discounted_return, tested.distance});
       progress.test_return = tested.return_;
       if (tested.diverged) {
         result.status = protocol::JobStatus::diverged;

@@ -79,6 +79,9 @@ class Env {
   // The collision shapes of the current state in world coordinates, for drawing; empty for envs without
   // bodies (the default). Changes nothing.
   virtual std::vector<Shape> shapes() const { return {}; }
+  // The torso's forward (x) position in metres: a test episode's distance is its change from reset to the
+  // last step (the gait measure of `sprout query shocks`). 0 for envs without bodies (the default).
+  virtual double forward_position() const { return 0.0; }
 };
 
 // The parameters an env takes, by env name. Throws InputError for an unknown env.

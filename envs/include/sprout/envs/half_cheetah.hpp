@@ -72,6 +72,7 @@ class HalfCheetah final : public Env {
   const StepResult& step(std::span<const double> action) override;
   // The capsules (and spheres) of every body now, in world coordinates (bodies in the order of bodies()).
   std::vector<Shape> shapes() const override;
+  double forward_position() const override { return obs_[0]; }  // the observation's torso x
 
   // Mass properties of the 7 bodies as ODE holds them (torso first).
   std::vector<BodyInfo> bodies() const;

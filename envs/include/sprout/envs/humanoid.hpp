@@ -94,6 +94,7 @@ class Humanoid final : public Env {
   const StepResult& step(std::span<const double> action) override;
   // The capsules (and spheres) of every body now, in world coordinates (bodies in the order of bodies()).
   std::vector<Shape> shapes() const override;
+  double forward_position() const override;
 
   // Mass properties of the 11 bodies as ODE holds them (torso first).
   std::vector<BodyInfo> bodies() const;

@@ -136,6 +136,9 @@ class Broker {
     std::string worker_id, lease_id;
     double expiry = 0, stored_expiry = 0;
     std::int64_t checkpoint_episode = -1;  // of the last checkpoint stored for it: a repeated report writes nothing
+    // Its job's result came from another (a former holder past its lease): the holder was told to stop (CANCEL),
+    // and keeps its slot until its own message (a HEARTBEAT without the job, its RESULT or FAILED) or the lapse.
+    bool superseded = false;
   };
 
   // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored
@@ -171,9 +174,13 @@ class Broker {
   void send(const std::string& peer, nlohmann::json message);
   void flush();
   void forget_job(const std::string& job_id);
+  // Whether `m` comes from the current holder of the job's lease, under that lease id.
+  bool holder_sent(const std::string& peer, const protocol::Message& m, const std::string& job_id);
+  // Another's RESULT was stored for a leased job: its holder is told to stop, its slot stays its own (Held).
+  void supersede(const std::string& job_id);
   // ERROR with the job id and request id of the message it answers (`about`), when it has them.
   void reply_error(const std::string& peer, const std::string& message, const nlohmann::json& about = {});
-  void ack(const std::string& peer, const std::string& job_id, const char* outcome);
+  void ack(const std::string& peer, const std::string& job_id, const char* outcome, const std::string& reason = "");
   // Any frame from a registered worker's connection is a sign of life, even one that is then rejected.
   void touch(const std::string& peer);
   // The worker the message names, when it comes from that worker's connection; nullptr otherwise.

@@ -36,6 +36,10 @@ struct Run {
   std::optional<std::int64_t> diverged_episode;
   std::vector<double> train;               // learning episode's return
   std::vector<double> test;                // mean over the test episodes after that learning episode
+  // Read only with Selection::gaits (empty otherwise): per learning episode, the mean over its test episodes of
+  // the length in steps, the forward distance in metres (NaN for rows stored before schema 8) and the
+  // undiscounted return, whatever Selection::returns says.
+  std::vector<double> test_steps, test_distance, test_undiscounted;
   std::vector<std::int64_t> transfers;     // transfers[k-1]: the first learning episode of stage k
   std::vector<protocol::TransferShock> shocks;  // shocks[k-1]: the returns around transfer k (undiscounted)
   double received = 0;                     // when its result was stored (0 without one)

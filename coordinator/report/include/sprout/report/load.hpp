@@ -31,13 +31,14 @@ struct Selection {
   std::int64_t min_seed = 0;
   std::int64_t max_seed = INT64_MAX;
   Returns returns = Returns::discounted;
+  bool gaits = false;  // also read each test episode's length, distance and undiscounted return (Run::test_steps)
 };
 
 // What was read before, for a caller that loads the same selection again and again (a search's decisions, the
 // dashboard's standings): configurations' descriptions (a configuration id is the hash of its spec, so they never
 // change) and runs' curves. A stored result never changes either, so a run whose result is in the cache is not
 // read again; runs are keyed by job id and the result's arrival time, so a retried job's new result is read anew.
-// Holds the returns of one kind (a load of the other kind empties it). Not thread-safe.
+// Holds the returns of one kind, with or without gaits (a load of another kind empties it). Not thread-safe.
 class CurveCache {
  public:
   std::size_t size() const { return runs_.size(); }
@@ -45,6 +46,7 @@ class CurveCache {
  private:
   friend std::vector<Configuration> load_configurations(store::Store&, const Selection&, CurveCache*);
   Returns returns_ = Returns::discounted;
+  bool gaits_ = false;
   std::unordered_map<std::string, Run> runs_;  // by job id
   std::unordered_map<std::string, Configuration> descriptions_;  // by configuration id, without runs
 };

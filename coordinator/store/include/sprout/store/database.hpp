@@ -23,6 +23,12 @@ class StoreError : public util::Error {
   using util::Error::Error;
 };
 
+// A statement refused by a constraint (UNIQUE, NOT NULL, a foreign key): the data was wrong, not the database.
+class ConstraintError : public StoreError {
+ public:
+  using StoreError::StoreError;
+};
+
 // A file that is not a Sprout database, or one of an unknown version; context().value is the actual
 // application_id or version and context().expected the expected one.
 class SchemaError : public StoreError {

@@ -27,6 +27,7 @@ struct TestEpisode {
   int steps = 0;
   double return_ = 0.0;
   double discounted_return = 0.0;
+  double distance = 0.0;           // m: the torso's forward travel over the episode (0 for envs without bodies)
 
   bool operator==(const TestEpisode&) const = default;
 };
@@ -82,6 +83,17 @@ struct JobResult {
 };
 
 inline constexpr int kShockWindow = 20;  // learning episodes, from the first one with the new stage
+
+// Bounds on a result's strings (PROTOCOL.md 2.1): a longer one is rejected.
+inline constexpr std::size_t kMaxBuildIdChars = 256;
+inline constexpr std::size_t kMaxDivergedReasonChars = 4096;
+
+// Checks a result against the spec of its job (PROTOCOL.md 2.1): one learning row per episode 0 .. N-1 in order
+// (N the budget, or up to the divergence's episode), budget.test_episodes test rows after each with indexes
+// 0 .. T-1 in order (fewer only at a divergence's episode), finite values except at a divergence, stages and
+// transfers within the plan, actors of the size the spec's network has, and the string bounds above. Throws
+// util::InputError naming the field (a JSON pointer into the result) and what was expected.
+void check_result_against_spec(const JobResult& result, const JobSpec& spec);
 
 // The shock of each transfer of a result, from its curves.
 std::vector<TransferShock> transfer_shocks(const JobResult& result, int window = kShockWindow);

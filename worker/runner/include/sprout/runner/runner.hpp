@@ -57,6 +57,7 @@ struct EpisodeOutcome {
   int steps = 0;
   double return_ = 0.0;
   double discounted_return = 0.0;
+  double distance = 0.0;  // m: the torso's forward travel from reset to the last step (Env::forward_position)
   bool terminated = false;
   std::optional<std::string> diverged;
 };
