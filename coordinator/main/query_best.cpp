@@ -1,8 +1,8 @@
-// `sprout query best --sweep S [--top K] [--group-by KEYS] [--by final|max|area] [--emit-spec FILE]`: the
+// `sprout query best --sweep S [--top K] [--group-by KEYS] [--by final|max|area|final-policy] [--emit-spec FILE]`: the
 // configurations of a sweep ranked as the authors ranked them (sprout_report): the median curve's mean over the
 // last 10 % of episodes ("final", the default: the paper's "best median of J over the testing phase"), its
-// maximum, or the area under it. In a halving search each rung's configuration is ranked on its own budget, and
-// the column rung says which. --emit-spec writes the winners as a sweep file whose blocks set every field of
+// maximum, the area under it, or the median final policy (report/claims.hpp); a header line on stderr names the
+// rule. In a halving search each rung's configuration is ranked on its own budget, and the column rung says which. --emit-spec writes the winners as a sweep file whose blocks set every field of
 // their spec, so that a plan or EWC setting chosen by a search feeds the next sweep.
 #include <cmath>
 #include <cstdio>
@@ -13,6 +13,7 @@
 
 #include "query_common.hpp"
 #include "report_options.hpp"
+#include "sprout/report/claims.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -28,10 +29,32 @@ struct BestOptions {
   std::string emit_spec;
 };
 
+// The median over a configuration's finished runs of their final policy (report/claims.hpp), in the loaded returns.
+double median_final_policy(const report::Configuration& c) {
+  std::vector<double> v;
+  for (const report::Run& r : c.runs)
+    if (r.state == report::RunState::completed || r.state == report::RunState::diverged)
+      v.push_back(report::final_policy(r, c.episodes));
+  return report::quartiles(v).median;
+}
+
 double criterion(const report::Series& s, const std::string& by) {
   if (by == "max") return s.ranking.max_median;
   if (by == "area") return s.ranking.area;
+  if (by == "final-policy") return median_final_policy(s.config);
   return s.ranking.final_median;
+}
+
+// What the table is ranked by, for its header line.
+std::string ranking_rule(const BestOptions& o) {
+  const std::string curve = "the median " + report::metric_label(o.report.metric, o.report.returns) + " curve";
+  if (o.by == "max") return "the maximum of " + curve;
+  if (o.by == "area") return "the area under " + curve;
+  if (o.by == "final-policy")
+    return std::string("the median over runs of the final policy (each run's mean ") +
+           (o.report.returns == report::Returns::discounted ? "discounted" : "undiscounted") +
+           " test return over its last 10 % of episodes)";
+  return "the mean over the last 10 % of episodes of " + curve;
 }
 
 // The leaves of a spec as dotted keys (arrays are leaves; nulls and the seed are left out).
@@ -56,9 +79,8 @@ void write_spec_file(const std::string& path, const std::string& sweep, const Be
                      const std::vector<std::pair<std::string, const report::Series*>>& winners) {
   nlohmann::ordered_json file;
   file["name"] = (sweep.substr(0, 95) + "-best");
-  file["description"] = "the top " + std::to_string(o.top) + " configuration(s) of sweep " + sweep + " by " + o.by +
-                        " median of the " + report::metric_label(o.report.metric, o.report.returns) +
-                        " (sprout query best)";
+  file["description"] = "the top " + std::to_string(o.top) + " configuration(s) of sweep " + sweep + " by " +
+                        ranking_rule(o) + " (sprout query best)";
   file["grid"] = nlohmann::ordered_json::array();
   std::map<std::string, int> rank_in_group;
   for (const auto& [group, s] : winners) {
@@ -103,7 +125,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   }
   Table t;
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
-               "final_median", "max_median", "max_episode", "area", "rung", "configuration"};
+               "final_median", "max_median", "max_episode", "area", "final_policy_median", "rung", "configuration"};
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {
@@ -126,11 +148,12 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         text(s.config.label), text(s.config.method), text(s.config.plan), integer(runs.used),
                         integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
-                        real(s.ranking.area),
+                        real(s.ranking.area), real(median_final_policy(s.config)),
                         rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }
   }
+  if (!qo.csv && !qo.json) std::fprintf(stderr, "sprout: ranked by %s\n", ranking_rule(o).c_str());
   if (left_out > 0)
     std::fprintf(stderr, "sprout: note: %d unfinished run(s) of the ranked configurations are left out\n", left_out);
   const int code = emit(store, qo, t);
@@ -151,9 +174,10 @@ void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOption
       "best", "rank a sweep's configurations by their median curve (per group); --emit-spec writes the winners");
   best->add_option("--sweep", o->sweep, "the sweep")->required();
   best->add_option("--top", o->top, "winners per group")->check(CLI::Range(1, 1000000));
-  best->add_option("--by", o->by, "final: the median's mean over the last 10 % of episodes (default); max: its "
-                                  "maximum; area: the area under it")
-      ->check(CLI::IsMember({"final", "max", "area"}));
+  best->add_option("--by", o->by, "final: the median curve's mean over the last 10 % of episodes (default); max: "
+                                  "its maximum; area: the area under it; final-policy: the median over runs of "
+                                  "their mean test return over the last 10 % of episodes")
+      ->check(CLI::IsMember({"final", "max", "area", "final-policy"}));
   add_report_options(*best, o->report, /*group_by_default=*/"env.name,algorithm.name");
   best->add_option("--emit-spec", o->emit_spec, "write the winners as a sweep file (a block per winner)");
   best->callback([&action, options, o] { action = [options, o] { return query_best(*options, *o); }; });

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -20,6 +21,8 @@
 
 #include "commands.hpp"
 #include "query_common.hpp"
+#include "sprout/report/claims.hpp"
+#include "sprout/report/load.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/util/error.hpp"
 
@@ -46,6 +49,34 @@ constexpr const char* kMembers =
     "WITH members AS (SELECT j.key, j.id, j.configuration, j.seed, j.state, m.block, m.label FROM sweeps s "
     "JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job WHERE s.name = ?1) ";
 
+// The final policy (report/claims.hpp: each run's mean test return over its last 10 % of episodes), its median over
+// a configuration's finished runs, discounted and undiscounted, as two more columns before "configuration".
+Table with_final_policies(store::Store& store, const std::string& sweep, Table t) {
+  report::Selection sel;
+  sel.sweeps = {sweep};
+  sel.gaits = true;  // the undiscounted test returns too
+  std::map<std::string, std::pair<double, double>> of;
+  for (const report::Configuration& c : report::load_configurations(store, sel)) {
+    std::vector<double> discounted, undiscounted;
+    for (const report::Run& r : c.runs) {
+      if (r.state != report::RunState::completed && r.state != report::RunState::diverged) continue;
+      discounted.push_back(report::final_policy(r, c.episodes));
+      undiscounted.push_back(report::window_mean(r.test_undiscounted, c.episodes, report::final_window(c.episodes)));
+    }
+    of[c.id] = {report::quartiles(discounted).median, report::quartiles(undiscounted).median};
+  }
+  const auto at = std::find(t.columns.begin(), t.columns.end(), "configuration") - t.columns.begin();
+  t.columns.insert(t.columns.begin() + at, {"median_final_policy", "median_final_policy_undiscounted"});
+  auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
+  for (auto& row : t.rows) {
+    const auto it = of.find(row[static_cast<std::size_t>(at)].text);
+    const auto [d, u] = it == of.end() ? std::pair<double, double>{NAN, NAN} : it->second;
+    row.insert(row.begin() + at, real(u));
+    row.insert(row.begin() + at, real(d));
+  }
+  return t;
+}
+
 int query_configs(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
   require_sweep(store, o.db, sweep, "--sweep");
@@ -67,7 +98,7 @@ int query_configs(const QueryOptions& o, const std::string& sweep) {
       "FROM members m LEFT JOIN returns r ON r.configuration = m.configuration "
       "GROUP BY m.configuration ORDER BY block, label, m.configuration",
       {sweep});
-  return emit(store, o, t);
+  return emit(store, o, with_final_policies(store, sweep, std::move(t)));
 }
 
 int query_seeds(const QueryOptions& o, const std::string& sweep, const std::string& configuration) {
@@ -202,8 +233,9 @@ void register_query_command(CLI::App& app, Action& action) {
   progress->callback([&action, o, sweep] { action = [o, sweep] { return query_progress(*o, *sweep); }; });
 
   auto* configs = query->add_subcommand(
-      "configs", "per configuration of a sweep: block, label, seeds done and diverged, mean/min/max of the final "
-                 "and best test returns over its seeds with a result");
+      "configs", "per configuration of a sweep: block, label, seeds done and diverged, mean/min/max of the last "
+                 "episode's and the best undiscounted test returns over its seeds with a result, and the median final "
+                 "policy (each run's mean test return over its last 10 % of episodes)");
   configs->add_option("--sweep", *sweep, "the sweep")->required();
   configs->callback([&action, o, sweep] { action = [o, sweep] { return query_configs(*o, *sweep); }; });
 

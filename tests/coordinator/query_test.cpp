@@ -2,9 +2,13 @@
 // worker processes) builds it once, then the commands run as processes and their output is parsed.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <fstream>
+#include <map>
 #include <set>
 
 #include "cli_fixture.hpp"
+#include "sprout/report/claims.hpp"
 #include "sprout/store/schema.hpp"
 
 using namespace sprout::cluster_test;
@@ -339,4 +343,54 @@ TEST_CASE("db snapshot and query work while a coordinator writes", "[query]") {
   CHECK(snapshots == 3);
   CHECK(run.wait_exit(60s) == 0);
   CHECK(cli_json(c, {"query", "--db", db, "progress", "--json"})[0]["done"] == 16);
+}
+
+TEST_CASE("query compare: medians and exact rank-sum p-values against the baseline on paired seeds, on both metrics",
+          "[query][claims]") {
+  Cluster dir;
+  const std::string sweep_file = dir.file("compare.json"), db = dir.file("compare.db");
+  // Two dummy arms of a known true quality, 8 seeds; the better one's seeds 0-5 only (paired: 6 seeds).
+  std::ofstream(sweep_file) << (R"({"name": "cmp", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"},
+    "budget": {"learning_episodes": 10, "test_episodes": 1}},
+    "grid": [{"name": "base", "seeds": 8, "set": {"algorithm.params.quality": 0.0, "algorithm.params.seed_sd": 0.05, "algorithm.params.tau": 2.0}},
+             {"name": "better", "seeds": 6,
+              "set": {"algorithm.params.quality": 1.0, "algorithm.params.seed_sd": 0.05, "algorithm.params.tau": 2.0}}]})");
+
+  REQUIRE(cli(dir, {"run", sweep_file, "--db", db, "--workers", "2"}).code == 0);
+  const json seeds = cli_json(dir, {"query", "--db", db, "seeds", "--sweep", "cmp", "--json"});
+  std::map<std::string, std::map<int, json>> by_block;  // block -> seed -> row
+  for (const auto& s : seeds) by_block[s["block"]][s["seed"].get<int>()] = s;
+  REQUIRE(by_block["better"].size() == 6);
+  auto column = [&](const std::string& block, const char* key) {
+    std::vector<double> v;
+    for (int seed = 0; seed < 6; ++seed) v.push_back(by_block[block][seed][key].get<double>());
+    return v;
+  };
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return sprout::report::quantile7(v, 0.5);
+  };
+  for (const std::string metric : {"best", "final-policy"}) {
+    INFO(metric);
+    const json rows = cli_json(dir, {"query", "--db", db, "compare", "--sweep", "cmp", "--baseline", "base",
+                                     "--metric", metric, "--json"});
+    REQUIRE(rows.size() == 2);
+    const json& arm = rows[0]["block"] == "better" ? rows[0] : rows[1];
+    const json& base = rows[0]["block"] == "better" ? rows[1] : rows[0];
+    // best: the best discounted test return; final-policy over 10 episodes: the last one's (a window of 1).
+    const char* key = metric == "best" ? "best_test_discounted_return" : "final_test_discounted_return";
+    const std::string m = metric == "best" ? "best" : "final_policy";
+    CHECK(arm["seeds"] == 6);
+    CHECK(arm[m + "_end_median"].get<double>() == Approx(median(column("better", key))));
+    CHECK(arm["baseline_end_median"].get<double>() == Approx(median(column("base", key))));
+    const double p = sprout::report::rank_sum_p(column("better", key), column("base", key));
+    CHECK(arm["p_end"].get<double>() == Approx(p));
+    CHECK(arm["p_end"].get<double>() < 0.05);  // quality 1 against 0 is seen on 6 seeds
+    CHECK(arm["holm_end"].get<double>() == Approx(p));  // one test in the table (no transfer: no before-T1)
+    CHECK(base["p_end"].is_null());
+    CHECK(base["seeds"] == 8);
+  }
+  const auto bad = cli(dir, {"query", "--db", db, "compare", "--sweep", "cmp", "--baseline", "nothing"});
+  CHECK(bad.code == 2);
+  CHECK(bad.err.find("--baseline") != std::string::npos);
 }

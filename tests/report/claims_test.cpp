@@ -184,3 +184,30 @@ TEST_CASE("an arm is compared with its baseline on paired seeds, before its firs
   CHECK(final.baseline_end.median > 1);
   CHECK(final.p_end < 0.01);
 }
+
+TEST_CASE("query shocks counts gaits by distance: walking before a transfer, and again within the window",
+          "[report][claims]") {
+  const GaitRule rule = *default_gait_rule("half_cheetah");
+  auto walker = [&](std::int64_t seed, std::size_t falls_from, std::size_t back_at) {
+    Run r = run_of(seed, std::vector<double>(60, 1.0), {30});
+    r.test_steps.assign(60, 500);
+    r.test_undiscounted.assign(60, 1.0);
+    r.test_distance.assign(60, 2 * kHalfCheetahGaitDistance);
+    for (std::size_t e = falls_from; e < back_at && e < 60; ++e) r.test_distance[e] = 0;
+    sprout::protocol::TransferShock s;
+    s.stage = 1;
+    s.episode = 30;
+    s.test_before = 1;
+    s.test_after = 1;
+    r.shocks = {s};
+    return r;
+  };
+  // Seed 0 walks on after the transfer, seed 1 walks again 19 episodes on (within the window), seed 2 only after
+  // it, seed 3 never walked before it.
+  const std::vector<Run> runs = {walker(0, 60, 60), walker(1, 30, 49), walker(2, 30, 50), walker(3, 0, 60)};
+  const auto shocks = summarize_shocks(runs, kGaitReturn, &rule);
+  REQUIRE(shocks.size() == 1);
+  CHECK(shocks[0].walking_before == 3);
+  CHECK(shocks[0].walking_kept == 2);
+  CHECK(summarize_shocks(runs)[0].walking_before == -1);  // without a rule: not measured
+}

@@ -324,7 +324,8 @@ json Api::configurations(const Params& params) {
               {"final", scored ? score(s.ranking.final_median) : json()},
               {"max", scored ? score(s.ranking.max_median) : json()},
               {"max_episode", scored ? json(s.ranking.max_episode) : json()},
-              {"area", scored ? score(s.ranking.area) : json()}, {"rung", json()}, {"rung_episodes", json()},
+              {"area", scored ? score(s.ranking.area) : json()},
+              {"final_policy", scored ? score(s.final_policy.median) : json()}, {"rung", json()}, {"rung_episodes", json()},
               {"search_state", json()}, {"race", json()}};
     if (const auto it = standing.find(c.id); it != standing.end()) {
       e["rung"] = it->second->rung;

@@ -448,6 +448,8 @@
     {key: 'max', title: 'Max', num: true, show: c => score(c.max),
       hint: c => (isNumber(c.max_episode) ? `at episode ${c.max_episode}` : undefined)},
     {key: 'area', title: 'Area', num: true, show: c => score(c.area)},
+    {key: 'final_policy', title: 'Final policy', num: true, show: c => score(c.final_policy),
+      hint: () => 'median over runs of the mean test return over their last 10 % of episodes'},
     {key: 'rung', title: 'Rung', num: true, search: true,
       hint: c => (isNumber(c.rung_episodes)
         ? `${c.rung_episodes} episodes` + (isNumber(c.race) ? `, stage-wise race ${c.race}` : '') : undefined)},

@@ -1,5 +1,7 @@
 #include "sprout/report/aggregate.hpp"
 
+#include "sprout/report/claims.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -116,6 +118,24 @@ Ranking rank(const Band& band) {
 }
 
 namespace {
+// Whether the run walked (rule) in the test episode before transfer episode t, and again within the shock window.
+void count_walking(const Run& r, std::size_t t, const GaitRule& rule, ShockSummary& s) {
+  auto walks = [&](std::size_t e) {
+    return e < r.test_distance.size() && e < r.test_steps.size() && !std::isnan(r.test_distance[e]) &&
+           rule.is_gait(r.test_steps[e], r.test_distance[e]);
+  };
+  if (t == 0 || t - 1 >= r.test_distance.size() || std::isnan(r.test_distance[t - 1])) return;
+  s.walking_before = std::max(s.walking_before, 0);
+  s.walking_kept = std::max(s.walking_kept, 0);
+  if (!walks(t - 1)) return;
+  ++s.walking_before;
+  for (std::size_t e = t; e < t + protocol::kShockWindow; ++e)
+    if (walks(e)) {
+      ++s.walking_kept;
+      return;
+    }
+}
+
 double median_of(std::vector<double> values) {
   if (values.empty()) return kNaN;
   std::sort(values.begin(), values.end());
@@ -123,7 +143,7 @@ double median_of(std::vector<double> values) {
 }
 }  // namespace
 
-std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return) {
+std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return, const GaitRule* rule) {
   std::size_t transfers = 0;
   for (const Run& r : runs) transfers = std::max(transfers, r.shocks.size());
   std::vector<ShockSummary> out;
@@ -134,6 +154,7 @@ std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double 
     for (const Run& r : runs) {
       if (k >= r.shocks.size()) continue;
       const protocol::TransferShock& shock = r.shocks[k];
+      if (rule) count_walking(r, static_cast<std::size_t>(shock.episode), *rule, s);
       if (!shock.test_before || !shock.test_after) continue;
       ++s.reached;
       before.push_back(*shock.test_before);

@@ -158,12 +158,17 @@ ArmComparison compare_arm(const std::vector<Run>& arm, const std::vector<Run>& b
   c.end = quartiles(arm_end);
   c.baseline_end = quartiles(base_end);
   c.p_end = rank_sum_p(arm_end, base_end);
-  if (c.t1 && *c.t1 > 0) {
-    const std::vector<double> arm_t1 = scores(true, *c.t1), base_t1 = scores(false, *c.t1);
-    c.before_t1 = quartiles(arm_t1);
-    c.baseline_before_t1 = quartiles(base_t1);
-    c.p_before_t1 = rank_sum_p(arm_t1, base_t1);
+  // Before T1: each run up to its own first transfer against the same seed's baseline run up to that episode.
+  std::vector<double> arm_t1, base_t1;
+  for (const auto& [a, b] : pairs) {
+    if (a->transfers.empty() || a->transfers.front() <= 0) continue;
+    const auto t1 = static_cast<std::size_t>(a->transfers.front());
+    arm_t1.push_back(score_at(*a, metric, t1, budget));
+    base_t1.push_back(score_at(*b, metric, t1, budget));
   }
+  c.before_t1 = quartiles(arm_t1);
+  c.baseline_before_t1 = quartiles(base_t1);
+  c.p_before_t1 = rank_sum_p(arm_t1, base_t1);
   // Episodes to reach: on the paired runs' best-so-far curves, whatever the metric.
   std::vector<std::vector<double>> arm_best;
   std::vector<double> base_best_end;

@@ -77,6 +77,10 @@ Series make_series(Configuration config, Metric metric) {
   Series s;
   s.aggregate = aggregate(config.runs, metric, config.episodes);
   s.ranking = rank(s.aggregate.band);
+  std::vector<double> finals;
+  for (const Run& r : config.runs)
+    if (r.state == RunState::completed || r.state == RunState::diverged) finals.push_back(final_policy(r, config.episodes));
+  s.final_policy = quartiles(finals);
   s.config = std::move(config);
   s.legend = legend_of(s, false);
   return s;
@@ -179,6 +183,9 @@ std::string figure_json(const Figure& figure) {
                              {"gaits_kept", k.gaits_kept}});
     o["ranking"] = {{"max_median", json_number(s.ranking.max_median)}, {"max_episode", s.ranking.max_episode},
                     {"final_median", json_number(s.ranking.final_median)}, {"area", s.ranking.area}};
+    // The policy the runs end with (report/claims.hpp), in the figure's returns, whatever the metric plotted.
+    o["final_policy"] = {{"n", s.final_policy.n}, {"q1", json_number(s.final_policy.q1)},
+                         {"median", json_number(s.final_policy.median)}, {"q3", json_number(s.final_policy.q3)}};
     o["spec"] = s.config.spec;
     o["n"] = a.band.n;
     o["median"] = json_numbers(a.band.median);

@@ -107,9 +107,14 @@ struct ShockSummary {
   double median_before = 0, median_after = 0;
   double median_drop = 0;         // the median over runs of (test before - test after)
   int gaits_before = 0, gaits_kept = 0;
+  // The same from the physics (claims.hpp's GaitRule), for runs read with their gait columns: a gait in the test
+  // episode before the transfer, and one again within the shock window. -1 when not measured.
+  int walking_before = -1, walking_kept = -1;
 };
 inline constexpr double kGaitReturn = 300;  // Half-Cheetah: an undiscounted test return of a running gait
-std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return = kGaitReturn);
+struct GaitRule;
+std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return = kGaitReturn,
+                                           const GaitRule* rule = nullptr);
 
 const char* metric_name(Metric m);
 const char* run_state_name(RunState s);

@@ -36,6 +36,9 @@ inline constexpr int kHumanoidGaitSteps = 1000;
 inline constexpr double kHumanoidGaitDistance = 1;  // m
 // The project's rule for an env (docs/results.md "Gaits" justifies the numbers); nullopt for envs without one.
 std::optional<GaitRule> default_gait_rule(const std::string& env);
+// Whether round 1's return threshold (kGaitReturn) means a gait on the env: Half-Cheetah only (a Humanoid return
+// of 300 is a few seconds standing).
+inline bool has_return_gait(const std::string& env) { return env == "half_cheetah"; }
 // How a run ends, from its last final_window(episodes) test episodes (needs the gait columns of Selection::gaits).
 struct RunEnd {
   double gait_fraction = std::nan("");  // the share of those with a gait (NaN without distances)
@@ -74,6 +77,7 @@ Quartiles quartiles(std::vector<double> values);
 struct ArmComparison {
   std::vector<std::int64_t> seeds;  // paired: finished runs of both
   std::optional<std::size_t> t1;    // the arm's median first-transfer episode (none without transfers)
+  // Before T1: each run's score up to its own first transfer, and the same seed's baseline run's up to that episode.
   Quartiles before_t1, baseline_before_t1, end, baseline_end;
   double p_before_t1 = std::nan(""), p_end = std::nan("");
   std::optional<std::size_t> episodes_to_reach;  // first episode its median best-so-far reaches the baseline's end

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sprout/report/aggregate.hpp"
+#include "sprout/report/claims.hpp"
 #include "sprout/report/load.hpp"
 
 namespace sprout::report {
@@ -17,6 +18,7 @@ struct Series {
   std::string legend;    // "DL + EWC (n = 60)"
   Aggregate aggregate;
   Ranking ranking;
+  Quartiles final_policy;  // over the used runs: each one's mean test return over its last 10 % of episodes
 };
 
 struct Figure {
