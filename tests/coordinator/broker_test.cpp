@@ -423,6 +423,20 @@ TEST_CASE("a big SUBMIT is stored in chunks while heartbeats are answered - a ba
   CHECK(error->string_field("request_id") == "s3");
   CHECK(error->string_field("message").find("sleep_ms") != std::string::npos);
   CHECK_FALSE(rig.store().progress("bad"));
+
+  // A text that is no JSON is refused from the stream's thread; one over the bound at once, naming it (issue 23).
+  client->send(protocol::make_message(msg::kSubmit, {{"request_id", "s4"}, {"text", "{ not json"}}));
+  const auto unparsable = rig.await(*client, msg::kError, 10s);
+  REQUIRE(unparsable);
+  CHECK(unparsable->string_field("request_id") == "s4");
+  const std::string huge = "{\"name\": \"huge\", \"description\": \"" + std::string(protocol::kMaxSweepTextBytes, 'x') + "\"}";
+  client->send(protocol::make_message(msg::kSubmit, {{"request_id", "s5"}, {"text", huge}}));
+  const auto too_large = rig.await(*client, msg::kError, 10s);
+  REQUIRE(too_large);
+  CHECK(too_large->string_field("request_id") == "s5");
+  CHECK(too_large->string_field("message").find("/text") != std::string::npos);
+  CHECK(too_large->string_field("message").find(std::to_string(protocol::kMaxSweepTextBytes)) != std::string::npos);
+  CHECK_FALSE(rig.store().progress("huge"));
 }
 
 TEST_CASE("a flood of bad frames logs a few warnings a second and counts the rest", "[broker]") {

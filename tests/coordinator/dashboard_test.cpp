@@ -1,7 +1,14 @@
 // The dashboard's HTTP API and its guards, served in-process over real loopback HTTP from a real SQLite file:
 // the answers against the store, the cache, read-only methods, the Host check, the access token, and peers that
 // send what a browser would not.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <thread>
 
 #include <filesystem>
 #include <fstream>
@@ -138,6 +145,21 @@ TEST_CASE("dashboard: nothing writes through HTTP, and requests a browser would 
   auto rebound = c.Get("/api/status", {{"Host", "attacker.example:80"}});
   REQUIRE(rebound);
   CHECK(rebound->status == 403);
+  // Names that only start like a loopback address are other names (issue 23); loopback names and addresses, with
+  // or without a port, are answered.
+  for (const char* host : {"127.0.0.1.evil.com", "127.0.0.1.evil.com:8080", "127.evil.com", "localhost.evil.com",
+                           "127.0.0.1evil", "[::1].evil.com", "127.0.0.256"}) {
+    INFO(host);
+    auto other = c.Get("/api/status", {{"Host", host}});
+    REQUIRE(other);
+    CHECK(other->status == 403);
+  }
+  for (const char* host : {"127.0.0.1", "127.0.0.1:8080", "127.1.2.3:9", "localhost", "localhost:80", "[::1]:8080"}) {
+    INFO(host);
+    auto local = c.Get("/api/status", {{"Host", host}});
+    REQUIRE(local);
+    CHECK(local->status == 200);
+  }
   // A huge request line, a huge header, and a body on a GET.
   auto long_uri = c.Get(("/api/figure?sweep=" + std::string(20000, 'a')).c_str());
   REQUIRE(long_uri);
@@ -252,4 +274,41 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   std::map<std::int64_t, int> per_rung;
   for (const auto& row : json::parse(text.substr(text.find('[')))) per_rung[row["rung"].get<std::int64_t>()]++;
   CHECK(per_rung == std::map<std::int64_t, int>{{0, 3}, {1, 1}, {2, 1}});
+}
+
+TEST_CASE("dashboard: clients that trickle their headers (slowloris) do not stop it answering others", "[dashboard]") {
+  Served s;
+  // 8 connections, twice cpp-httplib's old thread count, each sending a header line every 300 ms and never the end.
+  std::vector<int> slow;
+  for (int i = 0; i < 8; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    REQUIRE(fd >= 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(s.server->port()));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    const std::string start = "GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n";
+    REQUIRE(::send(fd, start.data(), start.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(start.size()));
+    slow.push_back(fd);
+  }
+  std::atomic<bool> done{false};
+  std::thread trickle([&] {
+    for (int k = 0; k < 20 && !done; ++k) {
+      for (int fd : slow) (void)::send(fd, "X-A: b\r\n", 8, MSG_NOSIGNAL);
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // every slow connection is being read
+  auto c = s.client();
+  c.set_read_timeout(3, 0);
+  c.set_connection_timeout(3, 0);
+  for (int i = 0; i < 5; ++i) {
+    auto res = c.Get("/api/status");
+    REQUIRE(res);
+    CHECK(res->status == 200);
+  }
+  done = true;
+  trickle.join();
+  for (int fd : slow) ::close(fd);
 }

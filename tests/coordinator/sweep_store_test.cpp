@@ -91,7 +91,7 @@ TEST_CASE("a sweep stream hands over every job in chunks, a few ahead, and nothi
           "[sweep][store]") {
   const auto file = parse(kSweep);
   const auto whole = broker::to_new_jobs(sweep::expand(file));
-  broker::SweepStream stream(file, 1000);
+  broker::SweepStream stream([file] { return file; }, 1000);
   REQUIRE(settled(stream) == broker::SweepStream::State::streaming);
   CHECK(stream.jobs() == whole.size());
   std::vector<store::NewJob> got;
@@ -108,11 +108,11 @@ TEST_CASE("a sweep stream hands over every job in chunks, a few ahead, and nothi
 
   std::string text = kSweep;
   text.replace(text.find("[2, 3]"), 6, "[2, -3]");
-  broker::SweepStream bad(parse(text), 1000);
+  broker::SweepStream bad([&] { return parse(text); }, 1000);
   CHECK(settled(bad) == broker::SweepStream::State::invalid);
   CHECK_THAT(bad.error(), Catch::Contains("streamed.json"));
   CHECK_FALSE(bad.next_chunk());
 
   // Destroyed with chunks waiting and more to come: its thread ends, nothing hangs.
-  { broker::SweepStream abandoned(file, 10); }
+  { broker::SweepStream abandoned([file] { return file; }, 10); }
 }

@@ -795,16 +795,27 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
   Submission s;
   s.peer = peer;
   s.request_id = m.string_field("request_id");
-  const std::string source = m.body.contains("source") ? m.string_field("source") : "<submitted sweep>";
+  const std::string source = bounded(m.body.contains("source") ? m.string_field("source") : "<submitted sweep>", 256);
   if (m.body.contains("text")) {  // the sweep file as written, comments included: kept in sweeps.source
     s.text = m.string_field("text");
-    s.file = sweep::parse_sweep(protocol::parse_json(s.text, {source, "a JSON object (comments allowed)", true}), source);
   } else {
-    s.file = sweep::parse_sweep(m.object_field("sweep"), source);
     s.text = m.object_field("sweep").dump();
   }
-  sweep::settle_spec_version(s.file, store_.sweep_spec_version(s.file.name));
-  s.stream = std::make_unique<SweepStream>(s.file, kSubmitChunkJobs);
+  if (s.text.size() > protocol::kMaxSweepTextBytes)
+    throw util::InputError("a sweep file too large", {"SUBMIT", m.body.contains("text") ? "/text" : "/sweep",
+                                                      std::to_string(s.text.size()) + " bytes",
+                                                      "at most " + std::to_string(protocol::kMaxSweepTextBytes)});
+  // Parsed and checked on the stream's thread (PROTOCOL.md 3.5): the broker goes on answering heartbeats. The
+  // stored sweeps' spec versions travel with it, as the thread has no store.
+  s.stream = std::make_unique<SweepStream>(
+      [text = s.text, source, versions = store_.sweep_spec_versions()] {
+        sweep::SweepFile file =
+            sweep::parse_sweep(protocol::parse_json(text, {source, "a JSON object (comments allowed)", true}), source);
+        const auto stored = versions.find(file.name);
+        sweep::settle_spec_version(file, stored == versions.end() ? std::nullopt : std::optional(stored->second));
+        return file;
+      },
+      kSubmitChunkJobs);
   submissions_.push_back(std::move(s));
 }
 
@@ -819,6 +830,7 @@ void Broker::advance_submission() {
     return;
   }
   if (!s.opened) {
+    s.file = s.stream->file();
     s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now(),
                                  *s.file.spec_version);
     s.opened = true;

@@ -40,8 +40,8 @@ StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::
   return out;
 }
 
-SweepStream::SweepStream(sweep::SweepFile file, std::size_t chunk_jobs)
-    : thread_([this, file = std::move(file), chunk_jobs] { produce(file, chunk_jobs); }) {}
+SweepStream::SweepStream(std::function<sweep::SweepFile()> read, std::size_t chunk_jobs)
+    : thread_([this, read = std::move(read), chunk_jobs] { produce(read, chunk_jobs); }) {}
 
 SweepStream::~SweepStream() {
   {
@@ -57,9 +57,11 @@ namespace {
 struct Stopped {};
 }  // namespace
 
-void SweepStream::produce(const sweep::SweepFile& file, std::size_t chunk_jobs) {
+void SweepStream::produce(const std::function<sweep::SweepFile()>& read, std::size_t chunk_jobs) {
   std::size_t jobs = 0;
+  sweep::SweepFile file;
   try {
+    file = read();
     (void)sweep::expand_each(file, [&](sweep::ExpandedJob&&) { ++jobs; });
   } catch (const std::exception& e) {
     std::lock_guard lock(mutex_);
@@ -70,6 +72,7 @@ void SweepStream::produce(const sweep::SweepFile& file, std::size_t chunk_jobs) 
   {
     std::lock_guard lock(mutex_);
     jobs_ = jobs;
+    file_ = file;
     state_ = State::streaming;
   }
   std::vector<store::NewJob> chunk;
@@ -102,6 +105,11 @@ SweepStream::State SweepStream::state() {
 const std::string& SweepStream::error() {
   std::lock_guard lock(mutex_);
   return error_;
+}
+
+const sweep::SweepFile& SweepStream::file() {
+  std::lock_guard lock(mutex_);
+  return file_;  // set once, before the state leaves checking, and never again
 }
 
 std::size_t SweepStream::jobs() {

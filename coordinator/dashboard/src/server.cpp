@@ -1,11 +1,18 @@
 #include "sprout/dashboard/server.hpp"
 
+#include <arpa/inet.h>
+
 #include <sys/random.h>
 #include <sys/resource.h>
 #include <unistd.h>
 #include <sys/stat.h>
 
 #include <cstdio>
+#include <functional>
+#include <thread>
+#include <mutex>
+#include <deque>
+#include <condition_variable>
 #include <filesystem>
 
 #include <httplib.h>
@@ -64,9 +71,14 @@ std::string random_token() {
   return out;
 }
 
-// The name in a Host header: "[::1]:8080" -> "::1", "localhost:8080" -> "localhost".
+// The name in a Host header: "[::1]:8080" -> "::1", "localhost:8080" -> "localhost"; "" when it is no name with an
+// optional port ("[::1].evil.com").
 std::string host_name(const std::string& header) {
-  if (!header.empty() && header[0] == '[') return header.substr(1, header.find(']') - 1);
+  if (!header.empty() && header[0] == '[') {
+    const std::size_t close = header.find(']');
+    if (close == std::string::npos || (close + 1 < header.size() && header[close + 1] != ':')) return "";
+    return header.substr(1, close - 1);
+  }
   return header.substr(0, header.rfind(':'));
 }
 
@@ -89,6 +101,51 @@ void offer_gzip_only(const httplib::Request& req) {
   if (it->second.find("gzip") != std::string::npos) it->second = "gzip";
   else headers.erase(it);
 }
+
+// The connections' threads (ServerOptions::max_connections): a connection waits only when that many are served.
+class ConnectionThreads : public httplib::TaskQueue {
+ public:
+  explicit ConnectionThreads(std::size_t max) : max_(max) {}
+  void enqueue(std::function<void()> fn) override {
+    std::lock_guard lock(mutex_);
+    queue_.push_back(std::move(fn));
+    if (queue_.size() <= idle_) return cond_.notify_one();
+    if (threads_.size() < max_) threads_.emplace_back([this] { serve(); });
+  }
+  void shutdown() override {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cond_.notify_all();
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  void serve() {
+    lower_priority();
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      ++idle_;
+      cond_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      --idle_;
+      if (queue_.empty()) return;  // stopping, and nothing left to serve
+      std::function<void()> fn = std::move(queue_.front());
+      queue_.pop_front();
+      lock.unlock();
+      fn();  // one connection, its keep-alive requests included; closes the socket
+      lock.lock();
+    }
+  }
+
+  const std::size_t max_;
+  std::mutex mutex_;
+  std::condition_variable cond_;
+  std::deque<std::function<void()>> queue_;
+  std::vector<std::thread> threads_;
+  std::size_t idle_ = 0;
+  bool stop_ = false;
+};
 
 void send_json(httplib::Response& res, int status, const nlohmann::json& body) {
   res.status = status;
@@ -115,7 +172,10 @@ std::pair<std::string, int> parse_address(const std::string& address, const std:
 }
 
 bool is_loopback(const std::string& host) {
-  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+  if (host == "localhost" || host == "::1") return true;
+  // An IPv4 address of 127.0.0.0/8 exactly (a name such as 127.0.0.1.evil.com is not one: DNS rebinding).
+  in_addr a{};
+  return ::inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
 }
 
 std::string load_or_create_token(const std::string& path) {
@@ -147,9 +207,10 @@ Server::Server(std::shared_ptr<Api> api, ServerOptions options)
                            {"", "--http", options_.address, "a loopback address, --http-token-file FILE or --insecure"});
   if (options_.dygraphs_dir.empty()) options_.dygraphs_dir = kDefaultDygraphs;
   route();
-  http_->new_task_queue = [threads = options_.threads] { return new httplib::ThreadPool(threads); };
+  http_->new_task_queue = [max = options_.max_connections] { return new ConnectionThreads(static_cast<std::size_t>(max)); };
   http_->set_payload_max_length(4096);
   http_->set_read_timeout(10);
+  http_->set_keep_alive_timeout(5);
   http_->set_write_timeout(10);
   http_->set_keep_alive_max_count(1000);
   port_ = port == 0 ? http_->bind_to_any_port(host_) : (http_->bind_to_port(host_, port) ? port : -1);

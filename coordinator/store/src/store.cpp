@@ -129,6 +129,13 @@ std::optional<int> Store::sweep_spec_version(const std::string& name) {
   return static_cast<int>(q->column_int(0));
 }
 
+std::map<std::string, int> Store::sweep_spec_versions() {
+  std::map<std::string, int> out;
+  Query q = db_->query("SELECT name, spec_version FROM sweeps");
+  while (q->step()) out[q->column_text(0)] = static_cast<int>(q->column_int(1));
+  return out;
+}
+
 void Store::add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,
                            AddSweepReport& report) {
   require_writable("add a sweep's jobs");

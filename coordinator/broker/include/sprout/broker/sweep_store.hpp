@@ -3,6 +3,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -33,8 +34,9 @@ inline constexpr std::size_t kStoreChunkJobs = 4096;
 // (sweep::settle_spec_version). Nothing is stored when the expansion fails (util::InputError).
 StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::string& source, double now);
 
-// A sweep expanded on a thread of its own for a consumer that stores it a chunk at a time (the coordinator,
-// between its other messages). The sweep is expanded once to check it, so an invalid sweep hands over nothing,
+// A sweep read and expanded on a thread of its own for a consumer that stores it a chunk at a time (the
+// coordinator, between its other messages). `read` (parsing a submitted text, a large one included) runs on that
+// thread too. The sweep is expanded once to check it, so an invalid sweep hands over nothing,
 // then again as chunks of `chunk_jobs`, at most kStreamAhead chunks ahead of the consumer: memory stays a few
 // chunks whatever the sweep's size, at twice the expansion's CPU.
 class SweepStream {
@@ -42,7 +44,7 @@ class SweepStream {
   enum class State { checking, invalid, streaming, finished };
   static constexpr std::size_t kStreamAhead = 4;
 
-  SweepStream(sweep::SweepFile file, std::size_t chunk_jobs);
+  SweepStream(std::function<sweep::SweepFile()> read, std::size_t chunk_jobs);
   ~SweepStream();  // stops the thread at its next chunk
   SweepStream(const SweepStream&) = delete;
   SweepStream& operator=(const SweepStream&) = delete;
@@ -50,12 +52,13 @@ class SweepStream {
   // finished: the check passed and every chunk was taken.
   State state();
   const std::string& error();  // the InputError's text, when invalid
+  const sweep::SweepFile& file();  // what `read` gave, once the check passed
   std::size_t jobs();          // the sweep's distinct jobs, once the check passed
   // The next chunk when one is ready.
   std::optional<std::vector<store::NewJob>> next_chunk();
 
  private:
-  void produce(const sweep::SweepFile& file, std::size_t chunk_jobs);
+  void produce(const std::function<sweep::SweepFile()>& read, std::size_t chunk_jobs);
 
   std::mutex mutex_;
   std::condition_variable room_;  // the consumer took a chunk, or the stream is stopping
@@ -63,6 +66,7 @@ class SweepStream {
   State state_ = State::checking;
   bool produced_all_ = false, stopping_ = false;
   std::string error_;
+  sweep::SweepFile file_;
   std::size_t jobs_ = 0;
   std::thread thread_;
 };

@@ -22,7 +22,10 @@ struct ServerOptions {
   std::string token_file;
   std::string default_token_file;
   bool insecure = false;  // off loopback without a token
-  int threads = 4;
+  // Connections served at once, each on a thread of its own (started as needed and kept); more wait their turn.
+  // cpp-httplib's own pool serves as many as it has threads, so 4 clients trickling their headers (slowloris)
+  // left it answering nothing.
+  int max_connections = 64;
   std::string dygraphs_dir;  // Debian's libjs-dygraphs (default: /usr/share/javascript/dygraphs)
 };
 

@@ -5,6 +5,7 @@
 // the last transactions). A Store is not thread-safe: use one per thread (several processes may open the file).
 #include <cstdint>
 #include <memory>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -148,6 +149,8 @@ class Store {
                             const std::string& source, UnixSeconds now, int spec_version = protocol::kJobSpecVersion);
   // The job spec version the sweep was first stored with; nullopt for an unknown sweep.
   std::optional<int> sweep_spec_version(const std::string& name);
+  // Every stored sweep's job spec version, by name.
+  std::map<std::string, int> sweep_spec_versions();
   void add_sweep_jobs(const std::string& name, const NewJob* jobs, std::size_t count, UnixSeconds now,
                       AddSweepReport& report);
   void finish_sweep(const std::string& name, UnixSeconds now, AddSweepReport& report);

@@ -13,6 +13,7 @@ namespace sprout::protocol {
 
 inline constexpr int kProtocolVersion = 1;
 inline constexpr std::size_t kMaxMessageBytes = 64u << 20;
+inline constexpr std::size_t kMaxSweepTextBytes = 4u << 20;  // a SUBMIT's sweep file (PROTOCOL.md 3.5)
 
 namespace msg {
 // Worker -> coordinator.
