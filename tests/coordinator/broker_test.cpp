@@ -682,3 +682,40 @@ TEST_CASE("a HANDBACK of jobs the sender does not hold changes nothing: it is st
   CHECK(again->string_field("job_id") == job);
   CHECK(own.string_field("job_id") != job);
 }
+
+TEST_CASE("STATUS is counted off the broker's thread, fresh, one at a time per client; a READY's info is bounded",
+          "[broker][results]") {
+  Rig rig(3);
+  auto w = rig.peer(), client = rig.peer();
+  const auto lease = lease_to(rig, *w, "w");
+  client->send(protocol::make_message(msg::kStatus, {{"request_id", "r1"}}));
+  client->send(protocol::make_message(msg::kStatus, {{"request_id", "r2"}}));  // while r1 waits
+  const auto answers = rig.pump(*client, 1500ms);
+  const auto reply = first_of(answers, msg::kStatusReply);
+  REQUIRE(reply);
+  CHECK(reply->string_field("request_id") == "r1");
+  // The count was made after the STATUS arrived: the lease granted before it shows.
+  REQUIRE(reply->body["sweeps"].size() == 1);
+  CHECK(reply->body["sweeps"][0]["running"] == 1);
+  CHECK(reply->body["sweeps"][0]["pending"] == 2);
+  const auto refused = first_of(answers, msg::kError);
+  REQUIRE(refused);
+  CHECK(refused->string_field("request_id") == "r2");
+  CHECK(refused->string_field("message").find("one STATUS at a time") != std::string::npos);
+  // After its answer the client may ask again; the heartbeats were answered meanwhile.
+  w->send(heartbeat("w", lease.string_field("job_id"), lease.string_field("lease_id")));
+  CHECK(rig.await(*w, msg::kHeartbeat));
+  client->send(protocol::make_message(msg::kStatus, {{"request_id", "r3"}, {"sweep", "b"}}));
+  const auto again = rig.await(*client, msg::kStatusReply);
+  REQUIRE(again);
+  CHECK(again->string_field("request_id") == "r3");
+
+  nlohmann::json big = ready("big");
+  big["info"] = {{"host", std::string(protocol::kMaxWorkerInfoBytes, 'h')}};
+  auto fake = rig.peer();
+  fake->send(big);
+  const auto error = rig.await(*fake, msg::kError);
+  REQUIRE(error);
+  CHECK(error->string_field("message").find("/info") != std::string::npos);
+  CHECK_FALSE(rig.store().job(rig.job(1))->lease_owner == std::optional<std::string>("big"));
+}

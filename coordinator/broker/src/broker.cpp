@@ -126,6 +126,7 @@ Broker::Broker(store::Store& store, BrokerOptions options)
       "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
       "WHERE j.keep_state = 1 AND s.state = 'active'");
   while (q->step()) searches_due_.insert(q->column_text(0));
+  if (store_.database().path() != ":memory:") status_reader_ = std::make_unique<StatusReader>(store_.database().path());
   spdlog::info("serving on {}", router_.endpoint());
 }
 
@@ -157,7 +158,7 @@ std::optional<channel::Incoming> receive(channel::Router& router, std::chrono::m
 void Broker::step(std::chrono::milliseconds timeout) {
   auto in = receive(router_, timeout);
   const bool periodic_due = Clock::now() - last_periodic_ >= std::chrono::milliseconds(options_.heartbeat_ms / 2);
-  if (!in && !periodic_due && submissions_.empty()) return;
+  if (!in && !periodic_due && submissions_.empty() && pending_status_.empty()) return;
   try {
     // Every state change of this step is one transaction; the replies (ACK, LEASE, WELCOME, ...) go out only
     // after it commits, so nothing is acknowledged before it is durable.
@@ -173,6 +174,7 @@ void Broker::step(std::chrono::milliseconds timeout) {
                                     : std::chrono::ceil<std::chrono::milliseconds>(left));
     }
     if (!submissions_.empty()) advance_submission();
+    if (!pending_status_.empty()) answer_status();
     if (periodic_due) periodic();
     if (dispatch_due_) dispatch();
     batch.commit();
@@ -293,7 +295,12 @@ Ready parse_ready(const protocol::Message& m, int max_slots) {
     const auto ids = m.string_array_field("unacked");
     r.unacked.insert(ids.begin(), ids.end());
   }
-  if (m.body.contains("info")) r.info = m.object_field("info");
+  if (m.body.contains("info")) {
+    r.info = m.object_field("info");
+    const std::size_t bytes = r.info.dump().size();  // it travels in every STATUS reply: bounded (PROTOCOL.md 3.1)
+    if (bytes > protocol::kMaxWorkerInfoBytes)
+      bad_ready("/info", std::to_string(bytes) + " bytes of JSON", "at most " + std::to_string(protocol::kMaxWorkerInfoBytes));
+  }
   return r;
 }
 }  // namespace
@@ -759,6 +766,7 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
   if (m.type == msg::kSubmit) {
     return start_submission(peer, m);
   } else if (m.type == msg::kStatus) {
+    if (status_reader_) return queue_status(peer, m);
     reply = status_reply(m);
   } else if (m.type == msg::kCancelSweep) {
     const auto cancelled = store_.cancel_sweep(m.string_field("sweep"), unix_now());
@@ -922,6 +930,35 @@ LiveSnapshot Broker::live_snapshot() const {
                             {"draining", !w.accepting}});
   }
   return live;
+}
+
+void Broker::queue_status(const std::string& peer, const protocol::Message& m) {
+  const std::string sweep = m.body.value("sweep", std::string());
+  if (sweep.size() > 256) throw util::InputError("bad STATUS", {"message", "/sweep", bounded(sweep, 64), "a sweep name"});
+  for (const auto& p : pending_status_)
+    if (p.peer == peer)
+      throw util::InputError("a STATUS of this client is still being answered",
+                             {"message", "/type", "STATUS", "one STATUS at a time per client (PROTOCOL.md 3.5)"});
+  if (pending_status_.size() >= kMaxPendingStatus)
+    throw util::InputError("too many STATUS requests waiting", {"message", "/type", "STATUS", "fewer clients at once"});
+  pending_status_.push_back({peer, m.string_field("request_id"), sweep, status_reader_->request()});
+}
+
+void Broker::answer_status() {
+  const auto [generation, sweeps] = status_reader_->latest();
+  if (generation < pending_status_.front().generation) return;  // they wait in arrival order, as their generations
+  const LiveSnapshot live = live_snapshot();
+  const double now = unix_now();
+  while (!pending_status_.empty() && pending_status_.front().generation <= generation) {
+    const PendingStatus p = std::move(pending_status_.front());
+    pending_status_.pop_front();
+    nlohmann::json chosen = nlohmann::json::array();
+    for (const auto& s : *sweeps)
+      if (p.sweep.empty() || s["name"] == p.sweep) chosen.push_back(s);
+    nlohmann::json reply = protocol::make_message(msg::kStatusReply, status_body(std::move(chosen), live, now));
+    reply["request_id"] = p.request_id;
+    send(p.peer, std::move(reply));
+  }
 }
 
 nlohmann::json Broker::status_reply(const protocol::Message& m) {

@@ -25,6 +25,7 @@
 #include <zmq.hpp>
 
 #include "sprout/broker/search.hpp"
+#include "sprout/broker/status_reader.hpp"
 #include "sprout/broker/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
 #include "sprout/store/store.hpp"
@@ -166,7 +167,10 @@ class Broker {
   void on_handback(const std::string& peer, const protocol::Message& m);
   void on_bye(const std::string& peer, const protocol::Message& m);
   void on_client(const std::string& peer, const protocol::Message& m);
-  nlohmann::json status_reply(const protocol::Message& m);
+  nlohmann::json status_reply(const protocol::Message& m);  // computed here (a :memory: store: no reader)
+  // STATUS waits for a count of the StatusReader made after it arrived; one per client at a time.
+  void queue_status(const std::string& peer, const protocol::Message& m);
+  void answer_status();
   LiveSnapshot live_snapshot() const;
   void periodic();
   void dispatch();
@@ -220,6 +224,13 @@ class Broker {
   std::chrono::steady_clock::time_point started_;
   double started_unix_ = 0;
   std::deque<Submission> submissions_;  // in arrival order; the first one advances
+  struct PendingStatus {
+    std::string peer, request_id, sweep;
+    std::uint64_t generation = 0;  // the StatusReader count that answers it
+  };
+  static constexpr std::size_t kMaxPendingStatus = 10000;
+  std::deque<PendingStatus> pending_status_;
+  std::unique_ptr<StatusReader> status_reader_;
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
   bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker
   bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting

@@ -14,6 +14,7 @@ namespace sprout::protocol {
 inline constexpr int kProtocolVersion = 1;
 inline constexpr std::size_t kMaxMessageBytes = 64u << 20;
 inline constexpr std::size_t kMaxSweepTextBytes = 4u << 20;  // a SUBMIT's sweep file (PROTOCOL.md 3.5)
+inline constexpr std::size_t kMaxWorkerInfoBytes = 4096;     // a READY's info, as JSON text (PROTOCOL.md 3.3)
 
 namespace msg {
 // Worker -> coordinator.
