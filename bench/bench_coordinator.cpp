@@ -25,8 +25,13 @@
 //                       workers (refreshed every 2 s), and jobs_per_s and dispatch latency while two HTTP clients
 //                       request the dashboard's pages back to back (dashboard_requests of them), the figure and
 //                       configurations re-aggregating as results arrive
+//   status_flood_*      issue 23: `status_jobs` jobs in the file, 20 workers heartbeating every 500 ms under 10 s
+//                       leases while 20 clients send STATUS back to back for 20 s: the heartbeat answers' p99 and
+//                       max latency, and the attempts charged (an expired lease)
+//   amplification_peak_rss_mb  20 workers with the largest info READY admits and a client sending 100 STATUS it
+//                       never reads: the coordinator's peak resident set
 // Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
-//                                                  [submit_jobs (200000)]
+//                                                  [submit_jobs (200000)] [status_jobs (1000000)]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -48,6 +53,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <zmq.hpp>
+
+// Eigen (through the runner) before httplib: <resolv.h> defines _res, a name in Eigen's headers.
+#include "sprout/runner/runner.hpp"
 
 #include <httplib.h>
 
@@ -133,18 +141,15 @@ void make_db(const std::string& path, int jobs, int leased = 0) {
     if (!s.lease_next("gone-worker-" + std::to_string(i % 50), "L", broker::unix_now(), 60.0)) die("lease_next");
 }
 
-// A minimal valid RESULT body of a dummy job: 1 learning episode, 1 test.
+// A valid RESULT body of a dummy job (1 learning episode, 1 test): a real run's, so that it passes the
+// coordinator's checks against the spec (PROTOCOL.md 2.1); the job id and spec are set per job.
 nlohmann::json result_template() {
-  protocol::JobResult r;
-  r.job_id = "x";
-  r.build_id = util::build_id();
-  r.learning.push_back({0, 10, 1.0, 0.9, 0});
-  r.tests.push_back({0, 0, 10, 1.0, 0.9});
-  r.final_actor.parameters = {0.0};
-  r.best_actor.parameters = {0.0};
-  r.final_actor.episode = r.best_actor.episode = 0;
-  r.wall_time_s = 0.001;
-  return protocol::to_json(r);
+  const protocol::JobSpec spec = protocol::parse_job_spec(
+      {{"env", {{"name", "dummy"}}},
+       {"algorithm", {{"name", "dummy"}}},
+       {"budget", {{"learning_episodes", 1}, {"test_episodes", 1}}}},
+      "bench_coordinator");
+  return protocol::to_json(runner::run_job(spec));
 }
 
 nlohmann::json ready(const std::string& worker_id, int slots = 1) {
@@ -639,6 +644,109 @@ Submit submit(const std::string& db, int jobs) {
   die("submit: no SUBMITTED");
 }
 
+// --- STATUS floods and memory amplification (issue 23) ------------------------------------------------------
+
+struct StatusFlood {
+  double heartbeat_p99_ms = 0, heartbeat_max_ms = 0;
+  std::int64_t heartbeats = 0, status_replies = 0, attempts_charged = 0;
+};
+
+// `status_jobs` jobs in the file, `kFloodWorkers` workers holding a lease of 10 s each and heartbeating every
+// 500 ms, and `kFloodClients` clients sending STATUS back to back (the next as soon as a reply or ERROR comes) for
+// kFloodSeconds: the heartbeat answers' latency, and the attempts charged (an expired lease) at the end.
+constexpr int kFloodWorkers = 20, kFloodClients = 20, kFloodSeconds = 20;
+StatusFlood status_flood(const std::string& db, int status_jobs) {
+  make_db(db, status_jobs);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  options.lease_s = 10;
+  options.max_heartbeats_per_s = 0;
+  StatusFlood out;
+  {
+    BrokerProcess coordinator(db, options);
+    zmq::context_t context(1);
+    struct Beat {
+      std::unique_ptr<channel::Dealer> dealer;
+      std::string id, job, lease;
+      Clock::time_point sent{};
+      bool waiting = false;
+    };
+    std::vector<Beat> workers;
+    for (int w = 0; w < kFloodWorkers; ++w) {
+      Beat b{std::make_unique<channel::Dealer>(context, coordinator.endpoint), "flood-" + std::to_string(w)};
+      b.dealer->send(ready(b.id));
+      const auto lease = wait_for(*b.dealer, msg::kLease, std::chrono::milliseconds(30000));
+      if (!lease) die("status_flood: no LEASE");
+      b.job = lease->string_field("job_id");
+      b.lease = lease->string_field("lease_id");
+      workers.push_back(std::move(b));
+    }
+    std::vector<std::unique_ptr<channel::Dealer>> clients;
+    for (int c = 0; c < kFloodClients; ++c) {
+      clients.push_back(std::make_unique<channel::Dealer>(context, coordinator.endpoint));
+      clients.back()->send(protocol::make_message(msg::kStatus, {{"request_id", "c" + std::to_string(c)}}));
+    }
+    std::vector<double> latencies;
+    const auto end = Clock::now() + std::chrono::seconds(kFloodSeconds);
+    auto next_beat = Clock::now();
+    while (Clock::now() < end) {
+      if (Clock::now() >= next_beat) {
+        for (auto& b : workers)
+          if (!b.waiting) {
+            b.dealer->send(heartbeat(b.id, b.job, b.lease));
+            b.sent = Clock::now();
+            b.waiting = true;
+          }
+        next_beat += std::chrono::milliseconds(500);
+      }
+      for (auto& b : workers)
+        while (auto m = b.dealer->receive(std::chrono::milliseconds(0)))
+          if (m->type == msg::kHeartbeat && b.waiting) {
+            latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - b.sent).count());
+            b.waiting = false;
+          }
+      for (std::size_t c = 0; c < clients.size(); ++c)
+        while (auto m = clients[c]->receive(std::chrono::milliseconds(0))) {
+          if (m->type == msg::kStatusReply) ++out.status_replies;
+          clients[c]->send(protocol::make_message(msg::kStatus, {{"request_id", "c" + std::to_string(c)}}));
+        }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    for (const auto& b : workers)  // a heartbeat never answered counts from its send to now
+      if (b.waiting) latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - b.sent).count());
+    out.heartbeats = static_cast<std::int64_t>(latencies.size());
+    out.heartbeat_p99_ms = percentile(latencies, 0.99);
+    out.heartbeat_max_ms = latencies.empty() ? 0 : *std::max_element(latencies.begin(), latencies.end());
+  }
+  store::Store s = store::Store::open_read_only(db);
+  store::Query q = s.database().query("SELECT COALESCE(SUM(attempts), 0) FROM jobs");
+  if (q->step()) out.attempts_charged = q->column_int(0);
+  return out;
+}
+
+// 20 fake workers with the largest `info` READY admits, and one client that sends 100 STATUS and never reads:
+// the coordinator's peak resident set.
+double amplification_rss_mb(const std::string& db) {
+  make_db(db, 100);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  BrokerProcess coordinator(db, options);
+  zmq::context_t context(1);
+  std::vector<std::unique_ptr<channel::Dealer>> fakes;
+  for (int w = 0; w < 20; ++w) {
+    fakes.push_back(std::make_unique<channel::Dealer>(context, coordinator.endpoint));
+    nlohmann::json r = ready("fat-" + std::to_string(w));
+    r["info"] = {{"host", std::string(protocol::kMaxWorkerInfoBytes - 32, 'i')}};
+    fakes.back()->send(r);
+    if (!wait_for(*fakes.back(), msg::kWelcome, std::chrono::milliseconds(10000))) die("amplification: no WELCOME");
+  }
+  channel::Dealer greedy(context, coordinator.endpoint);
+  for (int i = 0; i < 100; ++i)
+    greedy.send(protocol::make_message(msg::kStatus, {{"request_id", "g" + std::to_string(i)}}));
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  return coordinator.peak_rss_mb();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -653,7 +761,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
-  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit runs one part (for profiling; the others print 0).
+  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit|status|amplification runs one part (for profiling; the others print 0).
   const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   const auto part = [&](const char* name) { return only.empty() || only == name; };
@@ -666,6 +774,9 @@ int main(int argc, char** argv) {
   const double requeue_s = part("requeue") ? requeue((dir / "requeue.db").string()) : 0.0;
   const double restart_s = part("restart") ? restart((dir / "restart.db").string()) : 0.0;
   const Submit sub = part("submit") ? submit((dir / "submit.db").string(), submit_jobs) : Submit{};
+  const int status_jobs = argc > 5 ? std::atoi(argv[5]) : 1000000;
+  const StatusFlood flood = part("status") ? status_flood((dir / "status.db").string(), status_jobs) : StatusFlood{};
+  const double amplified_mb = part("amplification") ? amplification_rss_mb((dir / "amplification.db").string()) : 0.0;
   std::filesystem::remove_all(dir);
 
   nlohmann::json out = {{"bench", "coordinator"},
@@ -702,7 +813,15 @@ int main(int argc, char** argv) {
                         {"submit_s", sub.submit_s},
                         {"submit_peak_rss_mb", sub.peak_rss_mb},
                         {"submit_heartbeats_answered", sub.heartbeats},
-                        {"heartbeat_gap_max_ms", sub.heartbeat_gap_max_ms}};
+                        {"heartbeat_gap_max_ms", sub.heartbeat_gap_max_ms},
+                        {"status_jobs", status_jobs},
+                        {"status_flood_clients", kFloodClients},
+                        {"status_flood_heartbeat_p99_ms", flood.heartbeat_p99_ms},
+                        {"status_flood_heartbeat_max_ms", flood.heartbeat_max_ms},
+                        {"status_flood_heartbeats", flood.heartbeats},
+                        {"status_flood_replies", flood.status_replies},
+                        {"status_flood_attempts_charged", flood.attempts_charged},
+                        {"amplification_peak_rss_mb", amplified_mb}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }

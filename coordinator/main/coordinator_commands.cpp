@@ -30,10 +30,18 @@ struct Target {
   std::string db;           // --db FILE: straight to the database
   std::string coordinator;  // --coordinator ENDPOINT
   std::string curve_server_key, curve_secret;  // CURVE: the coordinator's public key, this client's secret key
+  double timeout_s = 5;  // to connect; the answer may take kAnswerTimeout more
   void add(CLI::App* cmd) {
     cmd->add_option("--db", db, "work on this database directly (no coordinator)");
+    add_remote(cmd);
+  }
+  // The options of a command that only talks to a coordinator.
+  void add_remote(CLI::App* cmd) {
     cmd->add_option("--coordinator,-c", coordinator, "the coordinator's endpoint (default tcp://127.0.0.1:5555)");
     add_curve(cmd);
+    cmd->add_option("--timeout", timeout_s,
+                    "seconds to wait for the coordinator to accept the connection (default 5; more on a slow link)")
+        ->check(CLI::Range(0.1, 3600.0));
   }
   void add_curve(CLI::App* cmd) {
     auto* server = cmd->add_option("--curve-server-key", curve_server_key,
@@ -54,9 +62,12 @@ struct Target {
 protocol::Message ask(const Target& target, const nlohmann::json& request) {
   zmq::context_t context(1);
   const auto curve = target.curve();
-  auto reply = channel::request(context, target.endpoint(), request, std::chrono::seconds(30), curve ? &*curve : nullptr);
+  const auto connect = std::chrono::milliseconds(static_cast<std::int64_t>(target.timeout_s * 1000));
+  const auto answer = std::max<std::chrono::milliseconds>(connect, std::chrono::seconds(30));
+  auto reply = channel::request(context, target.endpoint(), request, answer, curve ? &*curve : nullptr, connect);
   if (!reply)
-    throw util::Error("no answer from the coordinator within 30 s", {target.endpoint(), "", "", "a running `sprout serve`"});
+    throw util::Error("no answer from the coordinator within " + std::to_string(answer.count() / 1000) + " s",
+                      {target.endpoint(), "", "", "a running `sprout serve`"});
   if (reply->type == protocol::msg::kError) throw util::InputError(reply->body.value("message", "rejected"));
   return *reply;
 }
@@ -233,8 +244,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
     auto id = std::make_shared<std::string>();
     auto target = std::make_shared<Target>();
     cmd->add_option("WORKER", *id, "the worker id (see `sprout status`)")->required();
-    cmd->add_option("--coordinator,-c", target->coordinator, "the coordinator's endpoint");
-    target->add_curve(cmd);
+    target->add_remote(cmd);
     cmd->callback([&action, id, target] {
       action = [id, target] {
         const auto reply = ask(*target, protocol::make_message(protocol::msg::kDrainWorker, {{"worker_id", *id}}));

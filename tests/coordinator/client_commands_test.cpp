@@ -1,4 +1,9 @@
 // The user's commands through a running coordinator: status, submit, cancel, drain.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include "cluster_fixture.hpp"
@@ -17,6 +22,19 @@ int sprout_cli(Cluster& c, const std::vector<std::string>& args, std::string* ou
   const int code = p.wait_exit(30s);
   *out = p.log();
   return code;
+}
+
+// A loopback port nothing listens on (bound to 0, then closed).
+int free_tcp_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+  socklen_t len = sizeof a;
+  REQUIRE(::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0);
+  ::close(fd);
+  return ntohs(a.sin_port);
 }
 }  // namespace
 
@@ -75,4 +93,17 @@ TEST_CASE("status shows a worker whatever its free-form info holds - a bad submi
   std::ofstream(c.file("bad.json")) << sweep.dump();
   CHECK(sprout_cli(c, {"submit", c.file("bad.json"), "-c", c.endpoint()}, &out) == 2);
   CHECK(out.find("sleep_ms") != std::string::npos);
+}
+
+TEST_CASE("a client command without a coordinator fails within its --timeout, naming the address tried", "[cluster]") {
+  Cluster c;
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(free_tcp_port());
+  std::string out;
+  const auto start = std::chrono::steady_clock::now();
+  CHECK(sprout_cli(c, {"status", "-c", endpoint, "--timeout", "1"}, &out) == 1);
+  CHECK(std::chrono::steady_clock::now() - start < 10s);
+  CHECK(out.find(endpoint) != std::string::npos);
+  CHECK(out.find("--timeout") != std::string::npos);
+  CHECK(sprout_cli(c, {"drain", "someone", "-c", endpoint, "--timeout", "1"}, &out) == 1);
+  CHECK(out.find("no coordinator accepted the connection") != std::string::npos);
 }

@@ -181,13 +181,15 @@ std::optional<ConnectionEvent> Dealer::next_event() {
 }
 
 std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json req,
-                                         std::chrono::milliseconds timeout, const ClientCurve* curve) {
+                                         std::chrono::milliseconds timeout, const ClientCurve* curve,
+                                         std::chrono::milliseconds connect_timeout) {
   std::random_device rd;
   const std::string id = std::to_string(rd()) + "-" + std::to_string(rd());
   req["request_id"] = id;
   Dealer dealer(context, endpoint, curve, /*watch_connection=*/true);
   dealer.send(req);
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + timeout;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return std::nullopt;
@@ -197,6 +199,10 @@ std::optional<protocol::Message> request(zmq::context_t& context, const std::str
     const auto event = dealer.next_event();
     if (event && event != ConnectionEvent::connected && !dealer.ever_connected())
       throw util::Error(refusal_cause(*event, curve != nullptr), {endpoint, "", "", ""});
+    if (!dealer.ever_connected() && std::chrono::steady_clock::now() - start >= connect_timeout)
+      throw util::Error("no coordinator accepted the connection within " +
+                            std::to_string(connect_timeout.count() / 1000.0).substr(0, 4) + " s",
+                        {endpoint, "", "", "a running `sprout serve` there (--timeout for a slow link)"});
   }
 }
 

@@ -87,8 +87,10 @@ class Dealer {
 };
 
 // One request and its reply (for clients): sends `request` and waits up to `timeout` for the reply with the
-// same request_id. Returns nullopt on timeout.
+// same request_id. Returns nullopt on timeout. When nothing accepted the connection within `connect_timeout`
+// (no coordinator there) it throws util::Error naming the endpoint at once.
 std::optional<protocol::Message> request(zmq::context_t& context, const std::string& endpoint, nlohmann::json request,
-                                         std::chrono::milliseconds timeout, const ClientCurve* curve = nullptr);
+                                         std::chrono::milliseconds timeout, const ClientCurve* curve = nullptr,
+                                         std::chrono::milliseconds connect_timeout = std::chrono::seconds(5));
 
 }  // namespace sprout::channel
