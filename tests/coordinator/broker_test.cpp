@@ -719,3 +719,39 @@ TEST_CASE("STATUS is counted off the broker's thread, fresh, one at a time per c
   CHECK(error->string_field("message").find("/info") != std::string::npos);
   CHECK_FALSE(rig.store().job(rig.job(1))->lease_owner == std::optional<std::string>("big"));
 }
+
+TEST_CASE("messages missing what PROTOCOL.md requires are ERRORs naming the field, and a BYE must follow a READY",
+          "[broker][results]") {
+  Rig rig(1);
+  auto w = rig.peer();
+  const auto lease = lease_to(rig, *w, "w");
+  const std::string job = lease.string_field("job_id"), lease_id = lease.string_field("lease_id");
+  const auto error_of = [&](Peer& p, nlohmann::json m) {
+    p.send(m);
+    const auto e = rig.await(p, msg::kError);
+    return e ? e->string_field("message") : std::string("no ERROR");
+  };
+  nlohmann::json no_build = ready("other");
+  no_build.erase("build_id");
+  auto other = rig.peer();
+  CHECK(error_of(*other, no_build).find("build_id") != std::string::npos);
+  nlohmann::json no_lease = result("w", job, result_of(rig.spec(0)));
+  no_lease.erase("lease_id");
+  CHECK(error_of(*w, no_lease).find("lease_id") != std::string::npos);
+  nlohmann::json bad_entry = heartbeat("w", job, lease_id);
+  bad_entry["jobs"][0]["episode"] = "three";
+  CHECK(error_of(*w, bad_entry).find("/jobs/episode") != std::string::npos);
+  nlohmann::json no_lease_entry = heartbeat("w", job, lease_id);
+  no_lease_entry["jobs"][0].erase("lease_id");
+  CHECK(error_of(*w, no_lease_entry).find("/jobs/lease_id") != std::string::npos);
+  CHECK(rig.count("SELECT COUNT(*) FROM results") == 0);
+  CHECK(error_of(*other, protocol::make_message(msg::kBye, {{"worker_id", "stranger"}})).find("send READY first") !=
+        std::string::npos);
+  auto client = rig.peer();
+  const std::string retry = error_of(
+      *client, protocol::make_message(msg::kRetrySweep, {{"request_id", "r"}, {"sweep", "b"}, {"diverged", "yes"}}));
+  CHECK(retry.find("/diverged") != std::string::npos);
+  // The well-formed ones still work.
+  w->send(heartbeat("w", job, lease_id));
+  CHECK(rig.await(*w, msg::kHeartbeat));
+}

@@ -57,6 +57,17 @@ TEST_CASE("sprout keygen writes a private secret key and a public key, and bad k
   }
   fs::create_directories(c.file("empty"));
   CHECK_THROWS_AS(channel::read_authorized_keys(c.file("empty")), util::InputError);
+  // A secret key renamed .pub in the authorized directory is refused, naming it (issue 23).
+  fs::create_directories(c.file("authorized"));
+  fs::copy_file(c.file("a.pub"), c.file("authorized/a.pub"));
+  CHECK(channel::read_authorized_keys(c.file("authorized")).size() == 1);
+  fs::copy_file(c.file("a.key"), c.file("authorized/leaked.pub"));
+  try {
+    (void)channel::read_authorized_keys(c.file("authorized"));
+    FAIL("a secret key was admitted");
+  } catch (const util::InputError& e) {
+    CHECK(std::string(e.what()).find("leaked.pub: a secret key file among the authorized keys") != std::string::npos);
+  }
   CHECK_THROWS_AS(channel::read_key_file(c.file("missing.key")), util::InputError);
 }
 

@@ -273,6 +273,8 @@ constexpr std::size_t kMaxUnacked = 65536;
 Ready parse_ready(const protocol::Message& m, int max_slots) {
   Ready r;
   r.worker_id = m.string_field("worker_id");
+  const std::string& build = m.string_field("build_id");  // required (PROTOCOL.md 3.3), whatever it says
+  if (build.size() > protocol::kMaxBuildIdChars) bad_ready("/build_id", build, "at most 256 characters");
   if (r.worker_id.empty() || r.worker_id.size() > 256) bad_ready("/worker_id", r.worker_id, "1 to 256 characters");
   const std::int64_t slots = m.int_field("slots");
   if (slots < 1 || slots > max_slots)
@@ -408,6 +410,26 @@ store::Checkpoint checked_checkpoint(const nlohmann::json& c, const std::string&
 
 }  // namespace
 
+namespace {
+// A HEARTBEAT's job entry as PROTOCOL.md 3.3 gives it: job_id and lease_id strings; the progress fields, absent
+// before the job's first episode, typed when present: episode, total and stage integers, train_return and
+// test_return numbers or null.
+void check_heartbeat_entry(const nlohmann::json& job) {
+  const auto bad = [&](const std::string& field, const std::string& expected) {
+    const auto it = job.is_object() ? job.find(field) : job.end();
+    throw util::InputError("bad HEARTBEAT", {"message", "/jobs/" + field,
+                                             it == job.end() ? "nothing" : it->dump().substr(0, 64), expected});
+  };
+  if (!job.is_object()) throw util::InputError("bad HEARTBEAT", {"message", "/jobs", job.type_name(), "objects"});
+  for (const char* f : {"job_id", "lease_id"})
+    if (!job.contains(f) || !job[f].is_string()) bad(f, "a string");
+  for (const char* f : {"episode", "total", "stage"})
+    if (job.contains(f) && !job[f].is_number_integer()) bad(f, "an integer");
+  for (const char* f : {"train_return", "test_return"})
+    if (job.contains(f) && !(job[f].is_number() || job[f].is_null())) bad(f, "a number or null");
+}
+}  // namespace
+
 void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
   Worker* w = sender(peer, m);
   if (!w) return reply_error(peer, "unknown worker: send READY first");
@@ -417,11 +439,8 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     throw util::InputError("bad HEARTBEAT", {"message", "/jobs", std::to_string(m.array_field("jobs").size()) + " jobs",
                                              "at most its " + std::to_string(w->slots) + " slot(s)"});
   for (const auto& job : m.array_field("jobs")) {  // check them all before renewing any
-    if (!job.is_object() || !job.contains("job_id") || !job["job_id"].is_string())
-      throw util::InputError("bad HEARTBEAT", {"message", "/jobs", job.type_name(), "objects with a string job_id"});
-    const auto lease = job.find("lease_id");
-    listed.push_back({job["job_id"].get<std::string>(), m.string_field("worker_id"),
-                      lease != job.end() && lease->is_string() ? lease->get<std::string>() : ""});
+    check_heartbeat_entry(job);
+    listed.push_back({job["job_id"].get<std::string>(), m.string_field("worker_id"), job["lease_id"].get<std::string>()});
     checkpoints.push_back(job.contains("checkpoint")
                               ? std::optional(checked_checkpoint(job["checkpoint"], m.string_field("worker_id")))
                               : std::nullopt);
@@ -511,6 +530,7 @@ protocol::JobResult checked_result(const protocol::Message& m, const std::string
 
 void Broker::on_result(const std::string& peer, const protocol::Message& m) {
   const std::string job_id = m.string_field("job_id");
+  (void)m.string_field("worker_id"), (void)m.string_field("lease_id");  // required (PROTOCOL.md 3.3): ERROR without
   const char* outcome = "rejected";
   std::string reason;
   try {
@@ -620,7 +640,7 @@ void Broker::on_handback(const std::string& peer, const protocol::Message& m) {
 }
 
 void Broker::on_bye(const std::string& peer, const protocol::Message& m) {
-  if (!sender(peer, m)) return reply_error(peer, "unknown worker: nothing to leave");
+  if (!sender(peer, m)) return reply_error(peer, "unknown worker: send READY first");
   const std::string worker_id = m.string_field("worker_id");
   store_.hand_back_all(worker_id, unix_now());
   const auto it = workers_.find(worker_id);
@@ -779,7 +799,11 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     }
     reply = protocol::make_message(msg::kDone, {{"changed", cancelled->size()}});
   } else if (m.type == msg::kRetrySweep) {
-    const auto changed = store_.retry_sweep(m.string_field("sweep"), m.body.value("diverged", false), unix_now());
+    const auto diverged = m.body.find("diverged");
+    if (diverged != m.body.end() && !diverged->is_boolean())
+      throw util::InputError("bad RETRY_SWEEP", {"message", "/diverged", diverged->dump().substr(0, 64), "true or false"});
+    const auto changed = store_.retry_sweep(m.string_field("sweep"), diverged != m.body.end() && diverged->get<bool>(),
+                                            unix_now());
     if (!changed) throw util::InputError("unknown sweep", {"message", "/sweep", m.string_field("sweep"), "a submitted sweep"});
     reply = protocol::make_message(msg::kDone, {{"changed", *changed}});
   } else if (m.type == msg::kDrainWorker) {

@@ -115,8 +115,15 @@ std::set<std::string> read_authorized_keys(const std::string& dir) {
   if (!fs::is_directory(dir, ec))
     throw util::InputError("not a directory (--authorized-keys)", {dir, "", "", "a directory of *.pub key files"});
   std::set<std::string> keys;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".pub") keys.insert(read_key_file(entry.path().string()));
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".pub") continue;
+    const KeyFile file = read_key_lines(entry.path().string());
+    // A secret key renamed .pub would admit whoever holds its public half, and leaks the secret: refuse it.
+    if (file.comments.find("secret key") != std::string::npos)
+      throw util::InputError("a secret key file among the authorized keys (--authorized-keys)",
+                             {entry.path().string(), "", "", "public key files only (PREFIX.pub of sprout keygen)"});
+    keys.insert(file.key);
+  }
   if (keys.empty())
     throw util::InputError("no public key in the directory (--authorized-keys)",
                            {dir, "", "", "at least one *.pub file written by sprout keygen"});
