@@ -551,7 +551,7 @@ std::pair<std::string, std::string> answer_of(Rig& rig, Peer& peer) {
 }
 }  // namespace
 
-TEST_CASE("a RESULT inconsistent with its job's spec is rejected naming the field; the lease stays, nothing is "
+TEST_CASE("a RESULT inconsistent with its job's spec is rejected naming the field, and its lease stays: nothing is "
           "charged or stored", "[broker][results]") {
   Rig rig(1, {}, 5);  // 5 learning episodes, 1 test each
   auto holder = rig.peer();
@@ -683,7 +683,7 @@ TEST_CASE("a HANDBACK of jobs the sender does not hold changes nothing: it is st
   CHECK(own.string_field("job_id") != job);
 }
 
-TEST_CASE("STATUS is counted off the broker's thread, fresh, one at a time per client; a READY's info is bounded",
+TEST_CASE("STATUS is counted off the broker's thread, fresh, one at a time per client, and a READY's info is bounded",
           "[broker][results]") {
   Rig rig(3);
   auto w = rig.peer(), client = rig.peer();

@@ -1,7 +1,9 @@
 // A bounded fuzz run against a real `sprout serve` while a real worker runs a small dummy sweep (issue 11): random
 // bytes, mutated and truncated messages, wrong field types, huge and deeply nested JSON, multipart frames, and
 // forged worker and lease ids (the real worker's, read from the database) from other connections, some from a
-// peer that never reads its replies. The coordinator must stay up, answer STATUS throughout, keep its memory
+// peer that never reads its replies; and (issue 23) RESULTs of the real jobs inconsistent with their specs
+// (repeated and out-of-order curve rows, wrong counts, divergences past the budget), STATUS floods and READYs
+// with too much info. The coordinator must stay up, answer STATUS throughout, keep its memory
 // bounded, and the sweep must complete with every job stored once and no attempt charged.
 //
 // What is left out on purpose: a valid READY (any peer may register and be leased jobs; an unread lease then
@@ -15,7 +17,10 @@
 
 #include "cli_fixture.hpp"
 #include "sprout/channel/channel.hpp"
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
+#include "sprout/protocol/result_json.hpp"
+#include "store_fixture.hpp"
 
 using namespace sprout::cluster_test;
 namespace msg = sprout::protocol::msg;
@@ -33,12 +38,16 @@ std::int64_t rss_kb(pid_t pid) {
   return -1;
 }
 
-// The real worker's leases, as (job id, lease id), read from the database.
-std::vector<std::pair<std::string, std::string>> real_leases(const Cluster& c) {
+// The real worker's leases, as (job id, lease id), read from the database; `specs` gets their spec texts.
+std::vector<std::pair<std::string, std::string>> real_leases(const Cluster& c, std::map<std::string, std::string>& specs) {
   auto store = sprout::store::Store::open_read_only(c.db());
-  auto q = store.database().query("SELECT id, lease_id FROM jobs WHERE state = 'leased' AND lease_id IS NOT NULL");
+  auto q = store.database().query(
+      "SELECT id, lease_id, spec FROM jobs WHERE state = 'leased' AND lease_id IS NOT NULL");
   std::vector<std::pair<std::string, std::string>> out;
-  while (q->step()) out.emplace_back(q->column_text(0), q->column_text(1));
+  while (q->step()) {
+    out.emplace_back(q->column_text(0), q->column_text(1));
+    specs[q->column_text(0)] = q->column_text(2);
+  }
   return out;
 }
 
@@ -79,12 +88,48 @@ class Fuzzer {
     }
   }
 
+  // A RESULT of a leased job with its real spec, and so its id, that is inconsistent with that spec (issue 23):
+  // curve rows repeated, out of order, too many or too few, a divergence past the budget, a stage the job has no
+  // plan for, an actor of another size, or a build id past its bound. Each is checked to be one the coordinator
+  // must refuse, so that none may be stored.
+  json inconsistent_result(const std::string& job_id, const std::string& spec_text) {
+    sprout::protocol::JobResult r = sprout::testing::make_result(job_id, 5);
+    r.spec = sprout::protocol::parse_job_spec(json::parse(spec_text), "fuzz");
+    switch (below(6)) {
+      case 0: r.tests.push_back(r.tests[below(r.tests.size())]); break;      // a repeated (episode, index)
+      case 1: std::swap(r.learning[0], r.learning[1 + below(4)]); break;     // out of order
+      case 2: r.learning.resize(below(5)); break;                            // too few rows
+      case 3: r.status = sprout::protocol::JobStatus::diverged, r.diverged_episode = 1000; break;
+      case 4: r.build_id = std::string(300 + below(1 << 16), 'b'); break;
+      default: break;  // as made: a transfer and stage 1 in a job without a plan, an actor of 3 parameters
+    }
+    try {
+      sprout::protocol::check_result_against_spec(r, *r.spec);
+      FAIL("the fuzzer made a valid result");
+    } catch (const sprout::util::InputError&) {
+    }
+    return sprout::protocol::to_json(r);
+  }
+
   // A message of a worker or client type, with the real worker's ids when `leases` offers some.
-  json message(const std::vector<std::pair<std::string, std::string>>& leases) {
+  json message(const std::vector<std::pair<std::string, std::string>>& leases,
+               const std::map<std::string, std::string>& specs) {
     const auto lease = leases.empty() ? std::pair<std::string, std::string>{"job", "lease"} : leases[below(leases.size())];
     const std::string worker = chance(0.7) ? "real" : "ghost-" + std::to_string(below(5));
     const std::string lease_id = chance(0.6) ? lease.second : lease.second + std::to_string(below(10));
-    switch (below(9)) {
+    switch (below(11)) {
+      case 9:
+        if (const auto spec = specs.find(lease.first); spec != specs.end())
+          return sprout::protocol::make_message(msg::kResult, {{"worker_id", worker}, {"job_id", lease.first},
+                                                               {"lease_id", lease_id},
+                                                               {"result", inconsistent_result(lease.first, spec->second)}});
+        [[fallthrough]];
+      case 10: {  // a READY with more info than the bound: registers nothing
+        json r = sprout::protocol::make_message(msg::kReady, {{"worker_id", worker}, {"build_id", "f"}, {"slots", 1},
+                                                              {"held", json::array()},
+                                                              {"info", {{"host", std::string(5000, 'i')}}}});
+        return r;
+      }
       case 0: return sprout::protocol::make_message(msg::kFailed, {{"worker_id", worker}, {"job_id", lease.first},
                                                                    {"lease_id", lease_id}, {"error_class", "runtime"},
                                                                    {"message", "forged"}});
@@ -113,8 +158,9 @@ class Fuzzer {
     if (chance(0.3) && m.is_object() && !m.empty()) {
       auto it = m.begin();
       std::advance(it, static_cast<std::ptrdiff_t>(below(m.size())));
-      // Mutations never turn one type into another, nor a READY into a valid one.
-      if (it.key() != "type" && it.key() != "slots") *it = random_value();
+      // Mutations never turn one type into another, nor a READY into a valid one (its slots, or its info past
+      // the bound, stay as made).
+      if (it.key() != "type" && it.key() != "slots" && it.key() != "info") *it = random_value();
       return text(m);
     }
     std::string out = text(m);
@@ -164,6 +210,7 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
   std::map<std::string, int> sent;
   std::int64_t rss_max = rss_start, statuses = 0, status_failures = 0;
   std::vector<std::pair<std::string, std::string>> leases;
+  std::map<std::string, std::string> specs;
   const auto send = [&](zmq::socket_t& s, const std::string& frame, const char* kind) {
     (void)s.send(zmq::buffer(frame), zmq::send_flags::dontwait);
     ++sent[kind];
@@ -175,8 +222,15 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
       zmq::socket_t& s = *peers[f.below(peers.size())];
       switch (f.below(10)) {
         case 0: send(s, f.random_bytes(2048), "random bytes"); break;
-        case 1: case 2: case 3: send(s, f.mutate(f.message(leases)), "mutated or truncated"); break;
-        case 4: case 5: case 6: send(s, text(f.message(leases)), "forged or wrong-type, well-formed"); break;
+        case 1: case 2: case 3: send(s, f.mutate(f.message(leases, specs)), "mutated or truncated"); break;
+        case 4: case 5: send(s, text(f.message(leases, specs)), "forged or wrong-type, well-formed"); break;
+        case 6:
+          if (f.chance(0.2)) {  // a STATUS flood from one peer: one is answered at a time, the rest refused
+            for (int k = 0; k < 50; ++k) send(s, text(sprout::protocol::make_message(msg::kStatus, {{"request_id", "f"}})), "STATUS flood");
+          } else {
+            send(s, text(f.message(leases, specs)), "forged or wrong-type, well-formed");
+          }
+          break;
         case 7: {
           (void)s.send(zmq::buffer(std::string("two")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
           send(s, "frames", "multipart");
@@ -201,7 +255,7 @@ TEST_CASE("fuzz: the coordinator survives random, mutated, huge, deep and forged
     }
     if (std::chrono::steady_clock::now() >= next_check) {
       next_check += 1s;
-      leases = real_leases(c);
+      leases = real_leases(c, specs);
       rss_max = std::max(rss_max, rss_kb(coordinator));
       const auto reply = sprout::channel::request(context, c.endpoint(), sprout::protocol::make_message(msg::kStatus), 10s);
       ++statuses;
