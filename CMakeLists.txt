@@ -28,6 +28,8 @@ find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
 # cpp-httplib (Debian's libcpp-httplib-dev, a shared library) serves the dashboard.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# libsodium (libsodium-dev, which libzmq3-dev brings) hashes canonical job specs into job ids (SHA-256).
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 # cppzmq (header-only zmq.hpp) brings libzmq. Not pkg_check_modules(libzmq): its -isystem cflags land in other
 # flags on the first configure only, so a second configure rebuilt everything that includes zmq.hpp.
 find_package(cppzmq REQUIRED)

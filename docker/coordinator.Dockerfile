@@ -12,7 +12,7 @@ ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config git \
-      libode-dev libeigen3-dev libzmq3-dev cppzmq-dev nlohmann-json3-dev libsqlite3-dev libspdlog-dev libcli11-dev \
+      libode-dev libeigen3-dev libzmq3-dev libsodium-dev cppzmq-dev nlohmann-json3-dev libsqlite3-dev libspdlog-dev libcli11-dev \
       libcpp-httplib-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -29,7 +29,7 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSPROUT_ISA="${SPROUT_ISA}" 
 FROM debian:12-slim AS coordinator
 ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
- && apt-get install -y --no-install-recommends libzmq5 libspdlog1.10 libfmt9 libsqlite3-0 libcpp-httplib0.11 libjs-dygraphs \
+ && apt-get install -y --no-install-recommends libzmq5 libsodium23 libspdlog1.10 libfmt9 libsqlite3-0 libcpp-httplib0.11 libjs-dygraphs \
  && rm -rf /var/lib/apt/lists/*
 # A fixed uid and gid (10001) so that volumes, key files and Kubernetes' fsGroup can name them.
 RUN groupadd --system --gid 10001 sprout \

@@ -11,7 +11,7 @@ ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config git \
-      libode-dev libeigen3-dev libzmq3-dev cppzmq-dev nlohmann-json3-dev libsqlite3-dev libspdlog-dev libcli11-dev \
+      libode-dev libeigen3-dev libzmq3-dev libsodium-dev cppzmq-dev nlohmann-json3-dev libsqlite3-dev libspdlog-dev libcli11-dev \
       libcpp-httplib-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -32,7 +32,7 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSPROUT_ISA="${SPROUT_ISA}" 
 FROM debian:12-slim AS worker
 ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
- && apt-get install -y --no-install-recommends libzmq5 libspdlog1.10 libfmt9 libode8 \
+ && apt-get install -y --no-install-recommends libzmq5 libsodium23 libspdlog1.10 libfmt9 libode8 \
  && rm -rf /var/lib/apt/lists/*
 # The same fixed uid and gid as the coordinator image (10001).
 RUN groupadd --system --gid 10001 sprout \

@@ -5,16 +5,7 @@
 namespace sprout::envs {
 
 DummyEnv::DummyEnv(const EnvParams& p) : steps_(static_cast<long>(p.at("steps"))) {
-  info_.name = "dummy";
-  info_.obs_dim = static_cast<int>(p.at("obs_dim"));
-  info_.action_dim = static_cast<int>(p.at("action_dim"));
-  info_.reward_term_names = {"control"};
-  for (int i = 0; i < info_.obs_dim; ++i) info_.observation_names.push_back("o" + std::to_string(i));
-  for (int i = 0; i < info_.action_dim; ++i) info_.action_names.push_back("a" + std::to_string(i));
-  std::vector<int> all_state(info_.obs_dim), all_action(info_.action_dim);
-  for (int i = 0; i < info_.obs_dim; ++i) all_state[i] = i;
-  for (int i = 0; i < info_.action_dim; ++i) all_action[i] = i;
-  info_.limb_groups.push_back({"all", all_state, all_action});
+  info_ = info_from_catalogue("dummy", p, {"control"});
   obs_.assign(info_.obs_dim, 0.0);
   terms_.assign(1, 0.0);
 }

@@ -73,20 +73,6 @@ constexpr std::array<JointSpec, kJoints> kJointSpecs = {{
 
 // Names, dims and limb groups come from the env catalogue (REFERENCE.md 7.4 / 3.6: joint k has angle 3 + k and
 // rate 12 + k).
-EnvInfo make_info(double total_mass) {
-  const protocol::CatalogueEntry& entry = catalogue_entry("half_cheetah");
-  EnvInfo info;
-  info.name = entry.name;
-  info.obs_dim = entry.obs_dim;
-  info.action_dim = entry.action_dim;
-  info.observation_names = entry.observation_names;
-  info.action_names = entry.action_names;
-  info.reward_term_names = {"forward", "control", "alive", "terminal"};
-  info.limb_groups = entry.limb_groups;
-  info.total_mass = total_mass;
-  return info;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------------
@@ -202,7 +188,7 @@ HalfCheetah::HalfCheetah(const EnvParams& params)
     : config_(HalfCheetahConfig::from_params(params)), sim_(std::make_unique<Sim>(config_)) {
   double total = 0.0;
   for (const BodyInfo& b : bodies()) total += b.mass;
-  info_ = make_info(total);
+  info_ = info_from_catalogue("half_cheetah", {}, {"forward", "control", "alive", "terminal"}, total);
   observe();
 }
 

@@ -27,20 +27,6 @@ constexpr int kRate0 = 28;  // observation index of coordinate 0's rate
 
 // Names, dims and limb groups come from the env catalogue (REFERENCE.md 7.4 / 4.5 / 4.3: coordinate k has angle
 // 5 + k, rate 28 + k and action k).
-EnvInfo make_info(double total_mass) {
-  const protocol::CatalogueEntry& entry = catalogue_entry("humanoid");
-  EnvInfo info;
-  info.name = entry.name;
-  info.obs_dim = entry.obs_dim;
-  info.action_dim = entry.action_dim;
-  info.observation_names = entry.observation_names;
-  info.action_names = entry.action_names;
-  info.reward_term_names = {"forward", "control", "alive", "terminal"};
-  info.limb_groups = entry.limb_groups;
-  info.total_mass = total_mass;
-  return info;
-}
-
 }  // namespace
 
 bool humanoid_torso_absorbing(double torso_z) { return torso_z < 0.8 || torso_z >= 1.7; }
@@ -73,7 +59,7 @@ HumanoidConfig HumanoidConfig::from_params(const EnvParams& p) {
 
 Humanoid::Humanoid(const EnvParams& params)
     : config_(HumanoidConfig::from_params(params)), sim_(std::make_unique<Sim>(config_)) {
-  info_ = make_info(sim_->total_mass);
+  info_ = info_from_catalogue("humanoid", {}, {"forward", "control", "alive", "terminal"}, sim_->total_mass);
   observe();
   com_x_ = sim_->com_x();
 }

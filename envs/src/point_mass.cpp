@@ -14,19 +14,7 @@ PointMass::PointMass(const EnvParams& p)
       wall_(p.at("wall") != 0.0),
       x_(dims_, 0.0),
       terms_(2, 0.0) {
-  info_.name = "point_mass";
-  info_.obs_dim = dims_;
-  info_.action_dim = dims_;
-  info_.reward_term_names = {"distance", "control"};
-  for (int i = 0; i < dims_; ++i) {
-    info_.observation_names.push_back("x" + std::to_string(i));
-    info_.action_names.push_back("push" + std::to_string(i));
-    info_.limb_groups.push_back({"dim" + std::to_string(i), {i}, {i}});
-  }
-  std::vector<int> first, second;
-  for (int i = 0; i < dims_; ++i) (i < (dims_ + 1) / 2 ? first : second).push_back(i);
-  info_.limb_groups.push_back({"first_half", first, first});
-  if (!second.empty()) info_.limb_groups.push_back({"second_half", second, second});
+  info_ = info_from_catalogue("point_mass", p, {"distance", "control"});
 }
 
 double PointMass::distance_term() const {

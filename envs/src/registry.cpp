@@ -45,6 +45,21 @@ std::string number_text(double v) {
 
 }  // namespace
 
+EnvInfo info_from_catalogue(const std::string& env_name, const EnvParams& params,
+                            std::vector<std::string> reward_term_names, double total_mass) {
+  const protocol::CatalogueEntry entry = protocol::resolved_entry(catalogue_entry(env_name), params);
+  EnvInfo info;
+  info.name = entry.name;
+  info.obs_dim = entry.obs_dim;
+  info.action_dim = entry.action_dim;
+  info.observation_names = entry.observation_names;
+  info.action_names = entry.action_names;
+  info.reward_term_names = std::move(reward_term_names);
+  info.limb_groups = entry.limb_groups;
+  info.total_mass = total_mass;
+  return info;
+}
+
 const protocol::CatalogueEntry& catalogue_entry(const std::string& env_name) {
   const protocol::CatalogueEntry* entry = protocol::find_catalogue_entry(env_name);
   if (!entry) throw std::logic_error("env " + env_name + " has no entry in the env catalogue");

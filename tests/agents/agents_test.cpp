@@ -133,6 +133,54 @@ TEST_CASE("pi+ values are what the env receives on disabled action dims", "[agen
   }
 }
 
+TEST_CASE("a gradual transfer blends an opening action dim: gate * pi(s) + (1 - gate) * pi+", "[agents]") {
+  // DDPG makes no update before its 250-transition warm-up: two agents that differ only in pi+ keep the same
+  // weights through 2 learning episodes of 50 steps, so a test episode's action shows the blend's pi+ share.
+  const auto first_test_action = [](int ramp, double pi_plus, bool stochastic) {
+    nlohmann::json patch = hide_dims_23("initialization", 1, {0.0, 0.0, pi_plus, pi_plus});
+    patch["transfer"]["ramp_episodes"] = ramp;
+    patch["transfer"]["ramp_stochastic"] = stochastic;
+    const auto spec = point_mass_job("ddpg", patch);
+    RecordingEnv env(env_of(spec));
+    auto agent = agents::make_agent(spec, 4, 4, staged(spec));
+    runner::play_episode(env, *agent, 0, true, 0.99);
+    runner::play_episode(env, *agent, 0, true, 0.99);  // the transfer at episode 1 opens dims 2 and 3
+    REQUIRE(agent->stage() == 1);
+    env.actions.clear();
+    runner::play_episode(env, *agent, 0, false, 0.99);  // after learning episode 1: gate (2 - 1 + 1) / K
+    return env.actions;
+  };
+  const auto ramped0 = first_test_action(4, 0.0, false), ramped1 = first_test_action(4, 1.0, false);
+  CHECK(ramped1[0][2] - ramped0[0][2] == Approx(0.5).epsilon(1e-12));  // (1 - 0.5) * (1 - 0)
+  CHECK(ramped1[0][3] - ramped0[0][3] == Approx(0.5).epsilon(1e-12));
+  CHECK(ramped1[0][0] == ramped0[0][0]);  // a stage-0 dim is not on a ramp
+  const auto open0 = first_test_action(0, 0.0, false), open1 = first_test_action(0, 1.0, false);
+  CHECK(open1[0][2] == open0[0][2]);  // at once (the reference): the actor alone
+  CHECK(open1[0][2] != ramped1[0][2]);
+  // The stochastic form: at gate 0.5 each step plays pi+ exactly or the actor's output, both often.
+  const auto coin = first_test_action(4, 0.7, true);
+  int closed = 0;
+  for (const auto& a : coin) closed += a[2] == 0.7;
+  CHECK(closed > 10);
+  CHECK(closed < 40);
+}
+
+TEST_CASE("a gradual transfer of 0 episodes is the reference: the same job id and the same curve, bit for bit",
+          "[agents]") {
+  nlohmann::json patch = hide_dims_23("initialization", 3);
+  const auto reference = point_mass_job("nfac", patch);
+  patch["transfer"]["ramp_episodes"] = 0;
+  patch["transfer"]["ramp_stochastic"] = false;
+  const auto explicit_zero = point_mass_job("nfac", patch);
+  CHECK(protocol::job_id(explicit_zero) == protocol::job_id(reference));
+  CHECK(protocol::canonical_text(reference).find("ramp") == std::string::npos);
+  const auto a = runner::run_job(reference), b = runner::run_job(explicit_zero);
+  CHECK(a.learning == b.learning);
+  CHECK(a.tests == b.tests);
+  patch["transfer"]["ramp_episodes"] = 5;
+  CHECK(protocol::job_id(point_mass_job("nfac", patch)) != protocol::job_id(reference));
+}
+
 TEST_CASE("at a transfer: EWC writes theta_source into the actor only - initialization changes no weight", "[agents]") {
   for (const std::string method : {"ewc", "initialization"}) {
     const auto spec = point_mass_job("ddpg", hide_dims_23(method, 6));

@@ -62,3 +62,30 @@ TEST_CASE("the fixed-episode trigger transfers at the listed learning episodes",
     }
   CHECK(fired == std::vector<int>{3, 5});
 }
+
+TEST_CASE("a gradual transfer's gates rise from 0 to 1 over ramp_episodes learning episodes", "[agents]") {
+  // State dims at stages 0, 1, 2; one action dim at stage 1. K = 4; transfers at episodes 3 and 5.
+  Development dev(StagedDims{{0, 1, 2}, {1}}, TriggerConfig{TriggerConfig::Kind::fixed_episodes, 10, 20, {3, 5}}, 4);
+  const auto gates = [&](int e) {
+    const sprout::nn::Vector s = dev.state_gate(e), a = dev.action_gate(e);
+    return std::vector<double>{s[0], s[1], s[2], a[0]};
+  };
+  for (int e = 0; e < 3; ++e) (void)dev.should_transfer(e);
+  CHECK(gates(2) == std::vector<double>{1, 0, 0, 0});
+  REQUIRE(dev.should_transfer(3));
+  dev.transfer(3);
+  CHECK(gates(3) == std::vector<double>{1, 0.25, 0, 0.25});
+  CHECK(gates(4) == std::vector<double>{1, 0.5, 0, 0.5});
+  REQUIRE(dev.should_transfer(5));
+  dev.transfer(5);
+  CHECK(gates(5) == std::vector<double>{1, 0.75, 0.25, 0.75});  // each dim on its own ramp
+  CHECK(gates(6) == std::vector<double>{1, 1, 0.5, 1});
+  CHECK(gates(100) == std::vector<double>{1, 1, 1, 1});
+  // Without a ramp the gates are theta.
+  Development at_once(StagedDims{{0, 1}, {1}}, TriggerConfig{TriggerConfig::Kind::fixed_episodes, 10, 20, {1}});
+  (void)at_once.should_transfer(0);
+  REQUIRE(at_once.should_transfer(1));
+  at_once.transfer(1);
+  CHECK(at_once.state_gate(1) == at_once.state_theta());
+  CHECK(at_once.action_gate(1)[0] == 1);
+}

@@ -620,20 +620,34 @@ TEST_CASE("a result that a store constraint refuses is an answer, not an exit", 
   CHECK(answer_of(rig, *w).first == "recorded");
 }
 
+namespace {
+// A job leased to "former", handed back (as when its lease expired) and leased again to "current"; the former
+// holder's RESULT then stored. `i` is the job's index in the rig, the other job still pending.
+struct Superseded {
+  std::unique_ptr<Peer> former, current;
+  protocol::Message first, second;
+  std::string job;
+  std::size_t i = 0;
+};
+Superseded supersede(Rig& rig) {
+  Superseded s{rig.peer(), rig.peer(), {}, {}, "", 0};
+  s.first = lease_to(rig, *s.former, "former");
+  s.job = s.first.string_field("job_id");
+  s.former->send(handback("former", s.job));
+  rig.pump(*s.former);
+  s.second = lease_to(rig, *s.current, "current");
+  REQUIRE(s.second.string_field("job_id") == s.job);
+  s.i = rig.job(0) == s.job ? 0 : 1;
+  s.former->send(result("former", s.job, result_of(rig.spec(s.i)), s.first.string_field("lease_id")));
+  CHECK(outcome_of(rig, *s.former) == "recorded");
+  return s;
+}
+}  // namespace
+
 TEST_CASE("a late RESULT from a former holder is stored but leaves the current holder's lease and slot to it",
           "[broker][results]") {
   Rig rig(2);
-  auto former = rig.peer(), current = rig.peer();
-  const auto first = lease_to(rig, *former, "former");
-  const std::string job = first.string_field("job_id");
-  former->send(handback("former", job));  // e.g. its lease expired: the job goes to another worker
-  rig.pump(*former);
-  const auto second = lease_to(rig, *current, "current");
-  REQUIRE(second.string_field("job_id") == job);
-  const std::size_t i = rig.job(0) == job ? 0 : 1;
-
-  former->send(result("former", job, result_of(rig.spec(i)), first.string_field("lease_id")));
-  CHECK(outcome_of(rig, *former) == "recorded");
+  auto [former, current, first, second, job, i] = supersede(rig);
   // The current holder is told to stop; its one slot is still its own: no second lease while it runs the job.
   const auto told = rig.pump(*current, 500ms);
   const auto cancel = first_of(told, msg::kCancel);
@@ -651,15 +665,7 @@ TEST_CASE("a late RESULT from a former holder is stored but leaves the current h
 TEST_CASE("the holder of a superseded lease that finishes anyway frees its slot with its own duplicate RESULT",
           "[broker][results]") {
   Rig rig(2);
-  auto former = rig.peer(), current = rig.peer();
-  const auto first = lease_to(rig, *former, "former");
-  const std::string job = first.string_field("job_id");
-  former->send(handback("former", job));
-  rig.pump(*former);
-  const auto second = lease_to(rig, *current, "current");
-  const std::size_t i = rig.job(0) == job ? 0 : 1;
-  former->send(result("former", job, result_of(rig.spec(i)), first.string_field("lease_id")));
-  CHECK(outcome_of(rig, *former) == "recorded");
+  auto [former, current, first, second, job, i] = supersede(rig);
   current->send(result("current", job, result_of(rig.spec(i)), second.string_field("lease_id")));
   CHECK(outcome_of(rig, *current) == "duplicate");
   const auto next = rig.await(*current, msg::kLease);

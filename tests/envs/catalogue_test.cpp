@@ -3,6 +3,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include "sprout/envs/env.hpp"
 
 using namespace sprout;
@@ -59,3 +61,28 @@ TEST_CASE("catalogue: half_cheetah entry equals the env", "[envs]") { check_entr
 TEST_CASE("catalogue: humanoid entry equals the env", "[envs]") { check_entry_matches_env("humanoid"); }
 TEST_CASE("catalogue: point_mass entry equals the env", "[envs]") { check_entry_matches_env("point_mass"); }
 TEST_CASE("catalogue: dummy entry equals the env", "[envs]") { check_entry_matches_env("dummy"); }
+
+TEST_CASE("catalogue: an env whose dims follow a parameter has the names and groups the env builds with it",
+          "[envs]") {
+  for (const std::string name : {"point_mass", "dummy"}) {
+    const std::string dims_param = name == "point_mass" ? "dims" : "obs_dim";
+    for (int dims : {1, 3, 5, 6, 9}) {
+      INFO(name << " with " << dims_param << " " << dims);
+      const envs::EnvParams params = {{dims_param, dims}};
+      const auto env = envs::make_env(name, params);
+      const protocol::CatalogueEntry entry = protocol::resolved_entry(*protocol::find_catalogue_entry(name), params);
+      CHECK(entry.obs_dim == env->info().obs_dim);
+      CHECK(entry.observation_names == env->info().observation_names);
+      CHECK(entry.action_names == env->info().action_names);
+      REQUIRE(entry.limb_groups.size() == env->info().limb_groups.size());
+      for (std::size_t i = 0; i < entry.limb_groups.size(); ++i) {
+        CHECK(entry.limb_groups[i].name == env->info().limb_groups[i].name);
+        CHECK(entry.limb_groups[i].state == env->info().limb_groups[i].state);
+      }
+    }
+  }
+  // point_mass's halves with 6 dims: the first three and the last three (the default entry's are of 4).
+  const auto six = protocol::resolved_entry(*protocol::find_catalogue_entry("point_mass"), {{"dims", 6}});
+  CHECK(six.limb_groups[6].name == "first_half");
+  CHECK(six.limb_groups[6].state == std::vector<int>{0, 1, 2});
+}

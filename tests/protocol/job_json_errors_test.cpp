@@ -114,7 +114,7 @@ TEST_CASE("bad job specs give InputError with file, path, value and expectation"
       {R"({"development": {"plan": [["dim0"], []]}})", "/development/plan/1", "at least one"},
       {R"({"development": {"plan": []}})", "/development/plan", "at least stage 0"},
       {R"({"development": {"plan": "dim0"}})", "/development/plan", "an array"},
-      {R"({"env": {"params": {"dims": 3}}})", "/development/plan/1/1", "3 observation dims"},
+      {R"({"env": {"params": {"dims": 3}}})", "/development/plan/1/1", "one of dim0, dim1, dim2, first_half"},
       // pi_plus
       {R"({"development": {"pi_plus": [0, 0, 0]}})", "/development/pi_plus", "4 numbers"},
       {R"({"development": {"pi_plus": 1.5}})", "/development/pi_plus", "[-1, 1]"},

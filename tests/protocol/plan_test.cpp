@@ -64,8 +64,10 @@ TEST_CASE("resolve_plan follows the env's dims parameter", "[protocol]") {
   const ResolvedPlan p = resolve_plan(with_plan(R"([["dim0"], ["dim1"]])", "ewc", {{"dims", 6}}));
   CHECK(p.state_stage == V{0, 1, 0, 0, 0, 0});
   CHECK(p.action_stage.size() == 6);
+  // With 2 dims there is no dim3 group: the error lists the groups of those dims.
   CHECK_THROWS_WITH(with_plan(R"([["dim0"], ["dim3"]])", "ewc", {{"dims", 2}}),
-                    Catch::Contains("/development/plan/1/0") && Catch::Contains("2 observation dims"));
+                    Catch::Contains("/development/plan/1/0") && Catch::Contains("unknown limb group \"dim3\"") &&
+                        Catch::Contains("one of dim0, dim1, first_half, second_half"));
 }
 
 TEST_CASE("resolve_plan checks hand-built specs", "[protocol]") {
@@ -81,4 +83,12 @@ TEST_CASE("stage entry text", "[protocol]") {
   CHECK(stage_entry_text({"knees", StageEntry::Part::both}) == "knees");
   CHECK(stage_entry_text({"knees", StageEntry::Part::state}) == "knees.state");
   CHECK(stage_entry_text({"knees", StageEntry::Part::action}) == "knees.action");
+}
+
+TEST_CASE("resolve_plan: an env's groups follow its parameters (point_mass with 6 dims has dim5 and halves of 3)",
+          "[protocol]") {
+  const ResolvedPlan p = resolve_plan(with_plan(R"([["first_half"], ["dim5"]])", "ewc", {{"dims", 6}}));
+  CHECK(p.state_stage == V{0, 0, 0, 0, 0, 1});
+  CHECK(p.num_stages == 2);
+  CHECK_THROWS_AS(resolve_plan(with_plan(R"([["dim0"], ["dim5"]])", "ewc", {{"dims", 4}})), sprout::util::InputError);
 }

@@ -144,8 +144,14 @@ void check_generated_groups(const SweepFile& sweep, const Block& block, const Co
   if (!block.plans.generation) return;
   std::string env = protocol::EnvSpec{}.name;
   if (const json* name = detail::find_pointer(c.doc, "/env/name"); name && name->is_string()) env = name->get<std::string>();
-  const protocol::CatalogueEntry* entry = protocol::find_catalogue_entry(env);
-  if (!entry) return;  // parse_job_spec reports the unknown env
+  const protocol::CatalogueEntry* known_env = protocol::find_catalogue_entry(env);
+  if (!known_env) return;  // parse_job_spec reports the unknown env
+  std::map<std::string, double> params;  // the groups of an env whose dims follow its parameters depend on them
+  if (const json* p = detail::find_pointer(c.doc, "/env/params"); p && p->is_object())
+    for (auto it = p->begin(); it != p->end(); ++it)
+      if (it->is_number() || it->is_boolean()) params[it.key()] = it->is_boolean() ? it->get<bool>() : it->get<double>();
+  const protocol::CatalogueEntry resolved = protocol::resolved_entry(*known_env, params);
+  const protocol::CatalogueEntry* entry = &resolved;
   for (std::size_t i = 0; i < block.plans.groups.size(); ++i) {
     const std::string& group = block.plans.groups[i];
     bool known = false;

@@ -50,6 +50,7 @@ ActorAgent::ActorAgent(const protocol::JobSpec& spec, int obs_dim, int action_di
       gamma_(gamma),
       init_rng_(util::stream_rng(spec.seed, util::stream::kInitialWeights)),
       explore_rng_(util::stream_rng(spec.seed, util::stream::kExploration)),
+      ramp_rng_(util::stream_rng(spec.seed, util::stream::kRamp)),
       actor_(actor_shape(spec, obs_dim, action_dim)),
       acting_(actor_.shape()),
       actor_adam_(actor_.num_params(), {alpha_actor, adam_beta1, adam_beta2, 1e-8}),
@@ -57,7 +58,7 @@ ActorAgent::ActorAgent(const protocol::JobSpec& spec, int obs_dim, int action_di
       action_(static_cast<std::size_t>(action_dim), 0.0) {
   actor_.init_normal(init_rng_, static_cast<Scalar>(spec.network.init_std));
   if (spec.transfer.method != TransferMethod::none) {
-    development_.emplace(std::move(dims), trigger_config(spec.development.trigger));
+    development_.emplace(std::move(dims), trigger_config(spec.development.trigger), spec.transfer.ramp_episodes);
     pi_plus_ = spec.development.pi_plus;
     pi_plus_.resize(static_cast<std::size_t>(action_dim), 0.0);
     gate_actor_like(actor_);
@@ -68,26 +69,44 @@ ActorAgent::ActorAgent(const protocol::JobSpec& spec, int obs_dim, int action_di
   acting_.copy_from(actor_);
 }
 
+// A linear gradual transfer gates every network with the ramp's gates; otherwise (the reference, and the
+// stochastic form, whose learners see the plan) with theta.
 void ActorAgent::gate_actor_like(nn::Mlp& net) const {
   if (!development_) return;
-  net.input_dl().set_theta(development_->state_theta());
-  net.output_dl().set_theta(development_->action_theta());
+  if (!ramp_linear()) {
+    net.input_dl().set_theta(development_->state_theta());
+    net.output_dl().set_theta(development_->action_theta());
+    return;
+  }
+  net.input_dl().set_gate(development_->state_gate(learning_episode_));
+  net.output_dl().set_gate(development_->action_gate(learning_episode_));
 }
 
 void ActorAgent::gate_q_input(nn::Mlp& net) const {
   if (!development_) return;
-  nn::Vector theta(obs_dim_ + action_dim_);
-  theta << development_->state_theta(), development_->action_theta();
-  net.input_dl().set_theta(theta);
+  nn::Vector gate(obs_dim_ + action_dim_);
+  if (!ramp_linear()) {
+    gate << development_->state_theta(), development_->action_theta();
+    return net.input_dl().set_theta(gate);
+  }
+  gate << development_->state_gate(learning_episode_), development_->action_gate(learning_episode_);
+  net.input_dl().set_gate(gate);
 }
 
 void ActorAgent::gate_v_input(nn::Mlp& net) const {
-  if (development_) net.input_dl().set_theta(development_->state_theta());
+  if (!development_) return;
+  if (!ramp_linear()) return net.input_dl().set_theta(development_->state_theta());
+  net.input_dl().set_gate(development_->state_gate(learning_episode_));
 }
 
 void ActorAgent::begin_episode(std::span<const double> obs, double reset_reward, bool learning) {
   learning_ = learning;
   if (learning && development_ && development_->should_transfer(learning_episode_)) transfer();
+  if (ramp_linear()) {  // the gates of this episode (a test episode has its learning episode's)
+    gate_actor_like(actor_);
+    gate_actor_like(acting_);
+    regate();
+  }
   if (learning) last_episode_obs_.clear();
   for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<Scalar>(obs[static_cast<std::size_t>(i)]);
   discounted_return_ = reset_reward;
@@ -97,7 +116,7 @@ void ActorAgent::begin_episode(std::span<const double> obs, double reset_reward,
 
 void ActorAgent::transfer() {
   if (ewc_) ewc_->transfer(actor_.params());
-  development_->transfer();
+  development_->transfer(learning_episode_);
   gate_actor_like(actor_);
   if (spec_.transfer.reset_batch_norm) restart_batch_norm();
   if (spec_.transfer.reset_adam) actor_adam_.reset();
@@ -117,18 +136,39 @@ void ActorAgent::restart_batch_norm() {
   bn.accumulate(states);
 }
 
-void ActorAgent::overwrite_disabled_actions() {
+// A disabled action dim plays pi+; with a gradual transfer, a dim of gate g in (0, 1) plays
+// g (pi(s) + noise) + (1 - g) pi+: `policy` holds g pi(s), the output through its DL, before exploration.
+void ActorAgent::overwrite_disabled_actions(const std::vector<double>* policy) {
   if (!development_ || !spec_.development.informed) return;
   const auto& gate = acting_.output_dl();
-  for (int j = 0; j < action_dim_; ++j)
-    if (!gate.enabled(j)) action_[static_cast<std::size_t>(j)] = pi_plus_[static_cast<std::size_t>(j)];
+  for (int j = 0; j < action_dim_; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    const double g = static_cast<double>(gate.gate()[j]);
+    if (!gate.enabled(j)) action_[k] = pi_plus_[k];
+    else if (policy && g < 1.0) action_[k] = (*policy)[k] + g * (action_[k] - (*policy)[k]) + (1.0 - g) * pi_plus_[k];
+  }
+}
+
+// A stochastic gradual transfer: each dim on its ramp is open at this step with its gate's probability (gate 1),
+// else closed (0), in the acting network only; the learners keep the plan's gates.
+void ActorAgent::open_stochastically() {
+  const auto draw = [&](nn::Vector gate) {
+    for (Eigen::Index i = 0; i < gate.size(); ++i)
+      if (gate[i] > 0 && gate[i] < 1) gate[i] = ramp_rng_.uniform() < static_cast<double>(gate[i]) ? 1 : 0;
+    return gate;
+  };
+  acting_.input_dl().set_gate(draw(development_->state_gate(learning_episode_)));
+  acting_.output_dl().set_gate(draw(development_->action_gate(learning_episode_)));
 }
 
 std::span<const double> ActorAgent::act() {
+  if (ramp_stochastic()) open_stochastically();
   const nn::Matrix& out = acting_.forward(obs_, nn::Mode::infer);
   for (int j = 0; j < action_dim_; ++j) action_[static_cast<std::size_t>(j)] = static_cast<double>(out(j, 0));
+  const bool blend = ramp_linear();
+  if (blend) policy_ = action_;
   if (learning_) explore(action_);
-  overwrite_disabled_actions();
+  overwrite_disabled_actions(blend ? &policy_ : nullptr);
   for (double a : action_)
     if (!std::isfinite(a)) {
       mark_diverged("non-finite action from the actor");
@@ -188,6 +228,7 @@ void ActorAgent::save(util::StateWriter& out) const {
   out.begin("actor_agent");
   util::save_section(out, "init_rng", init_rng_);
   util::save_section(out, "explore_rng", explore_rng_);
+  util::save_section(out, "ramp_rng", ramp_rng_);
   util::save_section(out, "actor", actor_);
   util::save_section(out, "acting", acting_);
   util::save_section(out, "actor_adam", actor_adam_);
@@ -210,6 +251,7 @@ void ActorAgent::load(util::StateReader& in) {
   in.begin("actor_agent");
   util::load_section(in, "init_rng", init_rng_);
   util::load_section(in, "explore_rng", explore_rng_);
+  util::load_section(in, "ramp_rng", ramp_rng_);
   util::load_section(in, "actor", actor_);
   util::load_section(in, "acting", acting_);
   util::load_section(in, "actor_adam", actor_adam_);

@@ -110,10 +110,14 @@ double Ddpg::update_round() {
   return loss;
 }
 
-void Ddpg::on_transfer() {
+void Ddpg::regate() {
   gate_q_input(critic_);
   gate_actor_like(target_actor_);
   gate_q_input(target_critic_);
+}
+
+void Ddpg::on_transfer() {
+  regate();
   if (spec_.transfer.reset_adam) critic_adam_.reset();
   if (params_.reset_replay_at_transfer) replay_.clear();
 }

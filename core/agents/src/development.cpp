@@ -1,6 +1,8 @@
 #include "sprout/agents/development.hpp"
 
+#include <algorithm>
 #include <numeric>
+#include <string>
 
 #include "sprout/nn/state_io.hpp"
 
@@ -15,21 +17,50 @@ bool intrinsic_motivation_fires(const std::vector<double>& scores, int sm, int w
   return mean(e) - mean(e - wi) <= 0.0;
 }
 
-Development::Development(StagedDims dims, TriggerConfig trigger)
+Development::Development(StagedDims dims, TriggerConfig trigger, int ramp_episodes)
     : dims_(std::move(dims)),
       trigger_(std::move(trigger)),
+      ramp_episodes_(ramp_episodes),
       state_theta_(nn::Vector::Zero(static_cast<Eigen::Index>(dims_.state_stage.size()))),
-      action_theta_(nn::Vector::Zero(static_cast<Eigen::Index>(dims_.action_stage.size()))) {
+      action_theta_(nn::Vector::Zero(static_cast<Eigen::Index>(dims_.action_stage.size()))),
+      state_opened_(dims_.state_stage.size(), -1),
+      action_opened_(dims_.action_stage.size(), -1) {
   // Before the first learning episode only stage 0 is visible (test episodes never come first, but a
   // consistent view costs nothing).
-  enable_up_to(0);
+  enable_up_to(0, -1);
 }
 
-void Development::enable_up_to(int stage) {
+void Development::enable_up_to(int stage, int learning_episode) {
   for (std::size_t i = 0; i < dims_.state_stage.size(); ++i)
-    if (dims_.state_stage[i] <= stage) state_theta_[static_cast<Eigen::Index>(i)] = 1;
+    if (dims_.state_stage[i] <= stage && state_theta_[static_cast<Eigen::Index>(i)] == 0) {
+      state_theta_[static_cast<Eigen::Index>(i)] = 1;
+      state_opened_[i] = learning_episode;
+    }
   for (std::size_t i = 0; i < dims_.action_stage.size(); ++i)
-    if (dims_.action_stage[i] <= stage) action_theta_[static_cast<Eigen::Index>(i)] = 1;
+    if (dims_.action_stage[i] <= stage && action_theta_[static_cast<Eigen::Index>(i)] == 0) {
+      action_theta_[static_cast<Eigen::Index>(i)] = 1;
+      action_opened_[i] = learning_episode;
+    }
+}
+
+nn::Vector Development::gate(const nn::Vector& theta, const std::vector<int>& opened, int learning_episode) const {
+  nn::Vector g = theta;
+  if (ramp_episodes_ <= 0) return g;
+  for (Eigen::Index i = 0; i < g.size(); ++i) {
+    const int since = opened[static_cast<std::size_t>(i)];
+    if (theta[i] == 0 || since < 0) continue;
+    const double share = static_cast<double>(learning_episode - since + 1) / ramp_episodes_;
+    g[i] = static_cast<nn::Scalar>(std::clamp(share, 0.0, 1.0));
+  }
+  return g;
+}
+
+nn::Vector Development::state_gate(int learning_episode) const {
+  return gate(state_theta_, state_opened_, learning_episode);
+}
+
+nn::Vector Development::action_gate(int learning_episode) const {
+  return gate(action_theta_, action_opened_, learning_episode);
 }
 
 bool Development::can_transfer() const {
@@ -43,7 +74,7 @@ bool Development::can_transfer() const {
 bool Development::should_transfer(int learning_episode) {
   if (!started_) {
     started_ = true;
-    enable_up_to(0);
+    enable_up_to(0, -1);
     counter_ = 1;
     return false;
   }
@@ -55,8 +86,8 @@ bool Development::should_transfer(int learning_episode) {
   return intrinsic_motivation_fires(scores_, trigger_.sm, trigger_.wi);
 }
 
-void Development::transfer() {
-  enable_up_to(counter_);
+void Development::transfer(int learning_episode) {
+  enable_up_to(counter_, learning_episode);
   ++counter_;
   ++transfers_;
   scores_.clear();
@@ -69,6 +100,9 @@ void Development::save(util::StateWriter& out) const {
   out.i64("counter", counter_);
   out.i64("transfers", transfers_);
   out.flag("started", started_);
+  const auto as_reals = [](const std::vector<int>& v) { return std::vector<double>(v.begin(), v.end()); };
+  out.reals<double>("state_opened", as_reals(state_opened_));
+  out.reals<double>("action_opened", as_reals(action_opened_));
 }
 
 void Development::load(util::StateReader& in) {
@@ -78,6 +112,12 @@ void Development::load(util::StateReader& in) {
   counter_ = static_cast<int>(in.i64("counter"));
   transfers_ = static_cast<int>(in.i64("transfers"));
   started_ = in.flag("started");
+  const auto as_ints = [](const std::vector<double>& v) { return std::vector<int>(v.begin(), v.end()); };
+  state_opened_ = as_ints(in.reals<double>("state_opened"));
+  action_opened_ = as_ints(in.reals<double>("action_opened"));
+  if (state_opened_.size() != dims_.state_stage.size() || action_opened_.size() != dims_.action_stage.size())
+    in.fail("the development's dims differ from this job's", std::to_string(state_opened_.size()),
+            std::to_string(dims_.state_stage.size()));
 }
 
 }  // namespace sprout::agents

@@ -144,8 +144,10 @@ void Nfac::update_critic() {
   }
 }
 
+void Nfac::regate() { gate_v_input(critic_); }
+
 void Nfac::on_transfer() {
-  gate_v_input(critic_);
+  regate();
   if (spec_.transfer.reset_adam) critic_adam_.reset();
 }
 

@@ -27,4 +27,13 @@ EnvDims resolved_dims(const CatalogueEntry& entry, const std::map<std::string, d
   return {value_of(entry.obs_dim_param, entry.obs_dim), value_of(entry.action_dim_param, entry.action_dim)};
 }
 
+CatalogueEntry resolved_entry(const CatalogueEntry& entry, const std::map<std::string, double>& params) {
+  CatalogueEntry out = entry;
+  if (!entry.shape) return out;
+  std::map<std::string, double> all = params;
+  for (const auto& p : entry.params) all.emplace(p.name, p.default_value);
+  entry.shape(all, out);
+  return out;
+}
+
 }  // namespace sprout::protocol

@@ -91,10 +91,11 @@ const FieldTable<TransferSpec>& transfer_fields() {
   using S = TransferSpec;
   static const FieldTable<S> t{
       {},
-      {},
+      {{"ramp_episodes", &S::ramp_episodes, 0, 1000000, /*late=*/true}},
       {{"reset_batch_norm", &S::reset_batch_norm},
        {"reset_adam", &S::reset_adam},
-       {"ungated_bn_statistics", &S::ungated_bn_statistics, true}}};
+       {"ungated_bn_statistics", &S::ungated_bn_statistics, true},
+       {"ramp_stochastic", &S::ramp_stochastic, true}}};
   return t;
 }
 

@@ -30,6 +30,7 @@ struct FieldTable {
     int S::*member;
     int lo;
     int hi;
+    bool late = false;  // as Real::late
   };
   struct Bool {
     const char* key;
@@ -60,7 +61,8 @@ void write_fields(json& out, const S& in, const FieldTable<S>& table) {
   static const S defaults{};
   for (const auto& f : table.reals)
     if (!f.late || in.*f.member != defaults.*f.member) out[f.key] = static_cast<double>(in.*f.member);
-  for (const auto& f : table.ints) out[f.key] = static_cast<int>(in.*f.member);
+  for (const auto& f : table.ints)
+    if (!f.late || in.*f.member != defaults.*f.member) out[f.key] = static_cast<int>(in.*f.member);
   for (const auto& f : table.bools)
     if (in.*f.member || !f.omitted_when_false) out[f.key] = static_cast<bool>(in.*f.member);
   for (const auto& f : table.optional_reals)
@@ -73,7 +75,7 @@ const FieldTable<DummyAgentSpec>& dummy_fields();
 const FieldTable<NetworkSpec>& network_fields();       // without actor_hidden, critic_hidden, activation
 const FieldTable<TriggerSpec>& intrinsic_fields();     // sm, wi
 const FieldTable<TransferSpec>& ewc_fields();          // the "ewc" object: beta, eta, fisher_beta
-const FieldTable<TransferSpec>& transfer_fields();     // reset_batch_norm, reset_adam, ungated_bn_statistics
+const FieldTable<TransferSpec>& transfer_fields();     // reset_batch_norm, reset_adam, ungated_bn_statistics, ramp
 const FieldTable<BudgetSpec>& budget_fields();
 
 const NameTable<Algorithm>& algorithm_names();

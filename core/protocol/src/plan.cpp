@@ -67,6 +67,8 @@ ResolvedPlan resolve_plan(const JobSpec& spec, const std::string& source) {
     for (const auto& e : env_catalogue()) all += (all.empty() ? "" : ", ") + e.name;
     throw InputError("unknown env", {source, "/env/name", quoted(spec.env.name), "one of " + all});
   }
+  const CatalogueEntry resolved = resolved_entry(*entry, spec.env.params);  // the names and groups of its dims
+  entry = &resolved;
   const EnvDims dims = resolved_dims(*entry, spec.env.params);
   ResolvedPlan out{std::vector<int>(dims.obs_dim, 0), std::vector<int>(dims.action_dim, 0), 1};
   if (spec.transfer.method == TransferMethod::none) return out;

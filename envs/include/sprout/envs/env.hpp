@@ -32,6 +32,7 @@ const protocol::CatalogueEntry& catalogue_entry(const std::string& env_name);
 // Parameter values by name; validated against the env's ParamSpecs by make_env.
 using EnvParams = std::map<std::string, double>;
 
+
 // What an env is: fixed at construction.
 struct EnvInfo {
   std::string name;
@@ -43,6 +44,11 @@ struct EnvInfo {
   std::vector<LimbGroup> limb_groups;
   double total_mass = 0.0;  // kg, 0 for envs without bodies
 };
+
+// An env's description from its catalogue entry under `params` (dims, names, limb groups: one source with the
+// coordinator), with what only the env knows: its reward terms and its bodies' total mass.
+EnvInfo info_from_catalogue(const std::string& env_name, const EnvParams& params,
+                            std::vector<std::string> reward_term_names, double total_mass = 0.0);
 
 // One collision shape of a body, in world coordinates now: what a picture of the env draws (read-only).
 struct Shape {

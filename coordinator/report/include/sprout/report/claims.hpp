@@ -30,8 +30,8 @@ struct GaitRule {
   bool is_gait(double steps, double distance) const { return steps >= min_steps && distance >= min_distance; }
 };
 // Half-Cheetah: a gait covers kHalfCheetahGaitDistance in its 500 steps (25 s); Humanoid: it does not fall in its
-// 1,000 steps and moves kHumanoidGaitDistance forward. docs/results.md "Gaits" gives the data behind them.
-inline constexpr double kHalfCheetahGaitDistance = 10;  // m
+// 1,000 steps and moves kHumanoidGaitDistance forward. docs/results.md "Gaits from the physics" gives the data.
+inline constexpr double kHalfCheetahGaitDistance = 25;  // m: 1 m/s
 inline constexpr int kHumanoidGaitSteps = 1000;
 inline constexpr double kHumanoidGaitDistance = 1;  // m
 // The project's rule for an env (docs/results.md "Gaits" justifies the numbers); nullopt for envs without one.

@@ -52,8 +52,11 @@ class ActorAgent : public Agent {
                      std::span<const double> next_obs, bool absorbing) = 0;
   virtual void on_begin_learning_episode() {}
   virtual void on_end_learning_episode() = 0;
-  // After the actor's gates changed at a transfer: gate the critics and targets the same way.
+  // After the actor's gates changed at a transfer: gate the critics and targets the same way (regate), and what
+  // else the algorithm does at a transfer.
   virtual void on_transfer() = 0;
+  // Gates the critics and targets as the actor (at a transfer, and at each episode of a gradual one).
+  virtual void regate() = 0;
   // The subclass's own state, after the shared state in a checkpoint.
   virtual void save_algorithm(util::StateWriter& out) const = 0;
   virtual void load_algorithm(util::StateReader& in) = 0;
@@ -74,7 +77,7 @@ class ActorAgent : public Agent {
   const protocol::JobSpec spec_;
   const int obs_dim_, action_dim_;
   const double gamma_;
-  util::Rng init_rng_, explore_rng_;
+  util::Rng init_rng_, explore_rng_, ramp_rng_;
   nn::Mlp actor_, acting_;
   nn::Adam actor_adam_;
   std::optional<Development> development_;
@@ -86,7 +89,11 @@ class ActorAgent : public Agent {
  private:
   void transfer();
   void restart_batch_norm();
-  void overwrite_disabled_actions();
+  void overwrite_disabled_actions(const std::vector<double>* policy);
+  bool ramp_linear() const { return development_ && spec_.transfer.ramp_episodes > 0 && !spec_.transfer.ramp_stochastic; }
+  bool ramp_stochastic() const { return development_ && spec_.transfer.ramp_episodes > 0 && spec_.transfer.ramp_stochastic; }
+  void open_stochastically();
+  std::vector<double> policy_;  // a gradual transfer's acting output before exploration (for the blend)
   std::vector<nn::Scalar> last_episode_obs_;  // the states of the last learning episode (for restart_batch_norm)
   std::vector<double> pi_plus_;
   double discounted_return_ = 0.0, discount_ = 1.0;

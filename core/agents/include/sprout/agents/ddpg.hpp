@@ -33,6 +33,7 @@ class Ddpg final : public ActorAgent {
   void on_begin_learning_episode() override;
   void on_end_learning_episode() override;
   void on_transfer() override;
+  void regate() override;
   void save_algorithm(util::StateWriter& out) const override;
   void load_algorithm(util::StateReader& in) override;
   bool ready() const;

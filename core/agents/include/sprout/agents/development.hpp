@@ -34,13 +34,16 @@ struct TriggerConfig {
 
 class Development {
  public:
-  Development(StagedDims dims, TriggerConfig trigger);
+  // ramp_episodes > 0: a gradual transfer (TransferSpec::ramp_episodes); the gates below rise over that many
+  // learning episodes instead of opening at once.
+  Development(StagedDims dims, TriggerConfig trigger, int ramp_episodes = 0);
 
   // At the start of a learning episode: true when the trigger fires and something is left to enable.
   // The first call enables stage 0 (not a transfer) and returns false.
   bool should_transfer(int learning_episode);
-  // Enables the next stage (dims with stage <= counter), counter += 1, empties the score list.
-  void transfer();
+  // Enables the next stage (dims with stage <= counter), counter += 1, empties the score list; `learning_episode`
+  // is the first episode with the new stage (a ramp starts there).
+  void transfer(int learning_episode = 0);
   // The previous learning episode's discounted training return.
   void record_score(double discounted_return) { scores_.push_back(discounted_return); }
 
@@ -51,16 +54,24 @@ class Development {
   // DL theta (1 enabled, 0 disabled) of the state and action dims.
   const nn::Vector& state_theta() const { return state_theta_; }
   const nn::Vector& action_theta() const { return action_theta_; }
+  // The gates at `learning_episode`: theta, but a dim a transfer opened at episode T has min(1, (e - T + 1) / K)
+  // over its first K episodes (K = ramp_episodes; without a ramp, theta itself).
+  nn::Vector state_gate(int learning_episode) const;
+  nn::Vector action_gate(int learning_episode) const;
+  int ramp_episodes() const { return ramp_episodes_; }
   const std::vector<double>& scores() const { return scores_; }
   // The stage, the gates and the trigger's scores, for checkpoints (dims and trigger come from the job).
   void save(util::StateWriter& out) const;
   void load(util::StateReader& in);
 
  private:
-  void enable_up_to(int stage);
+  void enable_up_to(int stage, int learning_episode);
+  nn::Vector gate(const nn::Vector& theta, const std::vector<int>& opened, int learning_episode) const;
   StagedDims dims_;
   TriggerConfig trigger_;
+  int ramp_episodes_ = 0;
   nn::Vector state_theta_, action_theta_;
+  std::vector<int> state_opened_, action_opened_;  // the learning episode a transfer opened each dim at (-1: stage 0)
   std::vector<double> scores_;
   int counter_ = 0;
   int transfers_ = 0;

@@ -35,6 +35,9 @@ struct CatalogueEntry {
   // When non-empty, the integer parameter that sets obs_dim (action_dim); the fields above are its default.
   std::string obs_dim_param;
   std::string action_dim_param;
+  // For an env whose dims follow its parameters: its names and limb groups under them (every parameter given).
+  // The env and the coordinator both take them from here (resolved_entry); the fields above are the default's.
+  void (*shape)(const std::map<std::string, double>& params, CatalogueEntry& entry) = nullptr;
 };
 
 // The observation and action sizes of an env with given parameters.
@@ -49,5 +52,8 @@ const std::vector<CatalogueEntry>& env_catalogue();
 const CatalogueEntry* find_catalogue_entry(const std::string& name);
 // The dims of `entry` under `params` (a missing parameter takes its default). No throw.
 EnvDims resolved_dims(const CatalogueEntry& entry, const std::map<std::string, double>& params);
+// `entry` as it is under `params` (a missing parameter takes its default): dims, names and limb groups of the env
+// make_env builds with them. The entry itself for an env of fixed dims.
+CatalogueEntry resolved_entry(const CatalogueEntry& entry, const std::map<std::string, double>& params);
 
 }  // namespace sprout::protocol

@@ -158,6 +158,12 @@ struct TransferSpec {
   // Option beyond the paper: the BN running statistics of hidden state dims are gathered from the ungated
   // observations during the source task, so a dim that opens is normalised correctly from its first step.
   bool ungated_bn_statistics = false;
+  // Beyond the paper (its conclusion's "continuous transfer"): the gates of the dims a transfer opens go from 0 to
+  // 1 over ramp_episodes learning episodes (0: at once, the reference), and an opening action dim blends
+  // gate * pi(s) + (1 - gate) * pi+. With ramp_stochastic each opening dim is instead open at each step with a
+  // probability that rises the same way.
+  int ramp_episodes = 0;
+  bool ramp_stochastic = false;
 
   bool operator==(const TransferSpec&) const = default;
 };

@@ -14,6 +14,7 @@ inline constexpr std::string_view kInitialWeights = "initial_weights";
 inline constexpr std::string_view kExploration = "exploration";
 inline constexpr std::string_view kMinibatch = "minibatch";
 inline constexpr std::string_view kEnv = "env";
+inline constexpr std::string_view kRamp = "ramp";  // a stochastic gradual transfer's per-step openings
 }  // namespace stream
 
 // A 64-bit seed for the named sub-stream of a job seed (FNV-1a of the name, mixed with splitmix64).
