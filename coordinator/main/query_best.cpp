@@ -38,6 +38,26 @@ double median_final_policy(const report::Configuration& c) {
   return report::quartiles(v).median;
 }
 
+// How the finished runs end: the median undiscounted final policy, and the runs holding a gait (by distance;
+// -1 for an env without a gait rule).
+struct Ends {
+  double undiscounted = NAN;
+  int gaits = -1;
+};
+Ends ends_of(const report::Configuration& c) {
+  Ends e;
+  const auto rule = report::default_gait_rule(c.env);
+  std::vector<double> v;
+  for (const report::Run& r : c.runs) {
+    if (r.state != report::RunState::completed && r.state != report::RunState::diverged) continue;
+    const report::RunEnd end = report::run_end(r, c.episodes, rule.value_or(report::GaitRule{}));
+    v.push_back(end.mean_undiscounted);
+    if (rule && !std::isnan(end.gait_fraction)) e.gaits = std::max(e.gaits, 0) + end.holds_gait();
+  }
+  e.undiscounted = report::quartiles(v).median;
+  return e;
+}
+
 double criterion(const report::Series& s, const std::string& by) {
   if (by == "max") return s.ranking.max_median;
   if (by == "area") return s.ranking.area;
@@ -112,6 +132,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   report::Selection sel;
   sel.sweeps = {o.sweep};
   sel.returns = o.report.returns;
+  sel.gaits = true;  // how the runs end: the undiscounted final policy and the gaits held
   report::FigureOptions fo = o.report.figure_options();
   std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);
   // A halving search's configurations: the rung each ran to (its budget is that rung's, so its scores are too).
@@ -125,7 +146,8 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   }
   Table t;
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
-               "final_median", "max_median", "max_episode", "area", "final_policy_median", "rung", "configuration"};
+               "final_median", "max_median", "max_episode", "area", "final_policy_median",
+               "final_policy_undiscounted_median", "gaits_end", "rung", "configuration"};
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {
@@ -149,6 +171,8 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
                         real(s.ranking.area), real(median_final_policy(s.config)),
+                        real(ends_of(s.config).undiscounted),
+                        ends_of(s.config).gaits < 0 ? Cell{} : integer(ends_of(s.config).gaits),
                         rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }

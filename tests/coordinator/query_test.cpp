@@ -390,6 +390,16 @@ TEST_CASE("query compare: medians and exact rank-sum p-values against the baseli
     CHECK(base["p_end"].is_null());
     CHECK(base["seeds"] == 8);
   }
+  // query best ranks by the same final policy when asked, and names its rule; the dummy env has no gait rule.
+  const json best = cli_json(dir, {"query", "--db", db, "best", "--sweep", "cmp", "--by", "final-policy",
+                                   "--group-by", "", "--json"});
+  REQUIRE(best.size() == 2);
+  CHECK(best[0]["block"] == "better");
+  CHECK(best[0]["final_policy_median"].get<double>() ==
+        Approx(median(column("better", "final_test_discounted_return"))));
+  CHECK(best[0]["gaits_end"].is_null());
+  CHECK(cli(dir, {"query", "--db", db, "best", "--sweep", "cmp", "--by", "final-policy"}).err.find(
+            "ranked by the median over runs of the final policy") != std::string::npos);
   const auto bad = cli(dir, {"query", "--db", db, "compare", "--sweep", "cmp", "--baseline", "nothing"});
   CHECK(bad.code == 2);
   CHECK(bad.err.find("--baseline") != std::string::npos);
