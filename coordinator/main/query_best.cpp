@@ -162,6 +162,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
     for (std::size_t i = 0; i < ranked.size() && static_cast<int>(i) < o.top; ++i) {
       const report::Series& s = *ranked[i];
       const auto& runs = s.aggregate.runs;
+      const Ends ends = ends_of(s.config);
       left_out += runs.running + runs.pending;
       auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
       auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
@@ -171,8 +172,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
                         real(s.ranking.area), real(median_final_policy(s.config)),
-                        real(ends_of(s.config).undiscounted),
-                        ends_of(s.config).gaits < 0 ? Cell{} : integer(ends_of(s.config).gaits),
+                        real(ends.undiscounted), ends.gaits < 0 ? Cell{} : integer(ends.gaits),
                         rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }
