@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <optional>
+
 #include "sprout/broker/broker.hpp"
 #include "sprout/store/store.hpp"
 
@@ -42,7 +44,7 @@ void StatusReader::run() {
     counting_ = true;
     lock.unlock();
     const auto start = std::chrono::steady_clock::now();
-    nlohmann::json sweeps = nlohmann::json::array();
+    std::optional<nlohmann::json> sweeps;
     try {
       if (!store) store = std::make_unique<store::Store>(store::Store::open_read_only(path_));
       sweeps = sweeps_status(*store);
@@ -52,7 +54,9 @@ void StatusReader::run() {
     }
     next_start = start + std::max<std::chrono::steady_clock::duration>(kMinInterval, 2 * (std::chrono::steady_clock::now() - start));
     lock.lock();
-    sweeps_ = std::make_shared<const nlohmann::json>(std::move(sweeps));
+    // A failed count keeps the last one (a reply is never an empty list because of a read error); the waiting
+    // STATUS are still answered.
+    if (sweeps) sweeps_ = std::make_shared<const nlohmann::json>(std::move(*sweeps));
     ++generation_;
     counting_ = false;
   }
