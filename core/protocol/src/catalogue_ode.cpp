@@ -45,7 +45,6 @@ CatalogueEntry half_cheetah_entry() {
       {"bounce_vel", K::real, 0, 0, 1, "bounce coefficient used when bounce >= 0 (threshold stays 0)"},
       {"damping", K::integer, 0, 0, 0, "reference damping mode; only 0 (none) is usable (REFERENCE.md 19.9)"},
   };
-  e.total_mass = 14.00031881330532;
   return e;
 }
 
@@ -96,7 +95,6 @@ CatalogueEntry humanoid_entry() {
       {"reward_penalty_dead", K::real, 0, -1e6, 1e6, "reward of the absorbing step (replaces the others)"},
       {"hip_angle_lag", K::boolean, 1, 0, 1, "reference quirk: hip Euler angles one sub-step old (ODE's getter)"},
   };
-  e.total_mass = 39.645817132563238;
   return e;
 }
 

@@ -3,7 +3,7 @@
 // 1-3 and 19 describe (19 overrides the earlier sections where they differ).
 //
 // Model: 7 bodies (torso with its head geom, then bthigh, bshin, bfoot, fthigh, fshin, ffoot), capsules of
-// radius 0.046 and density 660.9 (total mass 14.0003 kg), 6 hinges about world y with stops, gears
+// radius 0.046 and density 660.9 (info().total_mass sums them), 6 hinges about world y with stops, gears
 // (120, 90, 60, 90, 60, 30). Not constrained to the x-z plane; it stays planar by symmetry. Ground contacts only
 // (mu 0.4, Approx1, rolling friction 0.1 about three axes, soft CFM). Physics step 0.01 s, 5 sub-steps per
 // action (control period 0.05 s), dWorldStep.
@@ -16,18 +16,19 @@
 // step's 5 sub-steps, REFERENCE.md 19.4) the step is absorbing and its reward is exactly -1000, carried by the
 // terminal term alone (the other terms are 0). Reset reward 0. Truncated after max_steps steps.
 //
-// Reference quirks, reproduced by default and each a parameter:
-//   first_substep_double_torque (true)  the torque is added once before the sub-step loop and again in every
+// Reference quirks, reproduced by default and each a parameter (names, defaults and bounds: the env catalogue,
+// core/protocol/src/catalogue_ode.cpp, the one source of both):
+//   first_substep_double_torque         the torque is added once before the sub-step loop and again in every
 //                                       sub-step, so the first sub-step receives 2 tau (REFERENCE.md 3.3 step 5).
-//   apply_armature (true)               0.1 added to raw inertia slots 0, 3, 6 of every body (19.3): changes Ixx
+//   apply_armature                      0.1 added to raw inertia slots 0, 3, 6 of every body (19.3): changes Ixx
 //                                       and the gyroscopic term, not Iyy, so pitch motion is barely affected.
-//   pd_controller (false)               the reference's PD term p = (2/pi) atan(-2 theta - 0.05 theta_dot) added
+//   pd_controller                       the reference's PD term p = (2/pi) atan(-2 theta - 0.05 theta_dot) added
 //                                       to the action before clipping; the code's default is true, this
 //                                       project's is false (DEFAULTS.md departure: joints overshoot on ODE 0.16).
-//   soft_cfm (0.001)                    contact soft CFM, < 0 disables; the paper's era used 0.02 (19.10).
-//   bounce (-1 = off), bounce_vel       bounce >= 0 enables bounce; as in the reference the bounce coefficient is
+//   soft_cfm                            contact soft CFM, < 0 disables; the paper's era used 0.02 (19.10).
+//   bounce, bounce_vel                  bounce >= 0 enables bounce; as in the reference the bounce coefficient is
 //                                       then bounce_vel (not bounce) and the bounce velocity threshold is 0.
-//   damping (0)                         the reference's damping modes; 1-4 do nothing or are unstable (19.9),
+//   damping                             the reference's damping modes; 1-4 do nothing or are unstable (19.9),
 //                                       so only 0 is accepted.
 // Not provided: the reference's `predev`/`from_predev`/`control` env-side reductions (the developmental layers
 // of the agent replace them) and `instance_per_episode` (always 1).
@@ -47,15 +48,16 @@
 
 namespace sprout::envs {
 
-// The parsed parameters of one Half-Cheetah (see the header comment for each).
+// The parsed parameters of one Half-Cheetah (see the header comment for each). No defaults here: from_params of
+// resolved params is the only way to make one, so the catalogue's defaults are the only ones.
 struct HalfCheetahConfig {
-  int max_steps = 500;                      // time limit in control steps (truncates)
-  bool first_substep_double_torque = true;  // 2 tau in the first sub-step
-  bool apply_armature = true;               // 0.1 into raw inertia slots 0, 3, 6
-  bool pd_controller = false;               // the reference's PD term
-  double soft_cfm = 0.001;                  // contact soft CFM, < 0 off
-  double bounce = -1.0;                     // >= 0 enables bounce
-  double bounce_vel = 0.0;                  // the bounce coefficient used when bounce is enabled
+  int max_steps{};                     // time limit in control steps (truncates)
+  bool first_substep_double_torque{};  // 2 tau in the first sub-step
+  bool apply_armature{};               // 0.1 into raw inertia slots 0, 3, 6
+  bool pd_controller{};                // the reference's PD term
+  double soft_cfm{};                   // contact soft CFM, < 0 off
+  double bounce{};                     // >= 0 enables bounce
+  double bounce_vel{};                 // the bounce coefficient used when bounce is enabled
   // Reads resolved params (resolve_env_params); no validation beyond that.
   static HalfCheetahConfig from_params(const EnvParams& params);
 };

@@ -3,7 +3,7 @@
 // 5 and 19 describe (19 overrides the earlier sections where they differ).
 //
 // Model: 11 bodies (torso, lwaist, pelvis, right/left thigh, right/left shin with foot, right/left upper arm,
-// right/left lower arm with hand); total mass 39.6458 kg. Masses at the body origins, computed with density 943
+// right/left lower arm with hand); info().total_mass sums them. Masses at the body origins, computed with density 943
 // and rescaled to MuJoCo's masses. Joints: abdomen universal (z, y), abdomen_x hinge, hips as ball + Euler
 // AMotor, knee hinges, shoulder universals, elbow hinges. Contacts: geoms against the ground (mu 1, Approx1,
 // rolling 0.1, soft CFM, bounce) and geoms of bodies not connected by a joint (frictionless, soft CFM; ODE's
@@ -22,19 +22,20 @@
 // step is absorbing; its reward is reward_penalty_dead, carried by the terminal term alone (the others are 0).
 // Reset reward: reward_alive_bonus. Truncated after max_steps steps.
 //
-// Parameters (reference keys of REFERENCE.md 4.7 that are meaningful here):
-//   max_steps (1000), control (0: tau = gear a; 1: the reference PD term (2/pi) atan(-2 q - 0.05 qdot) added to
-//   a before clipping), reapply_motors (true: the torques act in every sub-step; false: only in the first),
-//   reupdate_state (false; with control 1 and reapply_motors, the PD term is recomputed from the state before
-//   every sub-step), apply_armature (true: 0.02 lwaist, 0.02 pelvis, 0.01 thighs, 0.0068 upper arms into raw
-//   inertia slots 0, 3, 6 before the rescale; the shins' and lower arms' are lost as in the reference, 19.3),
-//   approx_ground (1: Approx1; 2: Approx1_1; 3: Approx1_N; 4: Approx1_1 | Approx1_2; 0: none), soft_cfm (0.001,
-//   < 0 off, all contacts), bounce_ground (0.05, < 0 off) with bounce_vel (0.3, the velocity threshold),
-//   soft_erp / slip1 / slip2 (-1 = off; REFERENCE.md does not say which contacts they reach when enabled: here
-//   the ground contacts), reward_alive_bonus (3), reward_scale_lvc (5), reward_penalty_dead (0), hip_angle_lag.
-// Reference quirk: hip_angle_lag (true) reports the hip Euler angles as ODE's AMotor getter does, i.e. as they
-// were at the start of the 5th sub-step (one sub-step old, exactly 0 after a reset; 19.1); the PD term sees the
-// same values. false computes them from the current body orientations.
+// Parameters (reference keys of REFERENCE.md 4.7 that are meaningful here; defaults and bounds: the env
+// catalogue, core/protocol/src/catalogue_ode.cpp, the one source of both):
+//   max_steps, control (0: tau = gear a; 1: the reference PD term (2/pi) atan(-2 q - 0.05 qdot) added to a before
+//   clipping), reapply_motors (the torques act in every sub-step, or only in the first), reupdate_state (with
+//   control 1 and reapply_motors, the PD term is recomputed from the state before every sub-step),
+//   apply_armature (0.02 lwaist, 0.02 pelvis, 0.01 thighs, 0.0068 upper arms into raw inertia slots 0, 3, 6
+//   before the rescale; the shins' and lower arms' are lost as in the reference, 19.3), approx_ground (1: Approx1;
+//   2: Approx1_1; 3: Approx1_N; 4: Approx1_1 | Approx1_2; 0: none), soft_cfm (< 0 off, all contacts),
+//   bounce_ground (< 0 off) with bounce_vel (the velocity threshold), soft_erp / slip1 / slip2 (< 0 off;
+//   REFERENCE.md does not say which contacts they reach when enabled: here the ground contacts),
+//   reward_alive_bonus, reward_scale_lvc, reward_penalty_dead, hip_angle_lag.
+// Reference quirk: hip_angle_lag (on by default) reports the hip Euler angles as ODE's AMotor getter does, i.e. as
+// they were at the start of the 5th sub-step (one sub-step old, exactly 0 after a reset; 19.1); the PD term sees
+// the same values. Off computes them from the current body orientations.
 // Not provided: additional_sensors (the 122-dim observation), damping modes other than none, control values
 // other than 0 and 1 (they leave the humanoid unactuated, 19.8).
 //
@@ -53,24 +54,25 @@
 
 namespace sprout::envs {
 
-// The parsed parameters of one Humanoid (see the header comment for each).
+// The parsed parameters of one Humanoid (see the header comment for each). No defaults here: from_params of
+// resolved params is the only way to make one, so the catalogue's defaults are the only ones.
 struct HumanoidConfig {
-  int max_steps = 1000;              // time limit in control steps (truncates)
-  int control = 0;                   // 0 plain torques, 1 with the PD term
-  bool reapply_motors = true;        // torques in every sub-step (false: first only)
-  bool reupdate_state = false;       // PD term recomputed before every sub-step
-  bool apply_armature = true;        // the reference armature
-  int approx_ground = 1;             // friction approximation of ground contacts
-  double soft_cfm = 0.001;           // contact soft CFM, < 0 off
-  double bounce_ground = 0.05;       // ground bounce coefficient, < 0 off
-  double bounce_vel = 0.3;           // ground bounce velocity threshold, m/s
-  double soft_erp = -1.0;            // ground contact soft ERP, < 0 off
-  double slip1 = -1.0;               // ground contact force-dependent slip, direction 1, < 0 off
-  double slip2 = -1.0;               // same, direction 2
-  double reward_alive_bonus = 3.0;   // alive term of every non-absorbing step, and the reset reward
-  double reward_scale_lvc = 5.0;     // weight of the velocity term
-  double reward_penalty_dead = 0.0;  // reward of the absorbing step
-  bool hip_angle_lag = true;         // hip Euler angles one sub-step old, as ODE's getter returns them
+  int max_steps{};               // time limit in control steps (truncates)
+  int control{};                 // 0 plain torques, 1 with the PD term
+  bool reapply_motors{};         // torques in every sub-step (false: first only)
+  bool reupdate_state{};         // PD term recomputed before every sub-step
+  bool apply_armature{};         // the reference armature
+  int approx_ground{};           // friction approximation of ground contacts
+  double soft_cfm{};             // contact soft CFM, < 0 off
+  double bounce_ground{};        // ground bounce coefficient, < 0 off
+  double bounce_vel{};           // ground bounce velocity threshold, m/s
+  double soft_erp{};             // ground contact soft ERP, < 0 off
+  double slip1{};                // ground contact force-dependent slip, direction 1, < 0 off
+  double slip2{};                // same, direction 2
+  double reward_alive_bonus{};   // alive term of every non-absorbing step, and the reset reward
+  double reward_scale_lvc{};     // weight of the velocity term
+  double reward_penalty_dead{};  // reward of the absorbing step
+  bool hip_angle_lag{};          // hip Euler angles one sub-step old, as ODE's getter returns them
   // Reads resolved params (resolve_env_params). Throws InputError for reupdate_state without control 1 and
   // reapply_motors (the reference requires both).
   static HumanoidConfig from_params(const EnvParams& params);

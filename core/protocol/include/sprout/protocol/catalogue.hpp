@@ -31,7 +31,6 @@ struct CatalogueEntry {
   std::vector<std::string> action_names;
   std::vector<CatalogueLimbGroup> limb_groups;
   std::vector<CatalogueParam> params;
-  double total_mass = 0.0;
   // When non-empty, the integer parameter that sets obs_dim (action_dim); the fields above are its default.
   std::string obs_dim_param;
   std::string action_dim_param;
