@@ -9,5 +9,5 @@ endforeach()
 # The dashboard's benchmarks drive Debian's Chromium with the tests' WebDriver client.
 foreach(name bench_dashboard bench_coordinator)
   target_link_libraries(${name} PRIVATE sprout_dashboard PkgConfig::HTTPLIB)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/coordinator)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endforeach()

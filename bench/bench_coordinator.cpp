@@ -59,7 +59,7 @@
 
 #include <httplib.h>
 
-#include "browser_fixture.hpp"
+#include "dashboard/browser_fixture.hpp"
 #include "sprout/broker/broker.hpp"
 #include "sprout/dashboard/api.hpp"
 #include "sprout/dashboard/server.hpp"

@@ -19,7 +19,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "browser_fixture.hpp"
+#include "dashboard/browser_fixture.hpp"
 #include "sprout/broker/broker.hpp"
 #include "sprout/dashboard/api.hpp"
 #include "sprout/dashboard/server.hpp"

@@ -203,7 +203,7 @@ TEST_CASE("load_job_spec names the file on unreadable or invalid JSON", "[protoc
 }
 
 namespace {
-// The dummy-env EWC job that tests/coordinator/sweep_test.cpp pins through a sweep (seed 0), with `params` as its
+// The dummy-env EWC job that tests/sweep/sweep_test.cpp pins through a sweep (seed 0), with `params` as its
 // dummy algorithm's params.
 json pinned_dummy_job(const json& params) {
   return {{"env", {{"name", "dummy"}, {"params", {{"obs_dim", 3}}}}},
