@@ -67,9 +67,11 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
 #include "sprout/protocol/result_json.hpp"
+#include "sprout/status/status.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/log.hpp"
 
 using namespace sprout;
@@ -136,9 +138,9 @@ std::vector<store::NewJob> dummy_jobs(int n, std::uint64_t first) {
 
 void make_db(const std::string& path, int jobs, int leased = 0) {
   store::Store s = store::Store::open(path);
-  (void)s.add_sweep("bench", "", 0, "{}", dummy_jobs(jobs, 0), broker::unix_now());
+  (void)s.add_sweep("bench", "", 0, "{}", dummy_jobs(jobs, 0), util::unix_now());
   for (int i = 0; i < leased; ++i)
-    if (!s.lease_next("gone-worker-" + std::to_string(i % 50), "L", broker::unix_now(), 60.0)) die("lease_next");
+    if (!s.lease_next("gone-worker-" + std::to_string(i % 50), "L", util::unix_now(), 60.0)) die("lease_next");
 }
 
 // A valid RESULT body of a dummy job (1 learning episode, 1 test): a real run's, so that it passes the
@@ -185,7 +187,7 @@ struct BrokerProcess {
       int rc = 0;
       try {
         store::Store store = store::Store::open(db);
-        if (dashboard) options.board = std::make_shared<broker::LiveBoard>();
+        if (dashboard) options.board = std::make_shared<status::LiveBoard>();
         broker::Broker b(store, options);
         std::unique_ptr<dashboard::Server> http;
         if (dashboard) {

@@ -20,12 +20,13 @@
 #include <nlohmann/json.hpp>
 
 #include "dashboard/browser_fixture.hpp"
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/dashboard/api.hpp"
 #include "sprout/dashboard/server.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/store/database.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/sweep/sweep.hpp"
 #include "sprout/util/build_info.hpp"
 #include "sprout/util/log.hpp"
 
@@ -67,7 +68,7 @@ void build_db(const std::string& path, int configurations, int seeds, int episod
                {"budget", {{"learning_episodes", episodes}, {"test_episodes", 1}}}},
           "bench spec");
       spec.seed = static_cast<std::uint64_t>(s);
-      jobs.push_back(broker::to_new_job(spec, "grid", "env.params.steps=" + std::to_string(c + 1)));
+      jobs.push_back(ingest::to_new_job(sweep::expanded_job(spec, {"grid", "env.params.steps=" + std::to_string(c + 1)})));
     }
   (void)store.add_sweep("paper-scale", "bench_dashboard", 0, "", jobs, 0.0);
   for (std::size_t i = 0; i < jobs.size(); ++i) {

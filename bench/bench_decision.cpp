@@ -1,7 +1,7 @@
 // bench_decision: what one decision of a halving search costs at the paper's size (issue 12). The paper's
 // Half-Cheetah plan search as a search (sweeps/paper/search-plans-hc-halving.json: 1,224 configurations x 3 seeds,
 // rungs 200 / 600 / 2000, a third kept) in a real WAL file, its results written through the store with synthetic
-// curves (each configuration its own quality); after each rung completes, broker::advance_search decides (what the
+// curves (each configuration its own quality); after each rung completes, search::advance_search decides (what the
 // coordinator does on its own thread, at most once a second while results arrive).
 //   rung<k>_jobs, rung<k>_curve_rows  the jobs of rung k and the curve rows stored once they finished
 //   decide_after_rung<k>_s            advance_search once rung k is complete (the promotions it adds), with
@@ -23,8 +23,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
@@ -91,10 +91,10 @@ int main(int argc, char** argv) {
     store::Store s = store::Store::open(path);
     const auto sweep = sweep::load_sweep_file(file);
     auto t0 = Clock::now();
-    (void)broker::store_sweep(s, sweep, util::read_text_file(file, "the sweep file"), 0.0);  // decisions read it back
+    (void)ingest::store_sweep(s, sweep, util::read_text_file(file, "the sweep file"), 0.0);  // decisions read it back
     out["submit_s"] = seconds_since(t0);
     std::size_t total_rows = 0;
-    broker::SearchCache cache;
+    search::SearchCache cache;
     for (int rung = 0;; ++rung) {
       t0 = Clock::now();
       const auto [jobs, rows] = finish_rung(s, rung);
@@ -108,17 +108,17 @@ int main(int argc, char** argv) {
       (void)report::load_configurations(s, {{sweep.name}});  // what an uncached decision reads
       out[name + "_load_uncached_s"] = seconds_since(t0);
       t0 = Clock::now();
-      const std::size_t added = broker::advance_search(s, sweep.name, 2.0, &cache);
+      const std::size_t added = search::advance_search(s, sweep.name, 2.0, &cache);
       out[name + "_s"] = seconds_since(t0);
       out["decide_after_rung" + std::to_string(rung) + "_added"] = added;
     }
     out["curve_rows"] = total_rows;
     t0 = Clock::now();
-    const std::size_t idle = broker::advance_search(s, sweep.name, 3.0, &cache);
+    const std::size_t idle = search::advance_search(s, sweep.name, 3.0, &cache);
     out["decide_idle_s"] = seconds_since(t0);
     out["decide_idle_added"] = idle;
     t0 = Clock::now();
-    out["standings"] = broker::search_standings(s, sweep.name).size();
+    out["standings"] = search::search_standings(s, sweep.name).size();
     out["standings_s"] = seconds_since(t0);
   }
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);

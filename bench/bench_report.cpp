@@ -18,10 +18,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/sweep/sweep.hpp"
 #include "sprout/util/build_info.hpp"
 
 using namespace sprout;
@@ -69,7 +70,7 @@ int main(int argc, char** argv) {
     std::vector<store::NewJob> jobs;
     for (int c = 0; c < configs; ++c)
       for (int seed = 0; seed < seeds; ++seed) {
-        jobs.push_back(broker::to_new_job(spec(c, seed, episodes), "grid", "config " + std::to_string(c)));
+        jobs.push_back(ingest::to_new_job(sweep::expanded_job(spec(c, seed, episodes), {"grid", "config " + std::to_string(c)})));
       }
     (void)s.add_sweep("bench", "", 0, "", jobs, 0.0);
     for (std::size_t i = 0; i < jobs.size(); ++i)

@@ -1,4 +1,4 @@
-// bench_submit: a big sweep into the store, as `sprout submit --db` and `sprout run` store it (broker::store_sweep:
+// bench_submit: a big sweep into the store, as `sprout submit --db` and `sprout run` store it (ingest::store_sweep:
 // expanded as a stream, 4,096 jobs per store call, one transaction), on a real WAL file in the temp directory.
 //   submit_s          wall time from the parsed sweep file to the committed sweep
 //   submit_cpu_s      the process's CPU time (user + system) over it
@@ -20,9 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/broker/broker.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/build_info.hpp"
+#include "sprout/util/clock.hpp"
 
 using namespace sprout;
 
@@ -61,12 +62,12 @@ int main(int argc, char** argv) {
                               {"grid", nlohmann::json::array({{{"name", "all"}}})}};
   const auto file = sweep::parse_sweep(doc, "bench_submit");
   const std::string db = (dir / "submit.db").string();
-  broker::StoredSweep stored;
+  ingest::StoredSweep stored;
   const double cpu0 = cpu_s();
   const auto t0 = std::chrono::steady_clock::now();
   {
     auto store = store::Store::open(db);
-    stored = broker::store_sweep(store, file, doc.dump(), broker::unix_now());
+    stored = ingest::store_sweep(store, file, doc.dump(), util::unix_now());
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = cpu_s() - cpu0;

@@ -3,7 +3,7 @@ file(GLOB_RECURSE SPROUT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_D
 add_executable(sprout_tests ${SPROUT_TEST_SOURCES})
 # Fixtures shared across folders are included by their path under tests/ ("fixtures/cluster_fixture.hpp").
 target_include_directories(sprout_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sprout_tests PRIVATE Catch2::Catch2 sprout_dashboard PkgConfig::HTTPLIB sprout_report sprout_broker sprout_channel sprout_worker_client sprout_sweep sprout_store sprout_runner sprout_agents sprout_nn sprout_envs
+target_link_libraries(sprout_tests PRIVATE Catch2::Catch2 sprout_dashboard PkgConfig::HTTPLIB sprout_report sprout_broker sprout_search sprout_status sprout_ingest sprout_channel sprout_worker_client sprout_sweep sprout_store sprout_runner sprout_agents sprout_nn sprout_envs
                                            sprout_protocol sprout_util)
 target_compile_definitions(sprout_tests PRIVATE
   SPROUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPROUT_WORKER_EXE="$<TARGET_FILE:sprout-worker>" SPROUT_CLI_EXE="$<TARGET_FILE:sprout>")

@@ -1,5 +1,5 @@
-# sprout_dashboard: the read-only web dashboard and its JSON API (API.md). Layer 3 beside the broker it reads
-# from: links broker (the live board, status, searches), report (aggregation), store, and cpp-httplib.
+# sprout_dashboard: the read-only web dashboard and its JSON API (API.md). Beside the broker, not above it: links
+# status (the live board), search (the standings), report (aggregation), store, and cpp-httplib.
 set(SPROUT_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
                      ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
 set(SPROUT_WEB_CPP ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
@@ -12,5 +12,5 @@ add_custom_command(
   VERBATIM)
 add_library(sprout_dashboard src/api.cpp src/server.cpp ${SPROUT_WEB_CPP})
 target_include_directories(sprout_dashboard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sprout_dashboard PUBLIC sprout_broker sprout_report sprout_store sprout_util
+target_link_libraries(sprout_dashboard PUBLIC sprout_status sprout_search sprout_report sprout_store sprout_util
                                        PRIVATE PkgConfig::HTTPLIB spdlog::spdlog)

@@ -14,8 +14,10 @@
 #include "query_common.hpp"
 #include "status_view.hpp"
 #include "sprout/broker/broker.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
+#include "sprout/status/status.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 #include "sprout/util/log.hpp"
@@ -114,7 +116,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
         if (!curve_secret->empty()) o->curve = channel::load_server_curve(*curve_secret, *authorized);
         auto store = store::Store::open(*db);
         o->endpoint = *bind;
-        if (!http->address.empty()) o->board = std::make_shared<broker::LiveBoard>();
+        if (!http->address.empty()) o->board = std::make_shared<status::LiveBoard>();
         broker::Broker b(store, *o);
         std::printf("sprout: serving %s on %s\n", db->c_str(), b.endpoint().c_str());
         std::fflush(stdout);
@@ -137,8 +139,8 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
         if (!target->db.empty()) {
           const auto parsed = sweep::parse_sweep(sweep, *file);
           auto store = store::Store::open(target->db);
-          const auto stored = broker::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
-                                                  broker::unix_now());
+          const auto stored = ingest::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
+                                                  util::unix_now());
           std::printf("sweep %s: %zu jobs, %lld new, %lld new memberships\n", parsed.name.c_str(), stored.jobs,
                       static_cast<long long>(stored.report.new_jobs),
                       static_cast<long long>(stored.report.new_memberships));
@@ -171,8 +173,8 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
           nlohmann::json status;
           if (!target->db.empty()) {
             auto store = open_for_query(target->db);  // a bad file is bad input, as for `query`
-            status = broker::status_body(broker::sweeps_status(store, *sweep_name),
-                                         broker::stored_snapshot(store, broker::unix_now()), broker::unix_now());
+            status = status::status_body(status::sweeps_status(store, *sweep_name),
+                                         status::stored_snapshot(store, util::unix_now()), util::unix_now());
           } else {
             nlohmann::json req = protocol::make_message(protocol::msg::kStatus);
             if (!sweep_name->empty()) req["sweep"] = *sweep_name;
@@ -204,7 +206,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
       action = [name, target] {
         if (!target->db.empty()) {
           auto store = store::Store::open(target->db);
-          const auto r = store.cancel_sweep(*name, broker::unix_now());
+          const auto r = store.cancel_sweep(*name, util::unix_now());
           if (!r) throw util::InputError("unknown sweep", {target->db, "SWEEP", *name, "a submitted sweep"});
           std::printf("cancelled %zu job(s)\n", r->size());
           return kExitOk;
@@ -227,7 +229,7 @@ void register_coordinator_commands(CLI::App& app, Action& action) {
       action = [name, target, diverged] {
         if (!target->db.empty()) {
           auto store = store::Store::open(target->db);
-          const auto r = store.retry_sweep(*name, *diverged, broker::unix_now());
+          const auto r = store.retry_sweep(*name, *diverged, util::unix_now());
           if (!r) throw util::InputError("unknown sweep", {target->db, "SWEEP", *name, "a submitted sweep"});
           std::printf("re-queued %lld job(s)\n", static_cast<long long>(*r));
           return kExitOk;

@@ -7,6 +7,7 @@
 #include "dashboard_options.hpp"
 #include "query_common.hpp"
 #include "sprout/dashboard/api.hpp"
+#include "sprout/status/status.hpp"
 #include "sprout/util/log.hpp"
 
 namespace sprout::cli {
@@ -18,7 +19,7 @@ void add_http_options(CLI::App* cmd, HttpOptions& o) {
                   "the dashboard's access token: read from FILE, or made there (mode 0600) when missing");
 }
 
-std::unique_ptr<dashboard::Server> start_dashboard(const std::string& db, std::shared_ptr<const broker::LiveBoard> board,
+std::unique_ptr<dashboard::Server> start_dashboard(const std::string& db, std::shared_ptr<const status::LiveBoard> board,
                                                    const HttpOptions& o, bool insecure) {
   if (o.address.empty()) return nullptr;
   dashboard::ServerOptions options;

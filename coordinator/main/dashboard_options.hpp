@@ -5,8 +5,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "sprout/broker/broker.hpp"
 #include "sprout/dashboard/server.hpp"
+#include "sprout/status/status.hpp"
 
 namespace sprout::cli {
 
@@ -20,7 +20,7 @@ void add_http_options(CLI::App* cmd, HttpOptions& o);
 
 // Serves the dashboard of `db` when --http was given (nullptr otherwise) and prints the URL to open. `board` is the
 // running broker's (nullptr: no coordinator). Off loopback a token is made in DB.http-token unless `insecure`.
-std::unique_ptr<dashboard::Server> start_dashboard(const std::string& db, std::shared_ptr<const broker::LiveBoard> board,
+std::unique_ptr<dashboard::Server> start_dashboard(const std::string& db, std::shared_ptr<const status::LiveBoard> board,
                                                    const HttpOptions& o, bool insecure);
 
 }  // namespace sprout::cli

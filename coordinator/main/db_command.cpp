@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "sprout/broker/broker.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::cli {
@@ -95,7 +95,7 @@ int db_merge(const std::string& into, const std::string& from, bool json) {
   if (!fs::is_directory(fs::absolute(into, ec).parent_path(), ec))
     throw util::InputError("no such directory for the database (--db)", {into, "", "", "an existing directory"});
   auto store = schema_as_input([&] { return store::Store::open(into); });
-  const auto r = schema_as_input([&] { return store.merge(from, broker::unix_now()); });
+  const auto r = schema_as_input([&] { return store.merge(from, util::unix_now()); });
   if (json) {
     std::printf("%s\n", nlohmann::ordered_json{{"into", into}, {"from", from}, {"sweeps", r.sweeps}, {"jobs", r.jobs},
                                                {"memberships", r.memberships}, {"results", r.results},

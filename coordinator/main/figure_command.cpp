@@ -15,7 +15,7 @@
 #include "commands.hpp"
 #include "query_common.hpp"
 #include "report_options.hpp"
-#include "sprout/broker/search.hpp"
+#include "sprout/search/search.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -190,14 +190,14 @@ std::vector<report::Configuration> only_blocks(std::vector<report::Configuration
 // `cache` holds the curves the figure read, so that the standings do not read them again.
 std::vector<report::Configuration> one_per_search_configuration(std::vector<report::Configuration> configs,
                                                                 store::Store& store, const std::string& sweep,
-                                                                broker::SearchCache& cache) {
-  std::vector<broker::SearchStanding> standings;  // empty for a sweep without a halving block
+                                                                search::SearchCache& cache) {
+  std::vector<search::SearchStanding> standings;  // empty for a sweep without a halving block
   try {
-    standings = broker::search_standings(store, sweep, &cache);
+    standings = search::search_standings(store, sweep, &cache);
   } catch (const util::InputError&) {  // a stored source that is no sweep file (databases of early versions)
   }
   if (standings.empty()) return configs;
-  std::map<std::string, const broker::SearchStanding*> top;  // highest rung's configuration id -> its standing
+  std::map<std::string, const search::SearchStanding*> top;  // highest rung's configuration id -> its standing
   for (const auto& s : standings) top[s.at_rung] = &s;
   std::set<std::string> blocks;
   for (const auto& s : standings) blocks.insert(s.block);
@@ -205,7 +205,7 @@ std::vector<report::Configuration> one_per_search_configuration(std::vector<repo
   for (auto& c : configs) {
     const auto it = top.find(c.id);
     if (it == top.end()) continue;
-    const broker::SearchStanding& s = *it->second;
+    const search::SearchStanding& s = *it->second;
     const std::string where = s.state == "finished" ? "finished" : s.state + " at rung " + std::to_string(s.rung);
     c.label += (c.label.empty() ? "" : " ") + ("[" + where + ", " + std::to_string(s.episodes) + " episodes]");
   }
@@ -228,7 +228,7 @@ int run_figure(const FigureCommand& o) {
     write_figures(paper_figures(report::load_configurations(store, sel), o), o);
     return kExitOk;
   }
-  broker::SearchCache cache;
+  search::SearchCache cache;
   auto configs = one_per_search_configuration(only_blocks(report::load_configurations(store, sel, &cache.curves), o),
                                              store, o.sweeps[0], cache);
   if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "query_common.hpp"
-#include "sprout/broker/search.hpp"
+#include "sprout/search/search.hpp"
 
 namespace sprout::cli {
 namespace {
@@ -14,14 +14,14 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
   auto store = open_for_query(qo.db);
   require_sweep(store, qo.db, sweep, "--sweep");
   Table t;
-  const auto standings = broker::search_standings(store, sweep);
+  const auto standings = search::search_standings(store, sweep);
   // A stage-wise search's configurations also give their race and the stages it fixed.
   const bool races = std::any_of(standings.begin(), standings.end(), [](const auto& s) { return s.race >= 0; });
   t.columns = {"block", "label", "state", "rung", "episodes", "seeds", "scores", "configuration"};
   if (races) t.columns.insert(t.columns.begin() + 1, {"race", "fixed"});
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
-  for (const broker::SearchStanding& s : standings) {
+  for (const search::SearchStanding& s : standings) {
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
     t.rows.push_back({text(s.block), text(s.label), text(s.state), integer(s.rung), integer(s.episodes),

@@ -16,8 +16,10 @@
 #include "commands.hpp"
 #include "dashboard_options.hpp"
 #include "sprout/broker/broker.hpp"
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/ingest/sweep_store.hpp"
+#include "sprout/status/status.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 #include "sprout/util/log.hpp"
@@ -116,18 +118,18 @@ void register_run_command(CLI::App& app, Action& action) {
       const auto parsed = sweep::load_sweep_file(*file);
       const std::string path = db->empty() ? parsed.name + ".sprout.db" : *db;
       auto store = store::Store::open(path);
-      const auto added = broker::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
-                                             broker::unix_now());
+      const auto added = ingest::store_sweep(store, parsed, util::read_text_file(*file, "the sweep file"),
+                                             util::unix_now());
       std::printf("sweep %s: %zu jobs (%lld new) in %s\n", parsed.name.c_str(), added.jobs,
                   static_cast<long long>(added.report.new_jobs), path.c_str());
       std::fflush(stdout);
-      (void)store.retry_sweep(parsed.name, false, broker::unix_now());  // a resumed run re-tries failures too
+      (void)store.retry_sweep(parsed.name, false, util::unix_now());  // a resumed run re-tries failures too
       install_stop_handlers();
       broker::BrokerOptions options;
       options.endpoint = "tcp://127.0.0.1:*";
       options.heartbeat_ms = 500;
       options.lease_s = 15;
-      if (!http->address.empty()) options.board = std::make_shared<broker::LiveBoard>();
+      if (!http->address.empty()) options.board = std::make_shared<status::LiveBoard>();
       broker::Broker broker(store, options);
       const auto dashboard = start_dashboard(path, options.board, *http, /*insecure=*/false);
       const std::string exe = find_worker_executable();
@@ -140,12 +142,12 @@ void register_run_command(CLI::App& app, Action& action) {
         broker.step(std::chrono::milliseconds(100));
         if (std::chrono::steady_clock::now() - last_draw < std::chrono::milliseconds(500) && !stop_flag()) continue;
         last_draw = std::chrono::steady_clock::now();
-        s = broker::sweeps_status(store, parsed.name).at(0);
+        s = status::sweeps_status(store, parsed.name).at(0);
         draw_progress(s, std::chrono::duration<double>(last_draw - start).count());
         if (stop_flag()) break;
         // Idle: done, unless a search has next rungs to add (the broker decides at most once a second).
         if (s["pending"].get<long long>() + s["running"].get<long long>() == 0 &&
-            broker::advance_search(store, parsed.name, broker::unix_now()) == 0)
+            search::advance_search(store, parsed.name, util::unix_now()) == 0)
           break;
       }
       // Stop the workers: SIGTERM makes them hand back unfinished jobs; keep serving until they have left.

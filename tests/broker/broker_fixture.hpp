@@ -13,11 +13,13 @@
 
 #include "sprout/broker/broker.hpp"
 #include "sprout/channel/channel.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/messages.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/runner/runner.hpp"
 #include "sprout/sweep/sweep.hpp"
+#include "sprout/util/clock.hpp"
 #include "fixtures/store_fixture.hpp"
 
 namespace sprout::broker_test {
@@ -66,7 +68,7 @@ class Rig {
       : store_(store::Store::open(dir_.file("rig.db"))) {
     const auto expansion = dummy_jobs(jobs, episodes);
     for (const auto& j : expansion.jobs) specs_.push_back(j.spec);
-    (void)store_.add_sweep("b", "", 0, "{}", broker::to_new_jobs(expansion), broker::unix_now());
+    (void)store_.add_sweep("b", "", 0, "{}", ingest::to_new_jobs(expansion), util::unix_now());
     options.endpoint = "tcp://127.0.0.1:*";
     broker_ = std::make_unique<broker::Broker>(store_, options);
   }

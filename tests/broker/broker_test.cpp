@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "broker/broker_fixture.hpp"
+#include "sprout/util/clock.hpp"
 
 using namespace sprout;
 using namespace sprout::broker_test;
@@ -151,7 +152,7 @@ TEST_CASE("a restarted coordinator's grace covers the interval of the workers it
   const double grace = broker::restart_grace_s(o, 3);
   CHECK(grace == Approx(5 * 0.3 + 15.0));
   CHECK(grace > broker::restart_grace_s(o, 1));
-  for (std::size_t i = 0; i < 3; ++i) CHECK(*rig.row(i).lease_expiry >= broker::unix_now() + grace - 0.5);
+  for (std::size_t i = 0; i < 3; ++i) CHECK(*rig.row(i).lease_expiry >= util::unix_now() + grace - 0.5);
 }
 
 TEST_CASE("a FAILED from anyone but the lease holder under its lease id charges no attempt", "[broker]") {
@@ -337,7 +338,7 @@ TEST_CASE("lifecycle: a late RESULT completes a failed or cancelled job, a FAILE
   CHECK(rig.store().job(job)->state == store::JobState::done);
 
   const std::string second = rig.job(1 - i);
-  REQUIRE(rig.store().cancel_sweep("b", broker::unix_now()));
+  REQUIRE(rig.store().cancel_sweep("b", util::unix_now()));
   REQUIRE(rig.store().job(second)->state == store::JobState::cancelled);
   w->send(failed("w", second, "any"));
   CHECK(outcome_of(rig, *w) == "ignored");
@@ -610,7 +611,7 @@ TEST_CASE("a result that a store constraint refuses is an answer, not an exit", 
   Rig rig(1);
   protocol::JobResult r = run_result(rig.spec(0));
   r.tests.push_back(r.tests.back());  // the same (episode, test index) twice: the UNIQUE key of curves
-  CHECK_THROWS_AS(rig.store().record_result(r, broker::unix_now()), store::ConstraintError);
+  CHECK_THROWS_AS(rig.store().record_result(r, util::unix_now()), store::ConstraintError);
   CHECK(rig.count("SELECT COUNT(*) FROM results") == 0);  // the savepoint rolled back
   auto w = rig.peer();
   const auto lease = lease_to(rig, *w, "w");

@@ -1,4 +1,4 @@
-// A successive-halving search's decisions from a real store (broker::advance_search): the best configuration's
+// A successive-halving search's decisions from a real store (search::advance_search): the best configuration's
 // seeds go on to the next rung with its budget and their checkpoints; deciding again changes nothing (a restarted
 // coordinator makes the same decisions); the last rung keeps no state.
 #include <catch2/catch.hpp>
@@ -6,8 +6,8 @@
 #include <chrono>
 
 #include "sprout/broker/broker.hpp"
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "fixtures/store_fixture.hpp"
@@ -54,7 +54,7 @@ TEST_CASE("a halving search admits its best configuration's seeds to the next ru
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("search.db"));
   const auto file = sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json");
-  (void)broker::store_sweep(store, file, kSearch, 1.0);
+  (void)ingest::store_sweep(store, file, kSearch, 1.0);
   const auto first = jobs(store);
   REQUIRE(first.size() == 6);
   for (const auto& j : first) {
@@ -62,13 +62,13 @@ TEST_CASE("a halving search admits its best configuration's seeds to the next ru
     CHECK(j.rung == 0);
     CHECK(j.keep_state);
   }
-  CHECK(broker::advance_search(store, "search", 2.0) == 0);  // nothing completed yet
+  CHECK(search::advance_search(store, "search", 2.0) == 0);  // nothing completed yet
 
   finish_rung(store, 0);
   const auto best = std::find_if(first.begin(), first.end(), [](const Job& j) { return j.sleep_ms == 2; });
   store.record_checkpoint(best->id, {2, "/ck/" + best->id + ".state", 10, "w1"}, 3.0);
-  CHECK(broker::advance_search(store, "search", 4.0) == 2);  // floor(3 x 0.34) = 1 configuration, 2 seeds
-  CHECK(broker::advance_search(store, "search", 5.0) == 0);  // decided already
+  CHECK(search::advance_search(store, "search", 4.0) == 2);  // floor(3 x 0.34) = 1 configuration, 2 seeds
+  CHECK(search::advance_search(store, "search", 5.0) == 0);  // decided already
   auto now = jobs(store);
   REQUIRE(now.size() == 8);
   for (std::size_t i = 6; i < 8; ++i) {
@@ -86,8 +86,8 @@ TEST_CASE("a halving search admits its best configuration's seeds to the next ru
 
   finish_rung(store, 1);
   // Rung 1 is closed (its one configuration completed it): the best goes on to the full budget, keeping no state.
-  CHECK(broker::advance_search(store, "search", 6.0) == 2);
-  CHECK(broker::advance_search(store, "search", 7.0) == 0);
+  CHECK(search::advance_search(store, "search", 6.0) == 2);
+  CHECK(search::advance_search(store, "search", 7.0) == 0);
   now = jobs(store);
   REQUIRE(now.size() == 10);
   for (std::size_t i = 8; i < 10; ++i) {
@@ -123,7 +123,7 @@ TEST_CASE("a coordinator started on a search with undecided results decides at o
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("search.db"));
   const auto file = sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json");
-  (void)broker::store_sweep(store, file, kSearch, 1.0);
+  (void)ingest::store_sweep(store, file, kSearch, 1.0);
   finish_rung(store, 0);
   REQUIRE(jobs(store).size() == 6);
   broker::BrokerOptions options;
@@ -144,7 +144,7 @@ TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also a
           "[search]") {
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("search.db"));
-  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json"), kSearch, 1.0);
+  (void)ingest::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kSearch), "search.json"), kSearch, 1.0);
   // Rung 0 done; one seed of sleep_ms 3 diverged at its last episode.
   std::string diverged;
   for (const auto& j : jobs(store)) {
@@ -157,12 +157,12 @@ TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also a
     }
     (void)store.record_result(r, 1.0);
   }
-  const auto scores = [&](broker::SearchCache* cache) {
+  const auto scores = [&](search::SearchCache* cache) {
     std::map<std::string, std::pair<std::vector<double>, std::string>> out;
-    for (const auto& s : broker::search_standings(store, "search", cache)) out[s.label] = {s.scores, s.state};
+    for (const auto& s : search::search_standings(store, "search", cache)) out[s.label] = {s.scores, s.state};
     return out;
   };
-  broker::SearchCache cache;
+  search::SearchCache cache;
   const auto first = scores(&cache);
   CHECK(first == scores(nullptr));
   CHECK(cache.curves.size() == 6);
@@ -175,7 +175,7 @@ TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also a
   const auto after = scores(&cache);
   CHECK(after == scores(nullptr));
   CHECK(after != first);
-  CHECK(broker::advance_search(store, "search", 4.0, &cache) == 2);  // the retried configuration is the best now
+  CHECK(search::advance_search(store, "search", 4.0, &cache) == 2);  // the retried configuration is the best now
   for (const auto& j : jobs(store))
     if (j.rung == 1) CHECK(j.sleep_ms == 3);
 }
@@ -189,7 +189,7 @@ TEST_CASE("seeds per rung: a promoted configuration's new seeds start at episode
               "halving": {"rungs": [2, 4, 8], "keep": 0.34, "seeds": [2, 4, 4]}}]})";
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("grow.db"));
-  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(text), "grow.json"), text, 1.0);
+  (void)ingest::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(text), "grow.json"), text, 1.0);
   const auto seed_of = [&](const std::string& id) {
     auto q = store.database().query("SELECT spec FROM jobs WHERE id = ?1");
     q->bind(1, id);
@@ -203,8 +203,8 @@ TEST_CASE("seeds per rung: a promoted configuration's new seeds start at episode
   finish_rung(store, 0);
   for (const auto& j : first)
     if (j.sleep_ms == 2) store.record_checkpoint(j.id, {2, "/ck/" + j.id + ".state", 10, "w1"}, 3.0);
-  CHECK(broker::advance_search(store, "grow", 4.0) == 4);  // its 2 seeds continue, 2 more start
-  CHECK(broker::advance_search(store, "grow", 4.5) == 0);
+  CHECK(search::advance_search(store, "grow", 4.0) == 4);  // its 2 seeds continue, 2 more start
+  CHECK(search::advance_search(store, "grow", 4.5) == 0);
   auto now = jobs(store);
   REQUIRE(now.size() == 10);
   std::vector<std::uint64_t> continued, fresh;
@@ -224,16 +224,16 @@ TEST_CASE("seeds per rung: a promoted configuration's new seeds start at episode
   for (const auto& j : now)
     if (j.rung == 1 && (seed_of(j.id) == 7 || seed_of(j.id) == 8))
       (void)store.record_result(testing::make_result(j.id, j.episodes, 1, 100.0), 5.0);
-  CHECK(broker::advance_search(store, "grow", 6.0) == 0);
+  CHECK(search::advance_search(store, "grow", 6.0) == 0);
   finish_rung(store, 1);
-  CHECK(broker::advance_search(store, "grow", 7.0) == 4);  // the full budget, on the same four seeds
+  CHECK(search::advance_search(store, "grow", 7.0) == 4);  // the full budget, on the same four seeds
   now = jobs(store);
   REQUIRE(now.size() == 14);
   for (std::size_t i = 10; i < now.size(); ++i) {
     CHECK(now[i].episodes == 8);
     CHECK_FALSE(now[i].keep_state);
   }
-  const auto standings = broker::search_standings(store, "grow");
+  const auto standings = search::search_standings(store, "grow");
   const auto top = std::find_if(standings.begin(), standings.end(), [](const auto& s) { return s.rung == 2; });
   REQUIRE(top != standings.end());
   CHECK(top->scores.size() == 2);

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "broker/broker_fixture.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/store/schema.hpp"
 #include "sprout/sweep/sweep.hpp"
@@ -79,7 +79,7 @@ TEST_CASE("a sweep stored before job spec version 2 keeps version 1's defaults w
   auto s = store::Store::open(path);
   REQUIRE(s.sweep_spec_version("hc") == 1);
   const auto file = parse(two_blocks("hc"));
-  const auto first = broker::store_sweep(s, file, "{}", 1.0);
+  const auto first = ingest::store_sweep(s, file, "{}", 1.0);
   CHECK(first.report.new_jobs == 4);
   for (const auto& spec : specs_of(s, "hc", "ddpg")) CHECK_THAT(spec, Catch::Contains(R"("inverting_grad":false)"));
   auto v1 = two_blocks("hc");
@@ -88,10 +88,10 @@ TEST_CASE("a sweep stored before job spec version 2 keeps version 1's defaults w
   for (const auto& spec : specs_of(s, "hc", "ddpg"))
     stored_ids.push_back(protocol::job_id(protocol::parse_job_spec(nlohmann::json::parse(spec), "stored")));
   CHECK(stored_ids == ids_of(parse(v1), "ddpg"));
-  CHECK(broker::store_sweep(s, file, "{}", 2.0).report.new_jobs == 0);
+  CHECK(ingest::store_sweep(s, file, "{}", 2.0).report.new_jobs == 0);
 
   SECTION("a new sweep of the same blocks takes the newest version: other DDPG jobs, the same NFAC jobs") {
-    const auto fresh = broker::store_sweep(s, parse(two_blocks("hc-new")), "{}", 3.0);
+    const auto fresh = ingest::store_sweep(s, parse(two_blocks("hc-new")), "{}", 3.0);
     CHECK(s.sweep_spec_version("hc-new") == protocol::kJobSpecVersion);
     CHECK(fresh.report.new_jobs == 2);
     for (const auto& spec : specs_of(s, "hc-new", "ddpg")) CHECK_THAT(spec, Catch::Contains(R"("inverting_grad":true)"));
@@ -101,7 +101,7 @@ TEST_CASE("a sweep stored before job spec version 2 keeps version 1's defaults w
     auto v2 = two_blocks("hc");
     v2["base"]["spec_version"] = 2;
     try {
-      (void)broker::store_sweep(s, parse(v2), "{}", 4.0);
+      (void)ingest::store_sweep(s, parse(v2), "{}", 4.0);
       FAIL("no error");
     } catch (const util::InputError& e) {
       CHECK(e.context().file == "hc.json");

@@ -1,13 +1,13 @@
 // A stage-wise plan search (issue 12): the candidates of each race, and the races a store of crafted results
-// leads to (broker::advance_search): each closed race's best fixes one more stage while it beats the races
+// leads to (search::advance_search): each closed race's best fixes one more stage while it beats the races
 // before; deciding again, or afresh as a restarted coordinator does, adds nothing.
 #include <catch2/catch.hpp>
 
 #include <map>
 #include <set>
 
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/sweep/plan_generator.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "fixtures/store_fixture.hpp"
@@ -132,12 +132,12 @@ std::size_t finish_and_decide(store::Store& s, const std::map<std::string, doubl
                           now);
   }
   now += 1.0;
-  return broker::advance_search(s, "stages", now);
+  return search::advance_search(s, "stages", now);
 }
 
 std::set<std::string> plans_of_race(store::Store& s, int race) {
   std::set<std::string> out;
-  for (const auto& st : broker::search_standings(s, "stages"))
+  for (const auto& st : search::search_standings(s, "stages"))
     if (st.race == race) out.insert(st.label.substr(st.label.find("plan=") + 5));
   return out;
 }
@@ -151,7 +151,7 @@ TEST_CASE("a stage-wise search fixes a stage per race while the race's best beat
                                             {"[][dim0][dim1.state][dim1.action]", third_wins ? 30.0 : 5.0}};
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("stages.db"));
-  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kStagewise), "s.json"), kStagewise, 1.0);
+  (void)ingest::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kStagewise), "s.json"), kStagewise, 1.0);
   REQUIRE(stored_jobs(store).size() == 8);
   double now = 2.0;
   CHECK(finish_and_decide(store, value, now) == 4);   // half the first race to rung 1
@@ -165,13 +165,13 @@ TEST_CASE("a stage-wise search fixes a stage per race while the race's best beat
   while (finish_and_decide(store, value, now) > 0) {}
   CHECK(plans_of_race(store, 3).empty());
   const auto before = stored_jobs(store).size();
-  broker::SearchCache fresh;  // a restarted coordinator decides the same from the stored results
-  CHECK(broker::advance_search(store, "stages", now + 1.0, &fresh) == 0);
+  search::SearchCache fresh;  // a restarted coordinator decides the same from the stored results
+  CHECK(search::advance_search(store, "stages", now + 1.0, &fresh) == 0);
   CHECK(stored_jobs(store).size() == before);
   // Every configuration ran each of its rungs once, and each race's standing names the stages it fixed.
   std::set<std::pair<std::string, int>> once;
   for (const auto& j : stored_jobs(store)) CHECK(once.insert({j.plan, j.rung}).second);
-  for (const auto& st : broker::search_standings(store, "stages")) {
+  for (const auto& st : search::search_standings(store, "stages")) {
     CHECK((st.state == "finished" || st.state == "stopped"));
     if (st.race == 1) CHECK(st.fixed == "[]");
     if (st.race == 2) CHECK(st.fixed == "[][dim0]");
@@ -184,7 +184,7 @@ TEST_CASE("a stage-wise race whose best loses to the race before ends the search
   const std::map<std::string, double> value{{"[][dim0,dim1]", 50.0}, {"[][dim0][dim1]", 40.0}};
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("stages.db"));
-  (void)broker::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kStagewise), "s.json"), kStagewise, 1.0);
+  (void)ingest::store_sweep(store, sweep::parse_sweep(nlohmann::json::parse(kStagewise), "s.json"), kStagewise, 1.0);
   double now = 2.0;
   while (finish_and_decide(store, value, now) > 0) {}
   CHECK(plans_of_race(store, 1).count("[][dim0][dim1]"));
@@ -199,7 +199,7 @@ TEST_CASE("a stage-wise search with seeds per rung starts each race on the first
   const std::map<std::string, double> value{{"[][dim0,dim1]", 10.0}, {"[][dim0][dim1]", 20.0}};
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("stages.db"));
-  (void)broker::store_sweep(store, sweep::parse_sweep(doc, "s.json"), text, 1.0);
+  (void)ingest::store_sweep(store, sweep::parse_sweep(doc, "s.json"), text, 1.0);
   REQUIRE(stored_jobs(store).size() == 8);
   double now = 2.0;
   while (finish_and_decide(store, value, now) > 0) {}
@@ -210,5 +210,5 @@ TEST_CASE("a stage-wise search with seeds per rung starts each race on the first
     INFO(at.first << " at rung " << at.second);
     CHECK(n == (at.second == 0 ? 1 : 2));
   }
-  for (const auto& st : broker::search_standings(store, "stages")) CHECK(st.seeds == (st.rung == 0 ? 1 : 2));
+  for (const auto& st : search::search_standings(store, "stages")) CHECK(st.seeds == (st.rung == 0 ? 1 : 2));
 }

@@ -1,4 +1,4 @@
-// A sweep streamed into the store (broker::store_sweep): the same jobs, labels and counts as expand() and the
+// A sweep streamed into the store (ingest::store_sweep): the same jobs, labels and counts as expand() and the
 // whole-vector add_sweep, the file's text kept, and nothing stored when a late block is invalid; and the
 // coordinator's SweepStream, checked first and then handed over in chunks.
 #include <catch2/catch.hpp>
@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/broker/broker.hpp"
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/error.hpp"
 #include "fixtures/store_fixture.hpp"
@@ -39,8 +39,8 @@ TEST_CASE("a sweep streamed into the store holds what the whole expansion would"
   testing::TempDir dir;
   auto streamed = store::Store::open(dir.file("streamed.db"));
   auto at_once = store::Store::open(dir.file("at_once.db"));
-  const auto s = broker::store_sweep(streamed, file, kSweep, 100.0);
-  const auto w = at_once.add_sweep(file.name, file.description, file.priority, kSweep, broker::to_new_jobs(whole), 100.0);
+  const auto s = ingest::store_sweep(streamed, file, kSweep, 100.0);
+  const auto w = at_once.add_sweep(file.name, file.description, file.priority, kSweep, ingest::to_new_jobs(whole), 100.0);
 
   REQUIRE(whole.jobs.size() == 10003);  // more than two chunks
   CHECK(s.jobs == whole.jobs.size());
@@ -61,7 +61,7 @@ TEST_CASE("a sweep streamed into the store holds what the whole expansion would"
   CHECK(testing::count(streamed, "SELECT COUNT(*) FROM sweeps WHERE source LIKE '// comments are kept%'") == 1);
 
   // Again: idempotent.
-  const auto again = broker::store_sweep(streamed, file, kSweep, 200.0);
+  const auto again = ingest::store_sweep(streamed, file, kSweep, 200.0);
   CHECK(again.report.new_jobs == 0);
   CHECK(testing::count(streamed, "SELECT COUNT(*) FROM jobs") == 10003);
 }
@@ -72,7 +72,7 @@ TEST_CASE("a sweep whose last block is invalid stores nothing, though earlier ch
   const auto file = parse(text);
   testing::TempDir dir;
   auto store = store::Store::open(dir.file("s.db"));
-  CHECK_THROWS_AS(broker::store_sweep(store, file, text, 100.0), util::InputError);
+  CHECK_THROWS_AS(ingest::store_sweep(store, file, text, 100.0), util::InputError);
   CHECK(testing::count(store, "SELECT COUNT(*) FROM jobs") == 0);
   CHECK(testing::count(store, "SELECT COUNT(*) FROM sweeps") == 0);
   CHECK(testing::count(store, "SELECT COUNT(*) FROM sweep_jobs") == 0);
@@ -80,8 +80,8 @@ TEST_CASE("a sweep whose last block is invalid stores nothing, though earlier ch
 
 namespace {
 // Waits for the stream to leave `checking` (the check runs on the stream's thread).
-broker::SweepStream::State settled(broker::SweepStream& stream) {
-  for (int i = 0; i < 2000 && stream.state() == broker::SweepStream::State::checking; ++i)
+ingest::SweepStream::State settled(ingest::SweepStream& stream) {
+  for (int i = 0; i < 2000 && stream.state() == ingest::SweepStream::State::checking; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return stream.state();
 }
@@ -90,12 +90,12 @@ broker::SweepStream::State settled(broker::SweepStream& stream) {
 TEST_CASE("a sweep stream hands over every job in chunks, a few ahead, and nothing for an invalid sweep",
           "[sweep][store]") {
   const auto file = parse(kSweep);
-  const auto whole = broker::to_new_jobs(sweep::expand(file));
-  broker::SweepStream stream([file] { return file; }, 1000);
-  REQUIRE(settled(stream) == broker::SweepStream::State::streaming);
+  const auto whole = ingest::to_new_jobs(sweep::expand(file));
+  ingest::SweepStream stream([file] { return file; }, 1000);
+  REQUIRE(settled(stream) == ingest::SweepStream::State::streaming);
   CHECK(stream.jobs() == whole.size());
   std::vector<store::NewJob> got;
-  for (int i = 0; i < 4000 && stream.state() != broker::SweepStream::State::finished; ++i) {
+  for (int i = 0; i < 4000 && stream.state() != ingest::SweepStream::State::finished; ++i) {
     if (auto chunk = stream.next_chunk()) {
       CHECK(chunk->size() <= 1000);
       got.insert(got.end(), chunk->begin(), chunk->end());
@@ -108,11 +108,11 @@ TEST_CASE("a sweep stream hands over every job in chunks, a few ahead, and nothi
 
   std::string text = kSweep;
   text.replace(text.find("[2, 3]"), 6, "[2, -3]");
-  broker::SweepStream bad([&] { return parse(text); }, 1000);
-  CHECK(settled(bad) == broker::SweepStream::State::invalid);
+  ingest::SweepStream bad([&] { return parse(text); }, 1000);
+  CHECK(settled(bad) == ingest::SweepStream::State::invalid);
   CHECK_THAT(bad.error(), Catch::Contains("streamed.json"));
   CHECK_FALSE(bad.next_chunk());
 
   // Destroyed with chunks waiting and more to come: its thread ends, nothing hangs.
-  { broker::SweepStream abandoned([file] { return file; }, 10); }
+  { ingest::SweepStream abandoned([file] { return file; }, 10); }
 }

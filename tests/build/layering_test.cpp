@@ -16,7 +16,8 @@ namespace {
 const std::map<std::string, std::string> kModuleOfFolder = {
     {"core/util", "util"},     {"core/nn", "nn"},         {"core/protocol", "protocol"}, {"envs", "envs"},
     {"core/agents", "agents"}, {"worker/runner", "runner"}, {"worker/main", "worker"},
-    {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/broker", "broker"}, {"coordinator/report", "report"},
+    {"core/channel", "channel"}, {"worker/client", "client"}, {"coordinator/sweep", "sweep"}, {"coordinator/store", "store"}, {"coordinator/report", "report"},
+    {"coordinator/ingest", "ingest"}, {"coordinator/status", "status"}, {"coordinator/search", "search"}, {"coordinator/broker", "broker"},
     {"coordinator/dashboard", "dashboard"}, {"coordinator/main", "sprout"}};
 const std::map<std::string, std::set<std::string>> kAllowed = {
     {"util", {"util"}},
@@ -30,11 +31,15 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"client", {"util", "nn", "protocol", "envs", "agents", "runner", "channel", "client"}},
     {"sweep", {"util", "protocol", "sweep"}},
     {"store", {"util", "protocol", "store"}},
-    {"broker", {"util", "protocol", "channel", "sweep", "store", "report", "broker"}},
     {"report", {"util", "protocol", "sweep", "store", "report"}},
-    {"dashboard", {"util", "protocol", "channel", "sweep", "store", "report", "broker", "dashboard"}},
+    {"ingest", {"util", "protocol", "sweep", "store", "ingest"}},
+    {"status", {"util", "protocol", "store", "status"}},
+    {"search", {"util", "protocol", "sweep", "store", "report", "ingest", "search"}},
+    {"broker", {"util", "protocol", "channel", "sweep", "store", "ingest", "status", "search", "broker"}},
+    // The dashboard reads beside the broker: the live board and the standings, never the loop.
+    {"dashboard", {"util", "protocol", "sweep", "store", "report", "status", "search", "dashboard"}},
     // The user's CLI links no Eigen, ODE, nn, agents or envs.
-    {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "broker", "dashboard"}}};
+    {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "ingest", "status", "search", "broker", "dashboard"}}};
 }  // namespace
 
 TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {

@@ -8,9 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/sweep/sweep.hpp"
 #include "fixtures/store_fixture.hpp"
 
 namespace sprout::dashboard_test {
@@ -46,11 +47,10 @@ inline Made make_sweep(store::Store& store, const Names& names = {}, int episode
   std::vector<store::NewJob> jobs;
   for (int steps : {10, 40}) {
     for (std::uint64_t seed = 0; seed < 3; ++seed)
-      jobs.push_back(broker::to_new_job(dummy_spec(steps, seed, episodes), names.block,
-                                        names.label + "=" + std::to_string(steps)));
+      jobs.push_back(ingest::to_new_job(sweep::expanded_job(dummy_spec(steps, seed, episodes), {names.block, names.label + "=" + std::to_string(steps)})));
     made.configurations.push_back(jobs.back().configuration);
   }
-  jobs.push_back(broker::to_new_job(dummy_spec(7, 0, episodes), names.block, names.label + "=7"));
+  jobs.push_back(ingest::to_new_job(sweep::expanded_job(dummy_spec(7, 0, episodes), {names.block, names.label + "=7"})));
   (void)store.add_sweep(names.sweep, names.description, 0, "", jobs, 1000.0);
   for (std::size_t i = 0; i + 1 < jobs.size(); ++i) {
     const double base = i < 3 ? 0.0 : 100.0;

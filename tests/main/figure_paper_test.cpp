@@ -5,7 +5,8 @@
 
 #include "fixtures/cli_fixture.hpp"
 #include "sprout/protocol/job_json.hpp"
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
+#include "sprout/sweep/sweep.hpp"
 
 using namespace sprout;
 using namespace sprout::cluster_test;
@@ -27,7 +28,7 @@ void add_runs(store::Store& s, const std::string& block, const std::string& meth
               const std::vector<int>& seeds, const std::string& build = "test build") {
   std::vector<store::NewJob> jobs;
   for (int seed : seeds) {
-    jobs.push_back(broker::to_new_job(hc_spec(method, plan, seed), block, block));
+    jobs.push_back(ingest::to_new_job(sweep::expanded_job(hc_spec(method, plan, seed), {block, block})));
   }
   (void)s.add_sweep("paper-" + block, "", 0, "", jobs, 0.0);
   for (const auto& j : jobs) {

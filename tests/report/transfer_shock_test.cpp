@@ -3,11 +3,12 @@
 // per configuration (report::summarize_shocks).
 #include <catch2/catch.hpp>
 
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/report/aggregate.hpp"
 #include "sprout/report/load.hpp"
+#include "sprout/sweep/sweep.hpp"
 #include "fixtures/store_fixture.hpp"
 
 using namespace sprout;
@@ -63,7 +64,7 @@ TEST_CASE("the store's transfer_shocks view gives the numbers of the result, and
         R"({"algorithm": {"name": "dummy"}, "transfer": {"method": "initialization"},
             "development": {"plan": [["dim0"], ["dim1"], ["dim2"]]}, "budget": {"learning_episodes": 40}})"), "spec");
     spec.seed = seed;
-    jobs.push_back(broker::to_new_job(spec, "grid", "c"));
+    jobs.push_back(ingest::to_new_job(sweep::expanded_job(spec, {"grid", "c"})));
   }
   (void)s.add_sweep("x", "", 0, "", jobs, 0.0);
   std::vector<protocol::JobResult> results;

@@ -1,8 +1,5 @@
 #include "sprout/broker/broker.hpp"
 
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/sweep_store.hpp"
-
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 
@@ -15,6 +12,8 @@
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/result_json.hpp"
+#include "sprout/store/store_read.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::broker {
@@ -61,22 +60,6 @@ double restart_grace_s(const BrokerOptions& o, std::size_t workers) {
   return o.liveness * heartbeat_ms_for(o, workers) / 1000.0 + kLongestReconnectBackoffS;
 }
 
-double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-store::NewJob to_new_job(const protocol::JobSpec& spec, const std::string& block, const std::string& label) {
-  return {protocol::job_id(spec), sweep::configuration_id(spec), protocol::canonical_text(spec), spec.env.name,
-          protocol::algorithm_name(spec.algorithm.name), protocol::transfer_method_name(spec.transfer.method),
-          spec.seed, block, label};
-}
-
-std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion) {
-  std::vector<store::NewJob> jobs;
-  for (const auto& j : expansion.jobs) jobs.push_back(to_new_job(j));
-  return jobs;
-}
-
 namespace {
 // Every worker connection is a file descriptor of this process, so a soft open-file limit of 1,024 (a common
 // default) would stop the coordinator near 1,000 workers: raise it to the hard limit. ZeroMQ's own cap on the
@@ -117,16 +100,16 @@ Broker::Broker(store::Store& store, BrokerOptions options)
   // The workers of the previous process heartbeat at the interval of their number (those it had not yet seen
   // lost or gone).
   const double grace = restart_grace_s(options_, static_cast<std::size_t>(store_.count_active_workers()));
-  const auto extended = store_.grace_all_leases(unix_now() + grace);
+  const auto extended = store_.grace_all_leases(util::unix_now() + grace);
   if (extended > 0) spdlog::info("restart: {} running lease(s) extended by {:.1f} s for their workers", extended, grace);
   started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = last_search_ = last_publish_ = Clock::now();
-  started_unix_ = unix_now();
+  started_unix_ = util::unix_now();
   // A search may have results its previous process did not decide on: decide now.
   auto q = store_.database().query(
       "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
       "WHERE j.keep_state = 1 AND s.state = 'active'");
   while (q->step()) searches_due_.insert(q->column_text(0));
-  if (store_.database().path() != ":memory:") status_reader_ = std::make_unique<StatusReader>(store_.database().path());
+  if (store_.database().path() != ":memory:") status_reader_ = std::make_unique<status::StatusReader>(store_.database().path());
   spdlog::info("serving on {}", router_.endpoint());
 }
 
@@ -199,7 +182,7 @@ void Broker::touch(const std::string& peer) {
   if (at == worker_at_peer_.end()) return;
   Worker& w = workers_.at(at->second);
   w.last_seen = Clock::now();
-  w.last_seen_unix = unix_now();
+  w.last_seen_unix = util::unix_now();
   w.last_seen_stored = false;
 }
 
@@ -317,7 +300,7 @@ Broker::Worker& Broker::register_worker(const std::string& peer, const std::stri
   w.heartbeat_ms = heartbeat_ms_for(options_, workers_.size());
   w.info = std::move(info);
   w.last_seen = Clock::now();
-  w.last_seen_unix = unix_now();
+  w.last_seen_unix = util::unix_now();
   worker_at_peer_[peer] = worker_id;
   return w;
 }
@@ -340,7 +323,7 @@ void Broker::hand_back_unclaimed(const std::string& worker_id, const std::set<st
                                  const std::set<std::string>& unacked) {
   for (const auto& lease : store_.leases_of(worker_id)) {
     if (kept.count(lease.job_id) || unacked.count(lease.job_id)) continue;
-    if (store_.hand_back(lease.job_id, worker_id, unix_now())) {
+    if (store_.hand_back(lease.job_id, worker_id, util::unix_now())) {
       spdlog::info("job {}: its worker {} re-registered without it: handed back", lease.job_id, worker_id);
       forget_job(lease.job_id);
     }
@@ -354,7 +337,7 @@ void Broker::on_ready(const std::string& peer, const protocol::Message& m) {
                                " workers registered",
                            {"message", "/worker_id", bounded(r.worker_id, 80), "a registered worker's id, or fewer workers"});
   Worker& w = register_worker(peer, r.worker_id, r.slots, r.info);
-  const double now = unix_now();
+  const double now = util::unix_now();
   nlohmann::json keep = nlohmann::json::array(), drop = nlohmann::json::array();
   std::set<std::string> kept;
   for (const auto& held : r.held) {
@@ -445,7 +428,7 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
                               ? std::optional(checked_checkpoint(job["checkpoint"], m.string_field("worker_id")))
                               : std::nullopt);
   }
-  const double expiry = unix_now() + options_.lease_s;
+  const double expiry = util::unix_now() + options_.lease_s;
   std::vector<std::string> lost;
   for (std::size_t i = 0; i < listed.size(); ++i) {
     const auto& lease = listed[i];
@@ -454,7 +437,7 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
       held->second.expiry = expiry;
       w->progress[lease.job_id] = m.body["jobs"][i];
       if (const auto& checkpoint = checkpoints[i]; checkpoint && checkpoint->episode != held->second.checkpoint_episode) {
-        store_.record_checkpoint(lease.job_id, *checkpoint, unix_now());
+        store_.record_checkpoint(lease.job_id, *checkpoint, util::unix_now());
         held->second.checkpoint_episode = checkpoint->episode;
       }
     } else {
@@ -534,7 +517,7 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
   const char* outcome = "rejected";
   std::string reason;
   try {
-    switch (store_.record_result(checked_result(m, job_id), unix_now())) {
+    switch (store_.record_result(checked_result(m, job_id), util::unix_now())) {
       case store::RecordOutcome::recorded:
         outcome = "recorded";
         ++completed_since_start_;
@@ -565,24 +548,18 @@ void Broker::on_result(const std::string& peer, const protocol::Message& m) {
 // A search's job below its last rung: its final checkpoint (the RESULT's `checkpoint`) is what the next rung's
 // jobs continue from, and its result may promote its configuration (PROTOCOL.md 3.7, 3.8).
 void Broker::after_search_result(const protocol::Message& m, const std::string& job_id) {
-  auto q = store_.database().query(
-      "SELECT s.name FROM jobs j JOIN sweep_jobs m ON m.job = j.key JOIN sweeps s ON s.id = m.sweep "
-      "WHERE j.id = ?1 AND j.keep_state = 1");
-  q->bind(1, job_id);
-  bool search = false;
-  while (q->step()) {
-    searches_due_.insert(q->column_text(0));
-    search = true;
-  }
-  if (search && m.body.contains("checkpoint"))
-    store_.record_checkpoint(job_id, checked_checkpoint(m.body["checkpoint"], m.string_field("worker_id")), unix_now());
+  const std::vector<std::string> sweeps = store::search_sweeps_of(store_, job_id);
+  searches_due_.insert(sweeps.begin(), sweeps.end());
+  if (!sweeps.empty() && m.body.contains("checkpoint"))
+    store_.record_checkpoint(job_id, checked_checkpoint(m.body["checkpoint"], m.string_field("worker_id")),
+                             util::unix_now());
 }
 
 void Broker::advance_searches() {
   last_search_ = Clock::now();
   for (const auto& sweep : searches_due_) {
     try {
-      const std::size_t added = advance_search(store_, sweep, unix_now(), &search_cache_);
+      const std::size_t added = search::advance_search(store_, sweep, util::unix_now(), &search_cache_);
       if (added > 0) {
         spdlog::info("sweep {}: {} job(s) of the next rungs", sweep, added);
         dispatch_due_ = true;
@@ -606,7 +583,7 @@ void Broker::on_failed(const std::string& peer, const protocol::Message& m) {
                                           "input, runtime, crash or signal"});
   const std::string message = bounded(m.string_field("message"), kMaxStoredErrorBytes);
   if (!sender(peer, m)) return ack(peer, job_id, "ignored");
-  switch (store_.record_failure(lease, error_class, message, options_.max_attempts, unix_now())) {
+  switch (store_.record_failure(lease, error_class, message, options_.max_attempts, util::unix_now())) {
     case store::FailureOutcome::requeued:
     case store::FailureOutcome::failed:
       spdlog::warn("job {} failed on {}: {}", job_id, lease.worker_id, bounded(message));
@@ -629,7 +606,7 @@ void Broker::on_handback(const std::string& peer, const protocol::Message& m) {
   Worker* w = sender(peer, m);
   bool handed_back = false;
   for (const auto& id : ids) {
-    if (w && store_.hand_back(id, m.string_field("worker_id"), unix_now())) {
+    if (w && store_.hand_back(id, m.string_field("worker_id"), util::unix_now())) {
       forget_job(id);
       handed_back = true;
     } else {
@@ -642,7 +619,7 @@ void Broker::on_handback(const std::string& peer, const protocol::Message& m) {
 void Broker::on_bye(const std::string& peer, const protocol::Message& m) {
   if (!sender(peer, m)) return reply_error(peer, "unknown worker: send READY first");
   const std::string worker_id = m.string_field("worker_id");
-  store_.hand_back_all(worker_id, unix_now());
+  store_.hand_back_all(worker_id, util::unix_now());
   const auto it = workers_.find(worker_id);
   for (const auto& id : std::set<std::string>(it->second.jobs)) forget_job(id);
   (void)store_.set_worker_state(worker_id, "gone");
@@ -714,9 +691,9 @@ void Broker::periodic() {
   const auto renewal_interval = std::chrono::duration<double>(options_.lease_s / 4);
   if (last_periodic_ - last_renewals_ >= renewal_interval) {
     last_renewals_ = last_periodic_;
-    store_renewals(unix_now() + options_.lease_s / 2);
+    store_renewals(util::unix_now() + options_.lease_s / 2);
   }
-  const auto expired = store_.expire_leases(unix_now(), options_.max_attempts);
+  const auto expired = store_.expire_leases(util::unix_now(), options_.max_attempts);
   for (const auto& id : expired.requeued) {
     spdlog::warn("lease of job {} expired: re-queued", id);
     forget_job(id);
@@ -728,7 +705,7 @@ void Broker::periodic() {
   // A superseded lease whose holder stopped renewing it (the store has no lease to expire: the job is done).
   std::vector<std::string> lapsed;
   for (const auto& [job_id, held] : leases_)
-    if (held.superseded && held.expiry < unix_now()) lapsed.push_back(job_id);
+    if (held.superseded && held.expiry < util::unix_now()) lapsed.push_back(job_id);
   for (const auto& id : lapsed) forget_job(id);
   if (!searches_due_.empty() && last_periodic_ - last_search_ >= search_interval_) advance_searches();
   if (last_periodic_ - last_seen_stored_ >= kLastSeenStoreInterval) store_last_seen();
@@ -758,7 +735,7 @@ void Broker::dispatch() {
   dispatch_due_ = false;
   for (auto& [worker_id, w] : workers_) {
     while (w.accepting && static_cast<int>(w.jobs.size()) < w.slots) {
-      const auto lease = store_.lease_next(worker_id, new_lease_id(), unix_now(), options_.lease_s);
+      const auto lease = store_.lease_next(worker_id, new_lease_id(), util::unix_now(), options_.lease_s);
       if (!lease) return;  // nothing pending for anyone
       w.jobs.insert(lease->job_id);
       hold(lease->job_id, worker_id, lease->lease_id, lease->expiry);
@@ -789,7 +766,7 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     if (status_reader_) return queue_status(peer, m);
     reply = status_reply(m);
   } else if (m.type == msg::kCancelSweep) {
-    const auto cancelled = store_.cancel_sweep(m.string_field("sweep"), unix_now());
+    const auto cancelled = store_.cancel_sweep(m.string_field("sweep"), util::unix_now());
     if (!cancelled) throw util::InputError("unknown sweep", {"message", "/sweep", m.string_field("sweep"), "a submitted sweep"});
     for (const auto& id : *cancelled) {
       const auto held = leases_.find(id);
@@ -803,7 +780,7 @@ void Broker::on_client(const std::string& peer, const protocol::Message& m) {
     if (diverged != m.body.end() && !diverged->is_boolean())
       throw util::InputError("bad RETRY_SWEEP", {"message", "/diverged", diverged->dump().substr(0, 64), "true or false"});
     const auto changed = store_.retry_sweep(m.string_field("sweep"), diverged != m.body.end() && diverged->get<bool>(),
-                                            unix_now());
+                                            util::unix_now());
     if (!changed) throw util::InputError("unknown sweep", {"message", "/sweep", m.string_field("sweep"), "a submitted sweep"});
     reply = protocol::make_message(msg::kDone, {{"changed", *changed}});
   } else if (m.type == msg::kDrainWorker) {
@@ -839,7 +816,7 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
                                                       "at most " + std::to_string(protocol::kMaxSweepTextBytes)});
   // Parsed and checked on the stream's thread (PROTOCOL.md 3.5): the broker goes on answering heartbeats. The
   // stored sweeps' spec versions travel with it, as the thread has no store.
-  s.stream = std::make_unique<SweepStream>(
+  s.stream = std::make_unique<ingest::SweepStream>(
       [text = s.text, source, versions = store_.sweep_spec_versions()] {
         sweep::SweepFile file =
             sweep::parse_sweep(protocol::parse_json(text, {source, "a JSON object (comments allowed)", true}), source);
@@ -853,9 +830,9 @@ void Broker::start_submission(const std::string& peer, const protocol::Message& 
 
 void Broker::advance_submission() {
   Submission& s = submissions_.front();
-  const SweepStream::State state = s.stream->state();
-  if (state == SweepStream::State::checking) return;
-  if (state == SweepStream::State::invalid) {
+  const ingest::SweepStream::State state = s.stream->state();
+  if (state == ingest::SweepStream::State::checking) return;
+  if (state == ingest::SweepStream::State::invalid) {
     spdlog::warn("rejected SUBMIT: {}", bounded(s.stream->error()));
     reply_error(s.peer, s.stream->error(), {{"request_id", s.request_id}});
     submissions_.pop_front();
@@ -863,17 +840,17 @@ void Broker::advance_submission() {
   }
   if (!s.opened) {
     s.file = s.stream->file();
-    s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, unix_now(),
+    s.report = store_.open_sweep(s.file.name, s.file.description, s.file.priority, s.text, util::unix_now(),
                                  *s.file.spec_version);
     s.opened = true;
   }
   if (auto chunk = s.stream->next_chunk()) {
-    store_.add_sweep_jobs(s.file.name, chunk->data(), chunk->size(), unix_now(), s.report);
+    store_.add_sweep_jobs(s.file.name, chunk->data(), chunk->size(), util::unix_now(), s.report);
     s.stored += chunk->size();
     dispatch_due_ = true;
   }
-  if (s.stream->state() != SweepStream::State::finished) return;
-  store_.finish_sweep(s.file.name, unix_now(), s.report);
+  if (s.stream->state() != ingest::SweepStream::State::finished) return;
+  store_.finish_sweep(s.file.name, util::unix_now(), s.report);
   spdlog::info("sweep {} submitted: {} jobs, {} new", s.file.name, s.stored, s.report.new_jobs);
   nlohmann::json reply = protocol::make_message(msg::kSubmitted, {{"sweep", s.file.name}, {"jobs", s.stored},
                                                                   {"new_jobs", s.report.new_jobs},
@@ -883,70 +860,10 @@ void Broker::advance_submission() {
   submissions_.pop_front();
 }
 
-nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
-  std::vector<std::string> names;
-  if (!only.empty()) {
-    names.push_back(only);
-  } else {
-    auto stmt = store.database().query("SELECT name FROM sweeps ORDER BY priority DESC, name");
-    while (stmt->step()) names.push_back(stmt->column_text(0));
-  }
-  nlohmann::json sweeps = nlohmann::json::array();
-  for (const auto& name : names) {
-    const auto p = store.progress(name);
-    if (!p) continue;
-    sweeps.push_back({{"name", name}, {"total", p->total()}, {"pending", p->pending}, {"running", p->leased},
-                      {"done", p->done}, {"failed", p->failed}, {"diverged", p->diverged}, {"cancelled", p->cancelled}});
-    // A search: its jobs per rung (`sprout query search` ranks them; this stays a count, cheap for the broker).
-    auto rungs = store.database().query(
-        "SELECT j.rung, COUNT(*), SUM(j.state IN ('done', 'diverged')) FROM sweep_jobs m JOIN sweeps s ON s.id = "
-        "m.sweep JOIN jobs j ON j.key = m.job WHERE s.name = ?1 AND (j.keep_state = 1 OR j.rung > 0) "
-        "GROUP BY j.rung ORDER BY j.rung");
-    rungs->bind(1, name);
-    while (rungs->step())
-      sweeps.back()["rungs"].push_back({{"rung", rungs->column_int(0)}, {"jobs", rungs->column_int(1)},
-                                        {"finished", rungs->column_int(2)}});
-  }
-  return sweeps;
-}
-
-void LiveBoard::publish(LiveSnapshot snapshot) {
-  auto shared = std::make_shared<const LiveSnapshot>(std::move(snapshot));
-  std::lock_guard lock(mutex_);
-  snapshot_ = std::move(shared);
-}
-
-std::shared_ptr<const LiveSnapshot> LiveBoard::read() const {
-  std::lock_guard lock(mutex_);
-  return snapshot_;
-}
-
-LiveSnapshot stored_snapshot(store::Store& store, double now) {
-  auto q = store.database().query("SELECT COUNT(*) FROM results WHERE received > ?1");
-  q->bind(1, now - 3600.0);
-  q->step();
-  return {nlohmann::json::array(), q->column_int(0), now - 3600.0};
-}
-
-nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {
-  std::int64_t remaining = 0;
-  for (const auto& s : sweeps) remaining += s["pending"].get<std::int64_t>() + s["running"].get<std::int64_t>();
-  nlohmann::json workers = nlohmann::json::array();
-  for (nlohmann::json w : live.workers) {
-    w["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
-    w.erase("last_seen_unix");
-    workers.push_back(std::move(w));
-  }
-  const double hours = (now - live.started_unix) / 3600.0;
-  const double per_hour = hours > 0 ? live.completed / hours : 0.0;
-  return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", per_hour},
-          {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}};
-}
-
-LiveSnapshot Broker::live_snapshot() const {
-  LiveSnapshot live{nlohmann::json::array(), completed_since_start_, started_unix_};
+status::LiveSnapshot Broker::live_snapshot() const {
+  status::LiveSnapshot live{nlohmann::json::array(), completed_since_start_, started_unix_};
   const auto now = Clock::now();
-  const double now_unix = unix_now();
+  const double now_unix = util::unix_now();
   for (const auto& [id, w] : workers_) {
     const double age = std::chrono::duration<double>(now - w.last_seen).count();
     live.workers.push_back({{"worker_id", id}, {"info", w.info}, {"slots", w.slots}, {"jobs", w.jobs.size()},
@@ -971,23 +888,23 @@ void Broker::queue_status(const std::string& peer, const protocol::Message& m) {
 void Broker::answer_status() {
   const auto [generation, sweeps] = status_reader_->latest();
   if (generation < pending_status_.front().generation) return;  // they wait in arrival order, as their generations
-  const LiveSnapshot live = live_snapshot();
-  const double now = unix_now();
+  const status::LiveSnapshot live = live_snapshot();
+  const double now = util::unix_now();
   while (!pending_status_.empty() && pending_status_.front().generation <= generation) {
     const PendingStatus p = std::move(pending_status_.front());
     pending_status_.pop_front();
     nlohmann::json chosen = nlohmann::json::array();
     for (const auto& s : *sweeps)
       if (p.sweep.empty() || s["name"] == p.sweep) chosen.push_back(s);
-    nlohmann::json reply = protocol::make_message(msg::kStatusReply, status_body(std::move(chosen), live, now));
+    nlohmann::json reply = protocol::make_message(msg::kStatusReply, status::status_body(std::move(chosen), live, now));
     reply["request_id"] = p.request_id;
     send(p.peer, std::move(reply));
   }
 }
 
 nlohmann::json Broker::status_reply(const protocol::Message& m) {
-  nlohmann::json body = status_body(sweeps_status(store_, m.body.value("sweep", std::string())), live_snapshot(),
-                                    unix_now());
+  nlohmann::json body = status::status_body(status::sweeps_status(store_, m.body.value("sweep", std::string())), live_snapshot(),
+                                    util::unix_now());
   return protocol::make_message(msg::kStatusReply, std::move(body));
 }
 

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <regex>
 
-#include "sprout/broker/search.hpp"
+#include "sprout/search/search.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/report/load.hpp"
+#include "sprout/status/status.hpp"
+#include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::dashboard {
@@ -96,7 +98,7 @@ std::string slurm_id(const json& info) {
 // other pages still show.
 std::vector<std::pair<std::string, sweep::Halving>> plans_of(store::Store& store, const std::string& sweep) {
   try {
-    return broker::search_plans(store, sweep);
+    return search::search_plans(store, sweep);
   } catch (const util::InputError&) {
     return {};
   }
@@ -137,7 +139,7 @@ class Api::Connection {
   std::unique_ptr<store::Store> store_;
 };
 
-Api::Api(std::string db_path, std::shared_ptr<const broker::LiveBoard> board)
+Api::Api(std::string db_path, std::shared_ptr<const status::LiveBoard> board)
     : db_path_(std::move(db_path)), board_(std::move(board)) {
   (void)connect();  // a missing or foreign file fails here, not at the first request
 }
@@ -179,22 +181,22 @@ std::string Api::answer(const std::string& endpoint, const Params& params) {
   return "{\"version\":" + version + (text.size() > 2 ? "," : "") + text.substr(1);
 }
 
-std::shared_ptr<const broker::LiveSnapshot> Api::live(store::Store& store) const {
+std::shared_ptr<const status::LiveSnapshot> Api::live(store::Store& store) const {
   if (board_) return board_->read();
-  return std::make_shared<const broker::LiveSnapshot>(broker::stored_snapshot(store, broker::unix_now()));
+  return std::make_shared<const status::LiveSnapshot>(status::stored_snapshot(store, util::unix_now()));
 }
 
 json Api::status() {
   auto store = connect();
-  return broker::status_body(broker::sweeps_status(*store), *live(*store), broker::unix_now());
+  return status::status_body(status::sweeps_status(*store), *live(*store), util::unix_now());
 }
 
 json Api::sweeps() {
   auto store = connect();
   // The status without its workers: throughput and ETA are all this page needs of them.
   const auto snapshot = live(*store);
-  const broker::LiveSnapshot counts{json::array(), snapshot->completed, snapshot->started_unix};
-  json body = broker::status_body(broker::sweeps_status(*store), counts, broker::unix_now());
+  const status::LiveSnapshot counts{json::array(), snapshot->completed, snapshot->started_unix};
+  json body = status::status_body(status::sweeps_status(*store), counts, util::unix_now());
   json out = {{"live", board_ != nullptr}, {"throughput_per_h", body["throughput_per_h"]}, {"eta_s", body["eta_s"]},
               {"sweeps", json::array()}};
   for (json s : body["sweeps"]) {
@@ -239,7 +241,7 @@ json Api::workers() {
                 {"container", info_text(info, "container")}, {"slots", slots}, {"running", json::array()}};
   };
   if (board_) {
-    const double now = broker::unix_now();
+    const double now = util::unix_now();
     const auto snapshot = board_->read();
     for (const json& w : snapshot->workers) {
       json e = entry(w["worker_id"], w["info"], w["slots"].get<std::int64_t>());
@@ -259,7 +261,7 @@ json Api::workers() {
   }
   auto store = connect();
   auto q = store->database().query("SELECT id, info, slots, state, last_seen FROM workers ORDER BY last_seen DESC LIMIT 1000");
-  const double now = broker::unix_now();
+  const double now = util::unix_now();
   while (q->step()) {
     json info = json::parse(q->column_text(1), nullptr, /*allow_exceptions=*/false);
     json e = entry(q->column_text(0), info, q->column_int(2));
@@ -298,9 +300,9 @@ std::shared_ptr<const Api::Cached> Api::aggregated(store::Store& store, const st
   return slot;
 }
 
-std::vector<broker::SearchStanding> Api::standings(store::Store& store, const std::string& sweep) {
+std::vector<search::SearchStanding> Api::standings(store::Store& store, const std::string& sweep) {
   std::lock_guard lock(search_mutex_);
-  return broker::search_standings(store, sweep, &search_cache_);
+  return search::search_standings(store, sweep, &search_cache_);
 }
 
 json Api::configurations(const Params& params) {
@@ -308,8 +310,8 @@ json Api::configurations(const Params& params) {
   const std::string& sweep = sweep_param(*store, params);
   const auto cached = aggregated(*store, sweep);
   const bool is_search = !plans_of(*store, sweep).empty();
-  std::map<std::string, const broker::SearchStanding*> standing;
-  const auto search = is_search ? standings(*store, sweep) : std::vector<broker::SearchStanding>{};
+  std::map<std::string, const search::SearchStanding*> standing;
+  const auto search = is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{};
   for (const auto& s : search) standing[s.configuration] = &s;
   json out = {{"sweep", sweep}, {"search", is_search},
               {"configurations", json::array()}};
@@ -405,7 +407,7 @@ json Api::job(const Params& params) {
     out["failure"] = {{"error_class", q->column_text(8)}, {"message", q->column_text(9)}, {"diverged_episode", json()}};
   if (state == "leased") {
     const std::string owner = q->column_text(10);
-    out["lease"] = {{"worker_id", owner}, {"expires_in_s", q->column_double(11) - broker::unix_now()},
+    out["lease"] = {{"worker_id", owner}, {"expires_in_s", q->column_double(11) - util::unix_now()},
                     {"episode", json()}, {"total", json()}};
     if (board_)
       for (const json& w : board_->read()->workers)

@@ -228,6 +228,12 @@ std::string configuration_id(const protocol::JobSpec& spec) {
   return protocol::job_id(s);
 }
 
+ExpandedJob expanded_job(protocol::JobSpec spec, JobLabel label) {
+  ExpandedJob job{protocol::job_id(spec), {}, protocol::canonical_text(spec), configuration_id(spec), {std::move(label)}};
+  job.spec = std::move(spec);
+  return job;
+}
+
 Expansion expand_each(const SweepFile& sweep, const std::function<void(ExpandedJob&&)>& on_job,
                       const std::function<void(std::size_t, const JobLabel&)>& on_repeat) {
   // The size first: nothing is built for a grid that is too large.

@@ -24,42 +24,15 @@
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 
-#include "sprout/broker/search.hpp"
-#include "sprout/broker/status_reader.hpp"
-#include "sprout/broker/sweep_store.hpp"
 #include "sprout/channel/channel.hpp"
+#include "sprout/ingest/sweep_store.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/status/status.hpp"
+#include "sprout/status/status_reader.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 
 namespace sprout::broker {
-
-// What only the running broker knows, its workers and its throughput, published about once a second for readers on
-// other threads: the dashboard answers from it without a round trip through the broker's loop.
-struct LiveSnapshot {
-  // As in STATUS_REPLY, with last_seen_unix instead of last_seen_s (a reader computes the age when it answers).
-  nlohmann::json workers = nlohmann::json::array();
-  std::int64_t completed = 0;  // results recorded since the broker started
-  double started_unix = 0;
-};
-
-class LiveBoard {
- public:
-  void publish(LiveSnapshot snapshot);
-  // The last snapshot, shared: a reader copies nothing (a thousand workers' JSON), whatever it reads.
-  std::shared_ptr<const LiveSnapshot> read() const;
-
- private:
-  mutable std::mutex mutex_;
-  std::shared_ptr<const LiveSnapshot> snapshot_ = std::make_shared<const LiveSnapshot>();
-};
-
-// Without a coordinator (`sprout status --db`, `sprout dashboard`): no workers, and the throughput of the results
-// stored in the hour before `now`.
-LiveSnapshot stored_snapshot(store::Store& store, double now);
-
-// The body of STATUS_REPLY and of `sprout status --json`: the sweeps (sweeps_status), the live workers with their
-// last_seen_s at `now` (Unix s), the throughput since the broker started and the ETA of the sweeps' remaining jobs.
-nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now);
 
 struct BrokerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
@@ -77,19 +50,8 @@ struct BrokerOptions {
   std::size_t max_workers = 100000;
   bool insecure = false;  // allow a non-loopback bind without CURVE
   std::optional<channel::ServerCurve> curve;  // CURVE with a ZAP handler admitting only the authorised keys
-  std::shared_ptr<LiveBoard> board;  // published to about once a second when set (the dashboard)
+  std::shared_ptr<status::LiveBoard> board;  // published to about once a second when set (the dashboard)
 };
-
-// The store row of one job spec (canonical), with its block and label.
-store::NewJob to_new_job(const protocol::JobSpec& spec, const std::string& block, const std::string& label);
-// The store rows of an expanded sweep.
-std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion);
-
-// Per sweep (all, or only `only`): {name, total, pending, running, done, failed, diverged, cancelled}.
-nlohmann::json sweeps_status(store::Store& store, const std::string& only = "");
-
-// Wall-clock now as Unix seconds.
-double unix_now();
 
 // The heartbeat interval for `workers` registered workers (PROTOCOL.md 3.2): heartbeat_ms, or longer so that they
 // send at most max_heartbeats_per_s in all, in steps of 100 ms, up to a third of a lease (every lease still gets
@@ -142,14 +104,14 @@ class Broker {
     bool superseded = false;
   };
 
-  // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored
-  // a chunk per step, between the other messages (heartbeats are answered meanwhile); SUBMITTED goes out once
-  // every job is stored.
+  // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored a
+  // chunk per step, between the other messages (heartbeats are answered meanwhile); SUBMITTED goes out once every
+  // job is stored.
   struct Submission {
     std::string peer, request_id;
     sweep::SweepFile file;
     std::string text;  // the sweep document, for sweeps.source
-    std::unique_ptr<SweepStream> stream;
+    std::unique_ptr<ingest::SweepStream> stream;
     std::size_t stored = 0;
     bool opened = false;
     store::AddSweepReport report;
@@ -171,7 +133,7 @@ class Broker {
   // STATUS waits for a count of the StatusReader made after it arrived; one per client at a time.
   void queue_status(const std::string& peer, const protocol::Message& m);
   void answer_status();
-  LiveSnapshot live_snapshot() const;
+  status::LiveSnapshot live_snapshot() const;
   void periodic();
   void dispatch();
   // Replies wait in the outbox until the step's transaction commits.
@@ -217,7 +179,7 @@ class Broker {
   std::chrono::steady_clock::time_point last_periodic_, last_seen_stored_, last_renewals_, last_search_, last_publish_;
   std::set<std::string> searches_due_;  // sweeps with a search whose results changed since its last decisions
   std::chrono::steady_clock::duration search_interval_ = std::chrono::seconds(1);  // between decisions
-  SearchCache search_cache_;            // what the searches' decisions read so far: each reads only new results
+  search::SearchCache search_cache_;    // what the searches' decisions read so far: each reads only new results
   std::string lease_prefix_;  // random per process: lease ids never repeat across restarts
   std::uint64_t next_lease_ = 0;
   std::int64_t completed_since_start_ = 0;
@@ -230,7 +192,7 @@ class Broker {
   };
   static constexpr std::size_t kMaxPendingStatus = 10000;
   std::deque<PendingStatus> pending_status_;
-  std::unique_ptr<StatusReader> status_reader_;
+  std::unique_ptr<status::StatusReader> status_reader_;
   std::vector<std::pair<std::string, nlohmann::json>> outbox_;  // (peer, message), sent after the commit
   bool dispatch_due_ = true;  // something may let a lease go out: a free slot, a pending job, a new worker
   bool urgent_ = false;  // the current batch holds a message other than HEARTBEAT: commit without waiting

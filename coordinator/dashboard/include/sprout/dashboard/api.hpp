@@ -13,8 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sprout/broker/broker.hpp"
-#include "sprout/broker/search.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/status/status.hpp"
 #include "sprout/store/store.hpp"
 
 namespace sprout::dashboard {
@@ -35,7 +35,7 @@ using Params = std::map<std::string, std::string>;
 class Api {
  public:
   // `board` is the running broker's, or nullptr for a database without a coordinator (`sprout dashboard`).
-  Api(std::string db_path, std::shared_ptr<const broker::LiveBoard> board);
+  Api(std::string db_path, std::shared_ptr<const status::LiveBoard> board);
   ~Api();
 
   // GET /api/<endpoint>: the answer's JSON text, with its "version" (a hash of the rest); only {"version",
@@ -59,18 +59,18 @@ class Api {
   struct Cached;     // a sweep's aggregated configurations under both views
   Connection connect();
   std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
-  std::shared_ptr<const broker::LiveSnapshot> live(store::Store& store) const;
-  std::vector<broker::SearchStanding> standings(store::Store& store, const std::string& sweep);
+  std::shared_ptr<const status::LiveSnapshot> live(store::Store& store) const;
+  std::vector<search::SearchStanding> standings(store::Store& store, const std::string& sweep);
 
   std::string db_path_;
-  std::shared_ptr<const broker::LiveBoard> board_;
+  std::shared_ptr<const status::LiveBoard> board_;
   std::mutex pool_mutex_;
   std::vector<std::unique_ptr<store::Store>> pool_;
   mutable std::mutex cache_mutex_;  // guards cache_ and serializes aggregations: one core at most
   std::map<std::string, std::shared_ptr<const Cached>> cache_;  // by sweep
   std::int64_t aggregations_ = 0;
   std::mutex search_mutex_;             // guards search_cache_
-  broker::SearchCache search_cache_;    // the searches' curves and scores read so far: a page reads only new results
+  search::SearchCache search_cache_;    // the searches' curves and scores read so far: a page reads only new results
 };
 
 }  // namespace sprout::dashboard

@@ -134,6 +134,10 @@ struct ExpandedJob {
   std::vector<JobLabel> labels;   // every (block, assignment) that produced it, in expansion order, no repeats
 };
 
+// The expanded job of a lone spec (a search's next rung, a test's store): its id, canonical text and configuration
+// id computed from it, under one label.
+ExpandedJob expanded_job(protocol::JobSpec spec, JobLabel label);
+
 // What one block contributed.
 struct BlockCount {
   std::string name;

@@ -1,21 +1,28 @@
-#include "sprout/broker/sweep_store.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 
 #include "sprout/protocol/job_json.hpp"
 
-namespace sprout::broker {
+namespace sprout::ingest {
 
-store::NewJob to_new_job(const sweep::ExpandedJob& j) {
+store::NewJob to_new_job(const sweep::ExpandedJob& j, bool keep_state) {
   const auto& first = j.labels.front();
-  return {j.id, j.configuration_id, j.canonical_text, j.spec.env.name,
-          protocol::algorithm_name(j.spec.algorithm.name), protocol::transfer_method_name(j.spec.transfer.method),
-          j.spec.seed, first.block, first.assignment};
+  store::NewJob out{j.id, j.configuration_id, j.canonical_text, j.spec.env.name,
+                    protocol::algorithm_name(j.spec.algorithm.name),
+                    protocol::transfer_method_name(j.spec.transfer.method), j.spec.seed, first.block, first.assignment};
+  out.keep_state = keep_state;
+  return out;
 }
 
-store::NewJob to_new_job(const sweep::ExpandedJob& j, const sweep::SweepFile& file) {
-  store::NewJob out = to_new_job(j);
+bool continued_by_next_rung(const sweep::ExpandedJob& j, const sweep::SweepFile& file) {
   for (const auto& block : file.grid)
-    if (block.halving && block.name == j.labels.front().block) out.keep_state = true;  // the next rung continues it
-  return out;
+    if (block.halving && block.name == j.labels.front().block) return true;
+  return false;
+}
+
+std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion) {
+  std::vector<store::NewJob> jobs;
+  for (const auto& j : expansion.jobs) jobs.push_back(to_new_job(j));
+  return jobs;
 }
 
 StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::string& source, double now) {
@@ -31,7 +38,7 @@ StoredSweep store_sweep(store::Store& store, sweep::SweepFile sweep, const std::
     chunk.clear();
   };
   out.counts = sweep::expand_each(sweep, [&](sweep::ExpandedJob&& job) {
-    chunk.push_back(to_new_job(job, sweep));
+    chunk.push_back(to_new_job(job, continued_by_next_rung(job, sweep)));
     if (chunk.size() == kStoreChunkJobs) flush();
   });
   flush();
@@ -85,7 +92,7 @@ void SweepStream::produce(const std::function<sweep::SweepFile()>& read, std::si
   };
   try {
     (void)sweep::expand_each(file, [&](sweep::ExpandedJob&& job) {
-      chunk.push_back(to_new_job(job, file));
+      chunk.push_back(to_new_job(job, continued_by_next_rung(job, file)));
       if (chunk.size() == chunk_jobs) hand_over();
     });
     if (!chunk.empty()) hand_over();
@@ -129,4 +136,4 @@ std::optional<std::vector<store::NewJob>> SweepStream::next_chunk() {
   return out;
 }
 
-}  // namespace sprout::broker
+}  // namespace sprout::ingest

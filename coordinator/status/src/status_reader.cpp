@@ -1,13 +1,13 @@
-#include "sprout/broker/status_reader.hpp"
+#include "sprout/status/status_reader.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <optional>
 
-#include "sprout/broker/broker.hpp"
+#include "sprout/status/status.hpp"
 #include "sprout/store/store.hpp"
 
-namespace sprout::broker {
+namespace sprout::status {
 
 StatusReader::StatusReader(std::string db_path) : path_(std::move(db_path)), thread_([this] { run(); }) {}
 
@@ -62,4 +62,4 @@ void StatusReader::run() {
   }
 }
 
-}  // namespace sprout::broker
+}  // namespace sprout::status

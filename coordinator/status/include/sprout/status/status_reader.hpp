@@ -13,7 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace sprout::broker {
+namespace sprout::status {
 
 class StatusReader {
  public:
@@ -43,4 +43,4 @@ class StatusReader {
   std::thread thread_;  // last: starts once the rest is set
 };
 
-}  // namespace sprout::broker
+}  // namespace sprout::status

@@ -1,4 +1,4 @@
-#include "sprout/broker/search.hpp"
+#include "sprout/search/search.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -9,14 +9,15 @@
 
 #include <spdlog/spdlog.h>
 
-#include "sprout/broker/broker.hpp"
+#include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/json_text.hpp"
 #include "sprout/report/halving.hpp"
 #include "sprout/report/load.hpp"
+#include "sprout/store/store_read.hpp"
 #include "sprout/sweep/sweep.hpp"
 
-namespace sprout::broker {
+namespace sprout::search {
 namespace {
 
 report::HalvingPlan plan_of(const sweep::Halving& h) {
@@ -27,17 +28,6 @@ report::HalvingPlan plan_of(const sweep::Halving& h) {
   return {h.rungs, h.keep, score, metric, h.admit_ties};
 }
 
-std::string stored_source(store::Store& store, const std::string& sweep) {
-  auto q = store.database().query("SELECT source FROM sweeps WHERE name = ?1");
-  q->bind(1, sweep);
-  return q->step() ? q->column_text(0) : "";
-}
-
-std::string job_spec_text(store::Store& store, const std::string& job_id) {
-  auto q = store.database().query("SELECT spec FROM jobs WHERE id = ?1");
-  q->bind(1, job_id);
-  return q->step() ? q->column_text(0) : "";
-}
 
 // The configurations of one run family (the same spec but for its seed and budget), by rung.
 using Family = std::vector<const report::Configuration*>;
@@ -55,13 +45,13 @@ std::vector<store::NewJob> next_rung_jobs(store::Store& store, const report::Con
   nlohmann::json spec;
   const auto add = [&](const std::string& source) {
     spec["budget"]["learning_episodes"] = h.rungs[rung];
-    store::NewJob job = to_new_job(protocol::parse_job_spec(spec, source), from.block, from.label);
+    store::NewJob job = ingest::to_new_job(sweep::expanded_job(protocol::parse_job_spec(spec, source), {from.block, from.label}));
     job.rung = rung;
     job.keep_state = rung + 1 < static_cast<int>(h.rungs.size());
     jobs.push_back(std::move(job));
   };
   for (const auto& run : from.runs) {
-    spec = protocol::parse_json(job_spec_text(store, run.job_id), {"the stored job " + run.job_id});
+    spec = protocol::parse_json(store::job_spec_text(store, run.job_id), {"the stored job " + run.job_id});
     seeds.insert(spec.value("seed", std::uint64_t{0}));
     add("the stored job " + run.job_id);
   }
@@ -109,7 +99,7 @@ struct LoadedSweep {
 
 // The stored sweep file, parsed; nullopt for an unknown sweep.
 std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::string& sweep_name) {
-  const std::string source = stored_source(store, sweep_name);
+  const std::string source = store::sweep_source(store, sweep_name);
   if (source.empty()) return std::nullopt;
   return sweep::parse_sweep(
       protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
@@ -236,7 +226,7 @@ std::vector<store::NewJob> race_jobs(store::Store& store, const sweep::SweepFile
     block.plans.options.push_back({sweep::plan_to_json(plan), sweep::plan_label(plan), block.plans.path});
   one.grid = {std::move(block)};
   std::vector<store::NewJob> jobs;
-  for (const auto& job : sweep::expand(one).jobs) jobs.push_back(to_new_job(job, one));
+  for (const auto& job : sweep::expand(one).jobs) jobs.push_back(ingest::to_new_job(job, ingest::continued_by_next_rung(job, one)));
   return jobs;
 }
 
@@ -316,4 +306,4 @@ std::size_t advance_search(store::Store& store, const std::string& sweep_name, d
   return added;
 }
 
-}  // namespace sprout::broker
+}  // namespace sprout::search

@@ -13,7 +13,7 @@
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 
-namespace sprout::broker {
+namespace sprout::search {
 
 // What a caller keeps between the decisions (or standings) of searches, so that each reads and scores only what
 // is new: the curves read so far, and each complete rung's score under the results it was computed from.
@@ -55,4 +55,4 @@ std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& s
 std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep,
                                              SearchCache* cache = nullptr);
 
-}  // namespace sprout::broker
+}  // namespace sprout::search

@@ -1,5 +1,6 @@
 #pragma once
-// A sweep into the store as it is expanded: a million-job sweep never exists in memory whole.
+// Sweep ingest: the store rows of expanded jobs, and a sweep into the store as it is expanded (a million-job sweep
+// never exists in memory whole).
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
@@ -13,12 +14,15 @@
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 
-namespace sprout::broker {
+namespace sprout::ingest {
 
-// The store row of an expanded job, under its first label.
-store::NewJob to_new_job(const sweep::ExpandedJob& job);
-// The same, for a job of `file`: a search's (first-rung) job keeps its final state.
-store::NewJob to_new_job(const sweep::ExpandedJob& job, const sweep::SweepFile& file);
+// The store row of an expanded job, under its first label; keep_state: the worker keeps its final checkpoint (a
+// search's job below its last rung). A job made from a lone spec: sweep::expanded_job.
+store::NewJob to_new_job(const sweep::ExpandedJob& job, bool keep_state = false);
+// True when `job` is a first-rung job of one of `file`'s halving blocks: its next rung continues from it.
+bool continued_by_next_rung(const sweep::ExpandedJob& job, const sweep::SweepFile& file);
+// The store rows of an expanded sweep (none kept for a next rung).
+std::vector<store::NewJob> to_new_jobs(const sweep::Expansion& expansion);
 
 struct StoredSweep {
   store::AddSweepReport report;
@@ -71,4 +75,4 @@ class SweepStream {
   std::thread thread_;
 };
 
-}  // namespace sprout::broker
+}  // namespace sprout::ingest

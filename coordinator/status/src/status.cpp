@@ -1,0 +1,54 @@
+#include "sprout/status/status.hpp"
+
+#include <algorithm>
+
+#include "sprout/store/store_read.hpp"
+
+namespace sprout::status {
+
+nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
+  const std::vector<std::string> names = only.empty() ? store::sweep_names(store) : std::vector<std::string>{only};
+  nlohmann::json sweeps = nlohmann::json::array();
+  for (const auto& name : names) {
+    const auto p = store.progress(name);
+    if (!p) continue;
+    sweeps.push_back({{"name", name}, {"total", p->total()}, {"pending", p->pending}, {"running", p->leased},
+                      {"done", p->done}, {"failed", p->failed}, {"diverged", p->diverged}, {"cancelled", p->cancelled}});
+    // A search: its jobs per rung (`sprout query search` ranks them; this stays a count, cheap for the broker).
+    for (const store::RungCount& r : store::rung_counts(store, name))
+      sweeps.back()["rungs"].push_back({{"rung", r.rung}, {"jobs", r.jobs}, {"finished", r.finished}});
+  }
+  return sweeps;
+}
+
+void LiveBoard::publish(LiveSnapshot snapshot) {
+  auto shared = std::make_shared<const LiveSnapshot>(std::move(snapshot));
+  std::lock_guard lock(mutex_);
+  snapshot_ = std::move(shared);
+}
+
+std::shared_ptr<const LiveSnapshot> LiveBoard::read() const {
+  std::lock_guard lock(mutex_);
+  return snapshot_;
+}
+
+LiveSnapshot stored_snapshot(store::Store& store, double now) {
+  return {nlohmann::json::array(), store::results_since(store, now - 3600.0), now - 3600.0};
+}
+
+nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {
+  std::int64_t remaining = 0;
+  for (const auto& s : sweeps) remaining += s["pending"].get<std::int64_t>() + s["running"].get<std::int64_t>();
+  nlohmann::json workers = nlohmann::json::array();
+  for (nlohmann::json w : live.workers) {
+    w["last_seen_s"] = std::max(0.0, now - w["last_seen_unix"].get<double>());
+    w.erase("last_seen_unix");
+    workers.push_back(std::move(w));
+  }
+  const double hours = (now - live.started_unix) / 3600.0;
+  const double per_hour = hours > 0 ? live.completed / hours : 0.0;
+  return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", per_hour},
+          {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}};
+}
+
+}  // namespace sprout::status
