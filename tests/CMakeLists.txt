@@ -22,6 +22,12 @@ add_test(NAME slurm_multi_node
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/cluster-test --sprout $<TARGET_FILE:sprout> --worker $<TARGET_FILE:sprout-worker>)
 set_tests_properties(slurm_multi_node PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
+# cluster-test's user-space link (scripts/lib/link_emulator.py, for kernels without sch_netem) in its UDP mode on
+# loopback: delay, loss and a partition. Needs no root; takes about 3 s.
+find_program(SPROUT_PYTHON3 python3 REQUIRED)
+add_test(NAME link_emulator COMMAND ${SPROUT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/link_emulator_test.py)
+set_tests_properties(link_emulator PROPERTIES TIMEOUT 60)
+
 # The images and docker/compose.yaml with podman-compose and CURVE keys: the smoke sweep in a coordinator and two
 # worker containers, the images' contents, a restart. Needs root and the images (docker/build-images, which
 # .ci/run runs first); skipped otherwise. Takes about a minute.
