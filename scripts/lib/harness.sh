@@ -17,19 +17,26 @@
 # last lines of the files the array fail_logs names, and deletes T unless the run failed or --keep was given.
 # Exit codes: 0 passed, 1 a check failed (fail), 2 bad usage or a missing prerequisite (usage_error), 77 skipped.
 #
-# Run as a program (bash scripts/lib/harness.sh --reap-run ID), it kills every process that carries
-# SPROUT_TEST_RUN=ID in its environment: what the watchdog does after a killed run (harness_track).
+# Run as a program (bash scripts/lib/harness.sh --reap-run T), it kills every process of the run whose temporary
+# folder is T (see run_pids): what the watchdog does after a killed run (harness_track).
 
-# Every process a test starts inherits this marker (Slurm's daemons, their job steps and the jobs too), so that
-# whatever outlives the script can be found, however far it is from the script's process tree.
-reap_run() { # id: SIGKILL to every process marked with it but this shell, until none is left (one may be forking)
-  local id=$1 round me=$BASHPID files pids
+# Every process a test starts inherits this mark, SPROUT_TEST_RUN=T (Slurm's daemons and jobs too), so that whatever
+# outlives the script can be found, however far it is from the script's process tree. slurmstepd clears its
+# environment, but keeps files of T open (the job's output): a process with a file or its working folder in T
+# belongs to the run as well.
+run_pids() { # T: the processes of that run, but this shell and the script's, one a line
+  local dir=$1 me=$BASHPID files
+  # Listed before grep and find start (a glob in a pipeline would list them, and they carry the mark).
+  files=(/proc/[0-9]*/environ)
+  {
+    grep -lzxF "SPROUT_TEST_RUN=$dir" "${files[@]}" 2>/dev/null || true # environ is NUL-separated (-z)
+    find /proc/[0-9]*/fd /proc/[0-9]*/cwd -maxdepth 1 \( -lname "$dir/*" -o -lname "$dir" \) 2>/dev/null || true
+  } | sed -n 's|^/proc/\([0-9]*\)/.*|\1|p' | sort -u | grep -vx -e "$me" -e "$$" || true
+}
+reap_run() { # T: SIGKILL to every process of that run, until none is left (one may be forking)
+  local round pids
   for ((round = 0; round < 20; round++)); do
-    # Listed before grep and the pipeline start (a glob in a pipeline would list them, and they carry the mark).
-    files=(/proc/[0-9]*/environ)
-    # environ is NUL-separated (-z); a process gone meanwhile just does not match.
-    pids=$(grep -lzx "SPROUT_TEST_RUN=$id" "${files[@]}" 2>/dev/null | sed 's|^/proc/\([0-9]*\)/environ$|\1|' |
-      grep -vx -e "$me" -e "$$") || true
+    pids=$(run_pids "$1")
     [[ -n $pids ]] || return 0
     # shellcheck disable=SC2086  # a list of pids
     kill -KILL $pids 2>/dev/null || true
@@ -38,7 +45,7 @@ reap_run() { # id: SIGKILL to every process marked with it but this shell, until
 }
 
 if [[ ${BASH_SOURCE[0]} == "$0" ]]; then
-  [[ ${1:-} == --reap-run && ${2:-} =~ ^[A-Za-z0-9.-]+$ ]] || { echo "harness.sh: --reap-run ID" >&2; exit 2; }
+  [[ ${1:-} == --reap-run && ${2:-} =~ ^/tmp/sprout-[a-z-]+\.[A-Za-z0-9]+$ ]] || { echo "harness.sh: --reap-run T" >&2; exit 2; }
   reap_run "$2"
   exit 0
 fi
@@ -166,11 +173,11 @@ harness_temp_dir() { # sets T and installs the cleanup
   trap 'exit 129' HUP
 }
 
-# Marks every process the script starts from now on (SPROUT_TEST_RUN, named after T) and starts the watchdog: the
+# Marks every process the script starts from now on (SPROUT_TEST_RUN=T) and starts the watchdog: the
 # cleanup and the watchdog then end whatever carries the mark. Not for container-test: podman's own helpers
 # (conmon, aardvark-dns, which may serve other stacks too) would inherit it.
 harness_track() {
-  export SPROUT_TEST_RUN=${T##*/}
+  export SPROUT_TEST_RUN=$T
   tracked=1
   harness_watchdog
 }
