@@ -45,7 +45,10 @@ reap_run() { # T: SIGKILL to every process of that run, until none is left (one 
 }
 
 if [[ ${BASH_SOURCE[0]} == "$0" ]]; then
-  [[ ${1:-} == --reap-run && ${2:-} =~ ^/tmp/sprout-[a-z-]+\.[A-Za-z0-9]+$ ]] || { echo "harness.sh: --reap-run T" >&2; exit 2; }
+  if [[ ${1:-} != --reap-run || ! ${2:-} =~ ^/tmp/sprout-[a-z-]+\.[A-Za-z0-9]+$ ]]; then
+    echo "harness.sh: --reap-run /tmp/sprout-NAME.XXXXXX" >&2
+    exit 2
+  fi
   reap_run "$2"
   exit 0
 fi
@@ -139,7 +142,8 @@ harness_binaries() {
   worker=$(realpath -m "$worker")
   local f
   for f in "$sprout" "$worker"; do
-    [[ -x $f ]] || usage_error "not an executable: $f (build it, or give --bin-dir / --sprout / --worker / SPROUT_BIN_DIR)"
+    [[ -x $f ]] ||
+      usage_error "not an executable: $f (build it, or give --bin-dir / --sprout / --worker / SPROUT_BIN_DIR)"
   done
 }
 
@@ -173,9 +177,9 @@ harness_temp_dir() { # sets T and installs the cleanup
   trap 'exit 129' HUP
 }
 
-# Marks every process the script starts from now on (SPROUT_TEST_RUN=T) and starts the watchdog: the
-# cleanup and the watchdog then end whatever carries the mark. Not for container-test: podman's own helpers
-# (conmon, aardvark-dns, which may serve other stacks too) would inherit it.
+# Marks every process the script starts from now on (SPROUT_TEST_RUN=T) and starts the watchdog: the cleanup and
+# the watchdog then end the run's processes (run_pids). Not for container-test: podman's own helpers (conmon,
+# aardvark-dns, which may serve other stacks too) would inherit the mark, or hold files of T open.
 harness_track() {
   export SPROUT_TEST_RUN=$T
   tracked=1
