@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   util::StateWriter out;
   agent->save(out);
   const std::size_t agent_bytes = out.payload().size();
-  util::save_section(out, "replay", replay);
+  out.section("replay", replay);
   const double serialize_s = seconds_since(start);
   const std::string path = (std::filesystem::temp_directory_path() / ("bench_checkpoint." + std::to_string(::getpid()) + ".state")).string();
   start = std::chrono::steady_clock::now();
@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
   const auto loaded_agent = agents::make_agent(spec, obs_dim, action_dim, {});
   agents::ReplayBuffer loaded(obs_dim, action_dim, capacity);
   loaded_agent->load(in);
-  util::load_section(in, "replay", loaded);
+  in.section("replay", loaded);
   in.finish();
   const double load_s = seconds_since(start);
   std::filesystem::remove(path);

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "sprout/nn/state_io.hpp"
 #include "sprout/util/seed.hpp"
+#include "sprout/util/state_archive.hpp"
 
 namespace sprout::agents {
 
@@ -211,63 +211,30 @@ void ActorAgent::load_actor(const nn::MlpState& state) {
   acting_.copy_from(actor_);
 }
 
-namespace {
-void save_diverged(util::StateWriter& out, const std::optional<std::string>& diverged) {
-  out.flag("diverged", diverged.has_value());
-  out.str("diverged_reason", diverged.value_or(""));
-}
-std::optional<std::string> load_diverged(util::StateReader& in) {
-  const bool diverged = in.flag("diverged");
-  std::string reason = in.str("diverged_reason");
-  return diverged ? std::optional(std::move(reason)) : std::nullopt;
-}
-}  // namespace
-
 // pi+ and the plan come from the job; obs_ and action_ are the last step's, rewritten before they are read.
-void ActorAgent::save(util::StateWriter& out) const {
-  out.begin("actor_agent");
-  util::save_section(out, "init_rng", init_rng_);
-  util::save_section(out, "explore_rng", explore_rng_);
-  util::save_section(out, "ramp_rng", ramp_rng_);
-  util::save_section(out, "actor", actor_);
-  util::save_section(out, "acting", acting_);
-  util::save_section(out, "actor_adam", actor_adam_);
-  out.flag("has_development", development_.has_value());
-  if (development_) util::save_section(out, "development", *development_);
-  out.flag("has_ewc", ewc_.has_value());
-  if (ewc_) util::save_section(out, "ewc", *ewc_);
-  out.reals<nn::Scalar>("last_episode_obs", last_episode_obs_);
-  out.f64("discounted_return", discounted_return_);
-  out.f64("discount", discount_);
-  out.i64("learning_episode", learning_episode_);
-  save_diverged(out, diverged_);
-  out.end();
-  out.begin("algorithm");
-  save_algorithm(out);
-  out.end();
+template <class Archive, class Self>
+void ActorAgent::fields(Archive& a, Self& self) {
+  a.section("actor_agent", [&] {
+    a.section("init_rng", self.init_rng_);
+    a.section("explore_rng", self.explore_rng_);
+    a.section("ramp_rng", self.ramp_rng_);
+    a.section("actor", self.actor_);
+    a.section("acting", self.acting_);
+    a.section("actor_adam", self.actor_adam_);
+    util::matching_flag(a, "has_development", self.development_.has_value(), "the development plan differs from this job's");
+    if (self.development_) a.section("development", *self.development_);
+    util::matching_flag(a, "has_ewc", self.ewc_.has_value(), "EWC differs from this job's");
+    if (self.ewc_) a.section("ewc", *self.ewc_);
+    a.field("last_episode_obs", self.last_episode_obs_);
+    a.field("discounted_return", self.discounted_return_);
+    a.field("discount", self.discount_);
+    a.field("learning_episode", self.learning_episode_);
+    util::optional_field(a, "diverged", "diverged_reason", self.diverged_);
+  });
+  a.section("algorithm", [&] { self.algorithm_fields(a); });
 }
 
-void ActorAgent::load(util::StateReader& in) {
-  in.begin("actor_agent");
-  util::load_section(in, "init_rng", init_rng_);
-  util::load_section(in, "explore_rng", explore_rng_);
-  util::load_section(in, "ramp_rng", ramp_rng_);
-  util::load_section(in, "actor", actor_);
-  util::load_section(in, "acting", acting_);
-  util::load_section(in, "actor_adam", actor_adam_);
-  if (in.flag("has_development") != development_.has_value()) in.fail("the development plan differs from this job's");
-  if (development_) util::load_section(in, "development", *development_);
-  if (in.flag("has_ewc") != ewc_.has_value()) in.fail("EWC differs from this job's");
-  if (ewc_) util::load_section(in, "ewc", *ewc_);
-  last_episode_obs_ = in.reals<nn::Scalar>("last_episode_obs");
-  discounted_return_ = in.f64("discounted_return");
-  discount_ = in.f64("discount");
-  learning_episode_ = static_cast<int>(in.i64("learning_episode"));
-  diverged_ = load_diverged(in);
-  in.end();
-  in.begin("algorithm");
-  load_algorithm(in);
-  in.end();
-}
+void ActorAgent::save(util::StateWriter& out) const { fields(out, *this); }
+void ActorAgent::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

@@ -123,26 +123,19 @@ void Ddpg::on_transfer() {
 }
 
 // The update buffers are scratch: every round overwrites them before reading.
-void Ddpg::save_algorithm(util::StateWriter& out) const {
-  util::save_section(out, "minibatch_rng", minibatch_rng_);
-  util::save_section(out, "critic", critic_);
-  util::save_section(out, "target_actor", target_actor_);
-  util::save_section(out, "target_critic", target_critic_);
-  util::save_section(out, "critic_adam", critic_adam_);
-  util::save_section(out, "replay", replay_);
-  out.reals<double>("ou_state", ou_state_);
-  out.i64("updates", updates_);
+template <class Archive, class Self>
+void Ddpg::fields(Archive& a, Self& self) {
+  a.section("minibatch_rng", self.minibatch_rng_);
+  a.section("critic", self.critic_);
+  a.section("target_actor", self.target_actor_);
+  a.section("target_critic", self.target_critic_);
+  a.section("critic_adam", self.critic_adam_);
+  a.section("replay", self.replay_);
+  a.field("ou_state", std::span(self.ou_state_));  // sized by the action dim
+  a.field("updates", self.updates_);
 }
 
-void Ddpg::load_algorithm(util::StateReader& in) {
-  util::load_section(in, "minibatch_rng", minibatch_rng_);
-  util::load_section(in, "critic", critic_);
-  util::load_section(in, "target_actor", target_actor_);
-  util::load_section(in, "target_critic", target_critic_);
-  util::load_section(in, "critic_adam", critic_adam_);
-  util::load_section(in, "replay", replay_);
-  in.reals<double>("ou_state", ou_state_);
-  updates_ = in.i64("updates");
-}
+void Ddpg::algorithm_fields(util::StateWriter& out) const { fields(out, *this); }
+void Ddpg::algorithm_fields(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

@@ -93,31 +93,26 @@ void Development::transfer(int learning_episode) {
   scores_.clear();
 }
 
-void Development::save(util::StateWriter& out) const {
-  nn::save_vector(out, "state_theta", state_theta_);
-  nn::save_vector(out, "action_theta", action_theta_);
-  out.reals<double>("scores", scores_);
-  out.i64("counter", counter_);
-  out.i64("transfers", transfers_);
-  out.flag("started", started_);
-  const auto as_reals = [](const std::vector<int>& v) { return std::vector<double>(v.begin(), v.end()); };
-  out.reals<double>("state_opened", as_reals(state_opened_));
-  out.reals<double>("action_opened", as_reals(action_opened_));
+template <class Archive, class Self>
+void Development::fields(Archive& a, Self& self) {
+  a.field("state_theta", nn::sized(self.state_theta_));
+  a.field("action_theta", nn::sized(self.action_theta_));
+  a.field("scores", self.scores_);
+  a.field("counter", self.counter_);
+  a.field("transfers", self.transfers_);
+  a.field("started", self.started_);
+  a.field("state_opened", self.state_opened_);
+  a.field("action_opened", self.action_opened_);
+  if constexpr (Archive::loading) self.check_loaded_dims(a);
 }
 
-void Development::load(util::StateReader& in) {
-  nn::load_vector(in, "state_theta", state_theta_);
-  nn::load_vector(in, "action_theta", action_theta_);
-  scores_ = in.reals<double>("scores");
-  counter_ = static_cast<int>(in.i64("counter"));
-  transfers_ = static_cast<int>(in.i64("transfers"));
-  started_ = in.flag("started");
-  const auto as_ints = [](const std::vector<double>& v) { return std::vector<int>(v.begin(), v.end()); };
-  state_opened_ = as_ints(in.reals<double>("state_opened"));
-  action_opened_ = as_ints(in.reals<double>("action_opened"));
+void Development::check_loaded_dims(const util::StateReader& in) const {
   if (state_opened_.size() != dims_.state_stage.size() || action_opened_.size() != dims_.action_stage.size())
     in.fail("the development's dims differ from this job's", std::to_string(state_opened_.size()),
             std::to_string(dims_.state_stage.size()));
 }
+
+void Development::save(util::StateWriter& out) const { fields(out, *this); }
+void Development::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

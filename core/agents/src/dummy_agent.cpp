@@ -62,21 +62,15 @@ void DummyAgent::end_episode() {
 
 // The actions are recomputed at every begin_episode (the quality curve's from the seed and learning_episode_ alone)
 // and the actor never changes.
-void DummyAgent::save(util::StateWriter& out) const {
-  out.begin("dummy_agent");
-  out.i64("learning_episode", learning_episode_);
-  out.flag("diverged", diverged_.has_value());
-  out.str("diverged_reason", diverged_.value_or(""));
-  out.end();
+template <class Archive, class Self>
+void DummyAgent::fields(Archive& a, Self& self) {
+  a.section("dummy_agent", [&] {
+    a.field("learning_episode", self.learning_episode_);
+    util::optional_field(a, "diverged", "diverged_reason", self.diverged_);
+  });
 }
 
-void DummyAgent::load(util::StateReader& in) {
-  in.begin("dummy_agent");
-  learning_episode_ = static_cast<int>(in.i64("learning_episode"));
-  const bool diverged = in.flag("diverged");
-  std::string reason = in.str("diverged_reason");
-  diverged_ = diverged ? std::optional(std::move(reason)) : std::nullopt;
-  in.end();
-}
+void DummyAgent::save(util::StateWriter& out) const { fields(out, *this); }
+void DummyAgent::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

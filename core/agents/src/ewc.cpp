@@ -46,29 +46,20 @@ void Ewc::end_learning_episode() {
   if (config_.eta >= 0.0) multiplier_ *= config_.eta;
 }
 
-void Ewc::save(util::StateWriter& out) const {
-  nn::save_vector(out, "fisher_sum", fisher_sum_);
-  nn::save_vector(out, "fisher", fisher_);
-  nn::save_vector(out, "source", source_);
-  nn::save_vector(out, "best_params", best_params_);
-  out.f64("fisher_count", fisher_count_);
-  out.flag("has_best_score", best_score_.has_value());
-  out.f64("best_score", best_score_.value_or(0.0));
-  out.f64("multiplier", multiplier_);
-  out.flag("active", active_);
+// source_ and best_params_ stay empty until the first transfer and the first offer.
+template <class Archive, class Self>
+void Ewc::fields(Archive& a, Self& self) {
+  a.field("fisher_sum", nn::sized(self.fisher_sum_));
+  a.field("fisher", nn::sized(self.fisher_));
+  nn::resized_field(a, "source", self.source_);
+  nn::resized_field(a, "best_params", self.best_params_);
+  a.field("fisher_count", self.fisher_count_);
+  util::optional_field(a, "has_best_score", "best_score", self.best_score_);
+  a.field("multiplier", self.multiplier_);
+  a.field("active", self.active_);
 }
 
-void Ewc::load(util::StateReader& in) {
-  nn::load_vector(in, "fisher_sum", fisher_sum_);
-  nn::load_vector(in, "fisher", fisher_);
-  nn::load_resized(in, "source", source_);
-  nn::load_resized(in, "best_params", best_params_);
-  fisher_count_ = in.f64("fisher_count");
-  const bool has_best_score = in.flag("has_best_score");
-  const double best_score = in.f64("best_score");
-  best_score_ = has_best_score ? std::optional(best_score) : std::nullopt;
-  multiplier_ = in.f64("multiplier");
-  active_ = in.flag("active");
-}
+void Ewc::save(util::StateWriter& out) const { fields(out, *this); }
+void Ewc::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

@@ -152,18 +152,15 @@ void Nfac::on_transfer() {
 }
 
 // The episode's transitions and policy_action_ are cleared or rewritten when the next learning episode starts.
-void Nfac::save_algorithm(util::StateWriter& out) const {
-  util::save_section(out, "critic", critic_);
-  util::save_section(out, "critic_adam", critic_adam_);
-  nn::save_vector(out, "playing_params", playing_params_);
-  out.i64("last_positive", last_positive_);
+template <class Archive, class Self>
+void Nfac::fields(Archive& a, Self& self) {
+  a.section("critic", self.critic_);
+  a.section("critic_adam", self.critic_adam_);
+  nn::resized_field(a, "playing_params", self.playing_params_);
+  a.field("last_positive", self.last_positive_);
 }
 
-void Nfac::load_algorithm(util::StateReader& in) {
-  util::load_section(in, "critic", critic_);
-  util::load_section(in, "critic_adam", critic_adam_);
-  nn::load_resized(in, "playing_params", playing_params_);
-  last_positive_ = static_cast<int>(in.i64("last_positive"));
-}
+void Nfac::algorithm_fields(util::StateWriter& out) const { fields(out, *this); }
+void Nfac::algorithm_fields(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

@@ -56,24 +56,19 @@ void ReplayBuffer::sample(util::Rng& rng, int n, nn::Matrix& obs, nn::Matrix& ac
   }
 }
 
-void ReplayBuffer::save(util::StateWriter& out) const {
-  out.i64("size", size_);
-  out.i64("next", next_);
-  out.reals<Scalar>("obs", obs_);
-  out.reals<Scalar>("action", action_);
-  out.reals<Scalar>("reward", reward_);
-  out.reals<Scalar>("next_obs", next_obs_);
-  out.reals<Scalar>("not_absorbing", not_absorbing_);
+template <class Archive, class Self>
+void ReplayBuffer::fields(Archive& a, Self& self) {
+  a.field("size", self.size_);
+  a.field("next", self.next_);
+  a.field("obs", self.obs_);
+  a.field("action", self.action_);
+  a.field("reward", self.reward_);
+  a.field("next_obs", self.next_obs_);
+  a.field("not_absorbing", self.not_absorbing_);
+  if constexpr (Archive::loading) self.check_loaded_sizes(a);
 }
 
-void ReplayBuffer::load(util::StateReader& in) {
-  size_ = in.i64("size");
-  next_ = in.i64("next");
-  obs_ = in.reals<Scalar>("obs");
-  action_ = in.reals<Scalar>("action");
-  reward_ = in.reals<Scalar>("reward");
-  next_obs_ = in.reals<Scalar>("next_obs");
-  not_absorbing_ = in.reals<Scalar>("not_absorbing");
+void ReplayBuffer::check_loaded_sizes(const util::StateReader& in) const {
   const auto n = static_cast<std::size_t>(size_);
   if (size_ < 0 || size_ > capacity_ || next_ < 0 || next_ >= std::max(capacity_, 1L) || obs_.size() != n * obs_dim_ ||
       next_obs_.size() != n * obs_dim_ || action_.size() != n * action_dim_ || reward_.size() != n ||
@@ -81,5 +76,8 @@ void ReplayBuffer::load(util::StateReader& in) {
     in.fail("the replay buffer's sizes are inconsistent with this job's", std::to_string(size_) + " transitions",
             "at most " + std::to_string(capacity_));
 }
+
+void ReplayBuffer::save(util::StateWriter& out) const { fields(out, *this); }
+void ReplayBuffer::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::agents

@@ -29,16 +29,14 @@ void Adam::reset() {
   t_ = 0;
 }
 
-void Adam::save(util::StateWriter& out) const {
-  save_vector(out, "m", m_);
-  save_vector(out, "v", v_);
-  out.i64("t", t_);
+template <class Archive, class Self>
+void Adam::fields(Archive& a, Self& self) {
+  a.field("m", sized(self.m_));
+  a.field("v", sized(self.v_));
+  a.field("t", self.t_);
 }
 
-void Adam::load(util::StateReader& in) {
-  load_vector(in, "m", m_);
-  load_vector(in, "v", v_);
-  t_ = in.i64("t");
-}
+void Adam::save(util::StateWriter& out) const { fields(out, *this); }
+void Adam::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::nn

@@ -79,16 +79,14 @@ void BatchNorm::reset_running() {
   var_sum_.setZero();
 }
 
-void BatchNorm::save(util::StateWriter& out) const {
-  out.f64("count", static_cast<double>(count_));
-  save_vector(out, "mean_sum", mean_sum_);
-  save_vector(out, "var_sum", var_sum_);
+template <class Archive, class Self>
+void BatchNorm::fields(Archive& a, Self& self) {
+  a.field("count", self.count_);  // an f64 whatever the build's scalar
+  a.field("mean_sum", sized(self.mean_sum_));
+  a.field("var_sum", sized(self.var_sum_));
 }
 
-void BatchNorm::load(util::StateReader& in) {
-  count_ = static_cast<Scalar>(in.f64("count"));
-  load_vector(in, "mean_sum", mean_sum_);
-  load_vector(in, "var_sum", var_sum_);
-}
+void BatchNorm::save(util::StateWriter& out) const { fields(out, *this); }
+void BatchNorm::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::nn

@@ -136,24 +136,22 @@ void Mlp::set_state(const MlpState& s) {
   output_dl_.set_theta(s.output_theta);
 }
 
-void Mlp::save(util::StateWriter& out) const {
-  save_vector(out, "params", params_);
-  save_vector(out, "grads", grads_);
-  save_vector(out, "input_theta", input_dl_.theta());
-  save_vector(out, "output_theta", output_dl_.theta());
-  util::save_section(out, "batch_norm", bn_);
+// The DL theta goes through set_theta, which recomputes the gates.
+template <class Archive, class Self>
+void Mlp::fields(Archive& a, Self& self) {
+  a.field("params", sized(self.params_));
+  a.field("grads", sized(self.grads_));
+  Vector input_theta = self.input_dl_.theta(), output_theta = self.output_dl_.theta();
+  a.field("input_theta", sized(input_theta));
+  a.field("output_theta", sized(output_theta));
+  if constexpr (Archive::loading) {
+    self.input_dl_.set_theta(input_theta);
+    self.output_dl_.set_theta(output_theta);
+  }
+  a.section("batch_norm", self.bn_);
 }
 
-void Mlp::load(util::StateReader& in) {
-  load_vector(in, "params", params_);
-  load_vector(in, "grads", grads_);
-  Vector theta = input_dl_.theta();
-  load_vector(in, "input_theta", theta);
-  input_dl_.set_theta(theta);
-  theta = output_dl_.theta();
-  load_vector(in, "output_theta", theta);
-  output_dl_.set_theta(theta);
-  util::load_section(in, "batch_norm", bn_);
-}
+void Mlp::save(util::StateWriter& out) const { fields(out, *this); }
+void Mlp::load(util::StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::nn

@@ -109,22 +109,24 @@ std::uint64_t low(unsigned __int128 x) { return static_cast<std::uint64_t>(x); }
 unsigned __int128 join(std::uint64_t hi, std::uint64_t lo) { return (static_cast<unsigned __int128>(hi) << 64) | lo; }
 }  // namespace
 
-void Rng::save(StateWriter& out) const {
-  out.u64("state_hi", high(state_));
-  out.u64("state_lo", low(state_));
-  out.u64("increment_hi", high(increment_));
-  out.u64("increment_lo", low(increment_));
-  out.flag("has_cached_normal", has_cached_normal_);
-  out.f64("cached_normal", cached_normal_);
+// The 128-bit words as 64-bit halves.
+template <class Archive, class Self>
+void Rng::fields(Archive& a, Self& self) {
+  std::uint64_t state_hi = high(self.state_), state_lo = low(self.state_);
+  std::uint64_t increment_hi = high(self.increment_), increment_lo = low(self.increment_);
+  a.field("state_hi", state_hi);
+  a.field("state_lo", state_lo);
+  a.field("increment_hi", increment_hi);
+  a.field("increment_lo", increment_lo);
+  a.field("has_cached_normal", self.has_cached_normal_);
+  a.field("cached_normal", self.cached_normal_);
+  if constexpr (Archive::loading) {
+    self.state_ = join(state_hi, state_lo);
+    self.increment_ = join(increment_hi, increment_lo);
+  }
 }
 
-void Rng::load(StateReader& in) {
-  const std::uint64_t state_hi = in.u64("state_hi");
-  state_ = join(state_hi, in.u64("state_lo"));
-  const std::uint64_t increment_hi = in.u64("increment_hi");
-  increment_ = join(increment_hi, in.u64("increment_lo"));
-  has_cached_normal_ = in.flag("has_cached_normal");
-  cached_normal_ = in.f64("cached_normal");
-}
+void Rng::save(StateWriter& out) const { fields(out, *this); }
+void Rng::load(StateReader& in) { fields(in, *this); }
 
 }  // namespace sprout::util

@@ -198,7 +198,7 @@ void save_checkpoint(const std::string& path, const JobState& job, double elapse
   const std::vector<double> resumed(job.result.resumed_from.begin(), job.result.resumed_from.end());
   out.reals<double>("resumed_from", resumed);
   out.end();
-  util::save_section(out, "env_rng", job.env_rng);
+  out.section("env_rng", job.env_rng);
   out.begin("curves");
   save_curves(out, job.result);
   out.end();
@@ -228,7 +228,7 @@ void load_checkpoint(const std::string& path, const protocol::JobSpec& spec, Job
   for (const double episode : in.reals<double>("resumed_from")) job.result.resumed_from.push_back(static_cast<int>(episode));
   job.result.resumed_from.push_back(job.next_episode);
   in.end();
-  util::load_section(in, "env_rng", job.env_rng);
+  in.section("env_rng", job.env_rng);
   in.begin("curves");
   load_curves(in, job.result);
   in.end();

@@ -57,9 +57,9 @@ class ActorAgent : public Agent {
   virtual void on_transfer() = 0;
   // Gates the critics and targets as the actor (at a transfer, and at each episode of a gradual one).
   virtual void regate() = 0;
-  // The subclass's own state, after the shared state in a checkpoint.
-  virtual void save_algorithm(util::StateWriter& out) const = 0;
-  virtual void load_algorithm(util::StateReader& in) = 0;
+  // The subclass's own state, after the shared state in a checkpoint: its save and its load (one visitor).
+  virtual void algorithm_fields(util::StateWriter& out) const = 0;
+  virtual void algorithm_fields(util::StateReader& in) = 0;
 
   // Applies the development gates to a network's DL layers (actor-like: DL_s in, DL_a out).
   void gate_actor_like(nn::Mlp& net) const;
@@ -87,6 +87,8 @@ class ActorAgent : public Agent {
   std::vector<double> action_;     // the executed action of the current step
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   void transfer();
   void restart_batch_norm();
   void overwrite_disabled_actions(const std::vector<double>* policy);

@@ -12,11 +12,7 @@
 #include <vector>
 
 #include "sprout/nn/mlp.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::agents {
 

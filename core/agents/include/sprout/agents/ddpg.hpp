@@ -34,8 +34,10 @@ class Ddpg final : public ActorAgent {
   void on_end_learning_episode() override;
   void on_transfer() override;
   void regate() override;
-  void save_algorithm(util::StateWriter& out) const override;
-  void load_algorithm(util::StateReader& in) override;
+  void algorithm_fields(util::StateWriter& out) const override;
+  void algorithm_fields(util::StateReader& in) override;
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   bool ready() const;
   void run_rounds(int rounds);
   void concat(const nn::Matrix& s, const nn::Matrix& a, nn::Matrix& out) const;

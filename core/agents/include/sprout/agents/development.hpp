@@ -4,11 +4,7 @@
 #include <vector>
 
 #include "sprout/nn/types.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::agents {
 
@@ -65,6 +61,9 @@ class Development {
   void load(util::StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
+  void check_loaded_dims(const util::StateReader& in) const;
   void enable_up_to(int stage, int learning_episode);
   nn::Vector gate(const nn::Vector& theta, const std::vector<int>& opened, int learning_episode) const;
   StagedDims dims_;

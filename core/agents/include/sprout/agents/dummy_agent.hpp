@@ -30,6 +30,8 @@ class DummyAgent final : public Agent {
   void load(util::StateReader& in) override;
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   void set_quality_action();
   void set_sine_action();
 

@@ -8,11 +8,7 @@
 #include <optional>
 
 #include "sprout/nn/types.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::agents {
 
@@ -50,6 +46,8 @@ class Ewc {
   void load(util::StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   EwcConfig config_;
   nn::Vector fisher_sum_, fisher_, source_, best_params_;
   double fisher_count_ = 0.0;

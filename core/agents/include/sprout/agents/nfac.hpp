@@ -40,8 +40,10 @@ class Nfac final : public ActorAgent {
   void on_end_learning_episode() override;
   void on_transfer() override;
   void regate() override;
-  void save_algorithm(util::StateWriter& out) const override;
-  void load_algorithm(util::StateReader& in) override;
+  void algorithm_fields(util::StateWriter& out) const override;
+  void algorithm_fields(util::StateReader& in) override;
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   void update_actor();
   void update_critic();
   nn::Vector temporal_differences();

@@ -5,11 +5,7 @@
 
 #include "sprout/nn/types.hpp"
 #include "sprout/util/rng.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::agents {
 
@@ -28,6 +24,9 @@ class ReplayBuffer {
               nn::Vector& not_absorbing) const;
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
+  void check_loaded_sizes(const util::StateReader& in) const;
   int obs_dim_, action_dim_;
   long capacity_, size_ = 0, next_ = 0;
   std::vector<nn::Scalar> obs_, action_, reward_, next_obs_, not_absorbing_;

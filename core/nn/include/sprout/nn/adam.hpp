@@ -3,11 +3,7 @@
 //   theta <- theta - lr * sqrt(1 - b2^t) / (1 - b1^t) * m / (sqrt(v) + eps),   t = update count + 1.
 // Defaults b1 = 0, b2 = 0.999, eps = 1e-8. The state is aligned with a network's flat parameter layout.
 #include "sprout/nn/types.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::nn {
 
@@ -35,6 +31,8 @@ class Adam {
   void load(util::StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   AdamConfig config_;
   Vector m_, v_;
   long t_ = 0;

@@ -5,11 +5,7 @@
 //   inference forward: y = (x - M/S) / sqrt(V/S + eps), and with S = 0 the mean and variance are 0.
 // The statistics are never optimised (they are not network parameters).
 #include "sprout/nn/types.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::nn {
 
@@ -43,6 +39,8 @@ class BatchNorm {
   void load(util::StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   // y = (x - mean_B) / sqrt(var_B + eps); keeps what backward needs.
   void normalize_batch(const Matrix& x, Matrix& y, Vector& mean, Vector& var);
   void add_to_running(const Vector& mean, const Vector& var, Scalar n);

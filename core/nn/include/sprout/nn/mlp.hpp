@@ -16,11 +16,7 @@
 #include "sprout/nn/developmental_layer.hpp"
 #include "sprout/nn/types.hpp"
 #include "sprout/util/rng.hpp"
-
-namespace sprout::util {
-class StateReader;
-class StateWriter;
-}  // namespace sprout::util
+#include "sprout/util/state_archive_fwd.hpp"
 
 namespace sprout::nn {
 
@@ -100,6 +96,8 @@ class Mlp {
   void load(util::StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   // x gated by DL_in and normalised with the running statistics (the first layer's input in Mode::infer).
   void infer_input(const Matrix& x, Matrix& gated, Matrix& out) const;
 

@@ -3,10 +3,9 @@
 // compiler and standard library (std::*_distribution does not promise that). Not thread-safe: one per stream.
 #include <cstdint>
 
-namespace sprout::util {
+#include "sprout/util/state_archive_fwd.hpp"
 
-class StateReader;
-class StateWriter;
+namespace sprout::util {
 
 // PCG-XSL-RR 128/64 (O'Neill): 128-bit LCG state, 64-bit output.
 class Rng {
@@ -34,6 +33,8 @@ class Rng {
   void load(StateReader& in);
 
  private:
+  template <class Archive, class Self>
+  static void fields(Archive& a, Self& self);
   double standard_truncated(double a, double b);
   unsigned __int128 state_;
   unsigned __int128 increment_;

@@ -1,15 +1,27 @@
 #pragma once
 // A small binary archive of typed, named fields, for checkpoints: a running job's whole state at an episode
-// boundary. Each class writes its own fields next to their declaration (save(StateWriter&) / load(StateReader&)),
-// in the same order it reads them; the reader checks every field's type and name, so a file from other code or
-// another job fails on the first field that differs, with the field's path in the error.
+// boundary. The reader checks every field's type and name, so a file from other code or another job fails on the
+// first field that differs, with the field's path in the error.
+//
+// Each class names its fields once, in one visitor that saving and loading both walk, so a field cannot be saved
+// and forgotten on load (or read in another order):
+//   template <class Archive, class Self> static void fields(Archive& a, Self& self);  // Self: T, or const T
+//   void save(StateWriter& out) const { fields(out, *this); }
+//   void load(StateReader& in) { fields(in, *this); }
+// a.field(name, x) writes x (StateWriter) or reads into x (StateReader); a.section(name, part) nests part's
+// save/load, or a lambda of inline fields, under a name. Self is const on the save path, so saving cannot change
+// the object and no const_cast is needed. What a load does beyond reading (check sizes against the job, recompute
+// derived state) sits under `if constexpr (Archive::loading)`, kept as small as it can be.
 //
 // The file: magic "SPROUTST", format version (u32), payload size (u64), the payload, the payload's CRC-32C (8 hex
 // characters). Numbers are little-endian and reals keep their bits (NaN and -0 included).
+#include <concepts>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace sprout::util {
@@ -30,6 +42,25 @@ class StateWriter {
   // Sections nest fields under a name: begin(name) ... end().
   void begin(std::string_view name);
   void end();
+
+  // The visitor's side (see the top): each type as the reader's field() reads it back.
+  static constexpr bool loading = false;
+  void field(std::string_view name, std::uint64_t value) { u64(name, value); }
+  template <std::signed_integral Int>
+  void field(std::string_view name, Int value) { i64(name, value); }
+  void field(std::string_view name, bool value) { flag(name, value); }
+  template <std::floating_point Real>
+  void field(std::string_view name, Real value) { f64(name, value); }
+  void field(std::string_view name, std::string_view value) { str(name, value); }
+  // Reals as they are; integers as doubles (exact up to 2^53: episodes, stages).
+  template <class T>
+  void field(std::string_view name, const std::vector<T>& values);
+  // A buffer of fixed size (the reader checks the count).
+  template <class Real>
+  void field(std::string_view name, std::span<Real> values) { reals<std::remove_const_t<Real>>(name, values); }
+  // part.save(*this), or part() for a lambda of inline fields, inside section `name`.
+  template <class Part>
+  void section(std::string_view name, const Part& part);
 
   // The payload so far.
   std::string_view payload() const;
@@ -60,6 +91,25 @@ class StateReader {
   void reals(std::string_view name, std::span<Real> out);
   void begin(std::string_view name);
   void end();
+
+  // The visitor's side (see the top): reads what StateWriter::field wrote into the same variable.
+  static constexpr bool loading = true;
+  void field(std::string_view name, std::uint64_t& value) { value = u64(name); }
+  template <std::signed_integral Int>
+  void field(std::string_view name, Int& value) { value = static_cast<Int>(i64(name)); }
+  void field(std::string_view name, bool& value) { value = flag(name); }
+  template <std::floating_point Real>
+  void field(std::string_view name, Real& value) { value = static_cast<Real>(f64(name)); }
+  void field(std::string_view name, std::string& value) { value = str(name); }
+  // Resized to the count in the file.
+  template <class T>
+  void field(std::string_view name, std::vector<T>& values);
+  // Exactly values.size() reals (throws when the file holds another count).
+  template <class Real>
+  void field(std::string_view name, std::span<Real> values) { reals<Real>(name, values); }
+  template <class Part>
+  void section(std::string_view name, Part&& part);
+
   // Throws unless every byte of the payload was read.
   void finish() const;
 
@@ -80,18 +130,61 @@ class StateReader {
 // CRC-32C (Castagnoli) of `data`: the file's checksum.
 std::uint32_t crc32c(std::string_view data);
 
-// part.save(out) / part.load(in) inside a section `name`.
-template <class Part>
-void save_section(StateWriter& out, std::string_view name, const Part& part) {
-  out.begin(name);
-  part.save(out);
-  out.end();
+template <class T>
+void StateWriter::field(std::string_view name, const std::vector<T>& values) {
+  if constexpr (std::is_integral_v<T>)
+    reals<double>(name, std::vector<double>(values.begin(), values.end()));
+  else
+    reals<T>(name, values);
 }
+
+template <class T>
+void StateReader::field(std::string_view name, std::vector<T>& values) {
+  if constexpr (std::is_integral_v<T>) {
+    const std::vector<double> stored = reals<double>(name);
+    values.assign(stored.begin(), stored.end());
+  } else {
+    values = reals<T>(name);
+  }
+}
+
 template <class Part>
-void load_section(StateReader& in, std::string_view name, Part& part) {
-  in.begin(name);
-  part.load(in);
-  in.end();
+void StateWriter::section(std::string_view name, const Part& part) {
+  begin(name);
+  if constexpr (std::invocable<const Part&>)
+    part();
+  else
+    part.save(*this);
+  end();
+}
+
+template <class Part>
+void StateReader::section(std::string_view name, Part&& part) {
+  begin(name);
+  if constexpr (std::invocable<Part&>)
+    part();
+  else
+    part.load(*this);
+  end();
+}
+
+// An optional as a presence flag and a value (the value type's default when absent). `Optional` may be const.
+template <class Archive, class Optional>
+void optional_field(Archive& a, std::string_view flag_name, std::string_view value_name, Optional& value) {
+  bool present = value.has_value();
+  auto stored = value.value_or(typename std::remove_const_t<Optional>::value_type{});
+  a.field(flag_name, present);
+  a.field(value_name, stored);
+  if constexpr (Archive::loading) value = present ? Optional(std::move(stored)) : std::nullopt;
+}
+
+// A flag this job fixes (whether it has EWC, say): written, and on load checked against the job's value.
+template <class Archive>
+void matching_flag(Archive& a, std::string_view name, bool value, const std::string& mismatch) {
+  bool stored = value;
+  a.field(name, stored);
+  if constexpr (Archive::loading)
+    if (stored != value) a.fail(mismatch);
 }
 
 // Writes the writer's file to `path` atomically (write_file_atomically). Throws as write_file_atomically does.
