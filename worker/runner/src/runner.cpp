@@ -7,7 +7,9 @@
 
 #include "sprout/agents/factory.hpp"
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/protocol/json_text.hpp"
 #include "sprout/protocol/plan.hpp"
+#include "sprout/protocol/result_json.hpp"
 #include "sprout/util/build_info.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -102,7 +104,9 @@ namespace {
 // at every reset, and its per-episode seeds come from env_rng.
 struct JobState {
   explicit JobState(const protocol::JobSpec& spec)
-      : env(envs::make_env(spec.env.name, spec.env.params)), env_rng(util::stream_rng(spec.seed, util::stream::kEnv)) {
+      : env(envs::make_env(spec.env.name, spec.env.params)),
+        env_rng(util::stream_rng(spec.seed, util::stream::kEnv)),
+        budget(spec.budget.learning_episodes) {
     const auto& info = env->info();
     const protocol::ResolvedPlan plan = protocol::resolve_plan(spec);
     agent = agents::make_agent(spec, info.obs_dim, info.action_dim, {plan.state_stage, plan.action_stage});
@@ -115,6 +119,7 @@ struct JobState {
   std::unique_ptr<envs::Env> env;
   std::unique_ptr<agents::Agent> agent;
   util::Rng env_rng;
+  int budget;                  // learning episodes
   std::string run_id;          // protocol::run_id
   protocol::JobResult result;  // the curves so far
   double best_test = -std::numeric_limits<double>::infinity();
@@ -122,119 +127,68 @@ struct JobState {
   double elapsed_before = 0.0;  // wall time of the runs before a resume
 };
 
-// A struct field of every row, as doubles (the ints of a curve are exact in a double).
-template <class Row, class Field>
-std::vector<double> column(const std::vector<Row>& rows, Field Row::*field) {
-  std::vector<double> values;
-  values.reserve(rows.size());
-  for (const auto& row : rows) values.push_back(static_cast<double>(row.*field));
-  return values;
-}
-
-// The first column of a curve sizes its rows; the others must have as many values.
-template <class Row, class Field>
-void read_column(util::StateReader& in, std::string_view name, std::vector<Row>& rows, Field Row::*field,
-                 bool first = false) {
-  const std::vector<double> values = in.reals<double>(name);
-  if (first) rows.resize(values.size());
-  if (values.size() != rows.size())
-    in.fail("a curve's columns differ in length", std::to_string(values.size()), std::to_string(rows.size()));
-  for (std::size_t i = 0; i < rows.size(); ++i) rows[i].*field = static_cast<Field>(values[i]);
-}
-
-void save_curves(util::StateWriter& out, const protocol::JobResult& r) {
-  using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
-  out.reals<double>("learning_episode", column(r.learning, &LearningEpisode::episode));
-  out.reals<double>("learning_steps", column(r.learning, &LearningEpisode::steps));
-  out.reals<double>("learning_return", column(r.learning, &LearningEpisode::return_));
-  out.reals<double>("learning_discounted", column(r.learning, &LearningEpisode::discounted_return));
-  out.reals<double>("learning_stage", column(r.learning, &LearningEpisode::stage));
-  out.reals<double>("test_episode", column(r.tests, &TestEpisode::episode));
-  out.reals<double>("test_index", column(r.tests, &TestEpisode::index));
-  out.reals<double>("test_steps", column(r.tests, &TestEpisode::steps));
-  out.reals<double>("test_return", column(r.tests, &TestEpisode::return_));
-  out.reals<double>("test_discounted", column(r.tests, &TestEpisode::discounted_return));
-  out.reals<double>("test_distance", column(r.tests, &TestEpisode::distance));
-  out.reals<double>("transfer_episode", column(r.transfers, &Transfer::episode));
-  out.reals<double>("transfer_stage", column(r.transfers, &Transfer::stage));
-  out.reals<double>("best_actor_parameters", r.best_actor.parameters);
-  out.reals<double>("best_actor_bn_running", r.best_actor.bn_running);
-  out.reals<double>("best_actor_state_mask", r.best_actor.state_mask);
-  out.reals<double>("best_actor_action_mask", r.best_actor.action_mask);
-  out.i64("best_actor_episode", r.best_actor.episode);
-}
-
-void load_curves(util::StateReader& in, protocol::JobResult& r) {
-  using protocol::LearningEpisode, protocol::TestEpisode, protocol::Transfer;
-  read_column(in, "learning_episode", r.learning, &LearningEpisode::episode, true);
-  read_column(in, "learning_steps", r.learning, &LearningEpisode::steps);
-  read_column(in, "learning_return", r.learning, &LearningEpisode::return_);
-  read_column(in, "learning_discounted", r.learning, &LearningEpisode::discounted_return);
-  read_column(in, "learning_stage", r.learning, &LearningEpisode::stage);
-  read_column(in, "test_episode", r.tests, &TestEpisode::episode, true);
-  read_column(in, "test_index", r.tests, &TestEpisode::index);
-  read_column(in, "test_steps", r.tests, &TestEpisode::steps);
-  read_column(in, "test_return", r.tests, &TestEpisode::return_);
-  read_column(in, "test_discounted", r.tests, &TestEpisode::discounted_return);
-  read_column(in, "test_distance", r.tests, &TestEpisode::distance);
-  read_column(in, "transfer_episode", r.transfers, &Transfer::episode, true);
-  read_column(in, "transfer_stage", r.transfers, &Transfer::stage);
-  r.best_actor.parameters = in.reals<double>("best_actor_parameters");
-  r.best_actor.bn_running = in.reals<double>("best_actor_bn_running");
-  r.best_actor.state_mask = in.reals<double>("best_actor_state_mask");
-  r.best_actor.action_mask = in.reals<double>("best_actor_action_mask");
-  r.best_actor.episode = static_cast<int>(in.i64("best_actor_episode"));
-}
-
-void save_checkpoint(const std::string& path, const JobState& job, double elapsed_s) {
-  util::StateWriter out;
-  out.begin("job");
-  out.str("job_id", job.result.job_id);
-  out.str("run_id", job.run_id);
-  out.str("build_id", job.result.build_id);
-  out.i64("next_episode", job.next_episode);
-  out.f64("elapsed_s", elapsed_s);
-  out.f64("best_test", job.best_test);
-  const std::vector<double> resumed(job.result.resumed_from.begin(), job.result.resumed_from.end());
-  out.reals<double>("resumed_from", resumed);
-  out.end();
-  out.section("env_rng", job.env_rng);
-  out.begin("curves");
-  save_curves(out, job.result);
-  out.end();
-  out.begin("agent");
-  job.agent->save(out);
-  out.end();
-  util::write_state_file(path, std::move(out));
+// The curves so far as the result's JSON (protocol::to_json, whose reals read back bit for bit): the one encoder of
+// a result. A load takes the curves and resumed_from from the file and keeps this job's identity (a continuation
+// has another id and spec).
+template <class Archive, class Result>
+void curves_field(Archive& a, Result& result) {
+  std::string json;
+  if constexpr (!Archive::loading) json = protocol::to_json(result).dump();
+  a.field("result", json);
+  if constexpr (Archive::loading) {
+    protocol::JobResult saved =
+        protocol::parse_job_result(protocol::parse_json(json, {a.source(), "a job result"}), a.source());
+    result.learning = std::move(saved.learning);
+    result.tests = std::move(saved.tests);
+    result.transfers = std::move(saved.transfers);
+    result.best_actor = std::move(saved.best_actor);
+    result.resumed_from = std::move(saved.resumed_from);
+  }
 }
 
 // Another build may compute other numbers, so only this build's checkpoints of this job are resumed, or of a job of
 // the same run with another budget (a continuation: its curves are a prefix of this job's).
-void load_checkpoint(const std::string& path, const protocol::JobSpec& spec, JobState& job) {
+template <class Archive, class Job>
+void identity_fields(Archive& a, Job& job) {
+  std::string job_id = job.result.job_id, run_id = job.run_id, build_id = job.result.build_id;
+  a.field("job_id", job_id);
+  a.field("run_id", run_id);
+  if constexpr (Archive::loading)
+    if (job_id != job.result.job_id && run_id != job.run_id)
+      a.fail("the checkpoint is of another job", job_id, job.result.job_id + " or a job of its run " + job.run_id);
+  a.field("build_id", build_id);
+  if constexpr (Archive::loading)
+    if (build_id != job.result.build_id) a.fail("the checkpoint was written by another build", build_id, job.result.build_id);
+}
+
+// A checkpoint's fields; `elapsed_s` is the job's wall time so far. A load checks the job's identity first.
+template <class Archive, class Job>
+void checkpoint_fields(Archive& a, Job& job, double& elapsed_s) {
+  a.section("job", [&] {
+    identity_fields(a, job);
+    a.field("next_episode", job.next_episode);
+    if constexpr (Archive::loading)
+      if (job.next_episode < 0 || job.next_episode > job.budget)
+        a.fail("the checkpoint's episode is outside the budget", std::to_string(job.next_episode),
+               "at most " + std::to_string(job.budget));
+    a.field("elapsed_s", elapsed_s);
+    a.field("best_test", job.best_test);
+  });
+  a.section("env_rng", job.env_rng);
+  a.section("curves", [&] { curves_field(a, job.result); });
+  if constexpr (Archive::loading) job.result.resumed_from.push_back(job.next_episode);
+  a.section("agent", *job.agent);
+}
+
+void save_checkpoint(const std::string& path, const JobState& job, double elapsed_s) {
+  util::StateWriter out;
+  checkpoint_fields(out, job, elapsed_s);
+  util::write_state_file(path, std::move(out));
+}
+
+void load_checkpoint(const std::string& path, JobState& job) {
   util::StateReader in = util::read_state_file(path);
-  in.begin("job");
-  const std::string job_id = in.str("job_id");
-  const std::string run_id = in.str("run_id");
-  if (job_id != job.result.job_id && run_id != job.run_id)
-    in.fail("the checkpoint is of another job", job_id, job.result.job_id + " or a job of its run " + job.run_id);
-  const std::string build_id = in.str("build_id");
-  if (build_id != job.result.build_id) in.fail("the checkpoint was written by another build", build_id, job.result.build_id);
-  job.next_episode = static_cast<int>(in.i64("next_episode"));
-  if (job.next_episode < 0 || job.next_episode > spec.budget.learning_episodes)
-    in.fail("the checkpoint's episode is outside the budget", std::to_string(job.next_episode),
-            "at most " + std::to_string(spec.budget.learning_episodes));
-  job.elapsed_before = in.f64("elapsed_s");
-  job.best_test = in.f64("best_test");
-  for (const double episode : in.reals<double>("resumed_from")) job.result.resumed_from.push_back(static_cast<int>(episode));
-  job.result.resumed_from.push_back(job.next_episode);
-  in.end();
-  in.section("env_rng", job.env_rng);
-  in.begin("curves");
-  load_curves(in, job.result);
-  in.end();
-  in.begin("agent");
-  job.agent->load(in);
-  in.end();
+  checkpoint_fields(in, job, job.elapsed_before);
   in.finish();
 }
 
@@ -251,14 +205,14 @@ namespace {
 std::unique_ptr<JobState> starting_state(const protocol::JobSpec& spec, const RunOptions& options) {
   auto job = std::make_unique<JobState>(spec);
   if (!options.resume_from.empty()) {
-    load_checkpoint(options.resume_from, spec, *job);
+    load_checkpoint(options.resume_from, *job);
     return job;
   }
   for (const std::string& path : options.resume_candidates) {
     if (!std::filesystem::is_regular_file(path)) continue;
     auto resumed = std::make_unique<JobState>(spec);  // a failed load leaves its state half-read
     try {
-      load_checkpoint(path, spec, *resumed);
+      load_checkpoint(path, *resumed);
       return resumed;
     } catch (const util::InputError& e) {
       if (options.on_resume_skipped) options.on_resume_skipped(path, e.what());

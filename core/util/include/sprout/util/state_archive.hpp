@@ -26,7 +26,8 @@
 
 namespace sprout::util {
 
-inline constexpr std::uint32_t kStateFormatVersion = 1;
+// 2: the curves of a checkpoint became one string, the partial result's JSON (protocol::to_json).
+inline constexpr std::uint32_t kStateFormatVersion = 2;
 
 class StateWriter {
  public:
