@@ -206,7 +206,8 @@ std::vector<report::Configuration> one_per_search_configuration(std::vector<repo
     const auto it = top.find(c.id);
     if (it == top.end()) continue;
     const search::SearchStanding& s = *it->second;
-    const std::string where = s.state == "finished" ? "finished" : s.state + " at rung " + std::to_string(s.rung);
+    const std::string state = search::standing_state_name(s.state);
+    const std::string where = s.state == search::StandingState::finished ? state : state + " at rung " + std::to_string(s.rung);
     c.label += (c.label.empty() ? "" : " ") + ("[" + where + ", " + std::to_string(s.episodes) + " episodes]");
   }
   return configs;

@@ -24,7 +24,7 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
   for (const search::SearchStanding& s : standings) {
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
-    t.rows.push_back({text(s.block), text(s.label), text(s.state), integer(s.rung), integer(s.episodes),
+    t.rows.push_back({text(s.block), text(s.label), text(search::standing_state_name(s.state)), integer(s.rung), integer(s.episodes),
                       integer(s.seeds), text(scores),
                       text(s.configuration)});
     if (races) t.rows.back().insert(t.rows.back().begin() + 1, {integer(s.race), text(s.fixed)});

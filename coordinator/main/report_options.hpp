@@ -1,10 +1,12 @@
 #pragma once
 // The options `sprout figure` and `sprout query best` share: how configurations are grouped and what is plotted.
+#include <map>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "sprout/report/figure.hpp"
+#include "sprout/sweep/scoring.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::cli {
@@ -34,6 +36,13 @@ struct ReportOptions {
   }
 };
 
+// --metric's names and values (sweep/scoring.hpp).
+inline std::map<std::string, report::Metric> metric_choices() {
+  std::map<std::string, report::Metric> out;
+  for (const report::Metric m : sweep::kMetrics) out[sweep::metric_name(m)] = m;
+  return out;
+}
+
 inline void add_report_options(CLI::App& cmd, ReportOptions& o, const std::string& group_by_default) {
   o.group_by = group_by_default;
   cmd.add_option("--group-by", o.group_by,
@@ -42,9 +51,7 @@ inline void add_report_options(CLI::App& cmd, ReportOptions& o, const std::strin
   cmd.add_option("--metric", o.metric,
                  "best: running maximum of the test return (the paper's); test: the test return; train: the "
                  "learning episode's return")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, report::Metric>{{"best", report::Metric::best},
-                                                                                {"test", report::Metric::test},
-                                                                                {"train", report::Metric::train}}));
+      ->transform(CLI::CheckedTransformer(metric_choices()));
   cmd.add_flag_callback("--undiscounted", [&o] { o.returns = report::Returns::undiscounted; },
                         "undiscounted returns (default: discounted, as the paper plots)");
 }

@@ -112,7 +112,8 @@ TEST_CASE("a halving block with bad rungs, keep or score is refused naming the f
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "eta": 3})"), "s.json"), Catch::Contains("eta"));
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "metric": "median"})"), "s.json"),
                     Catch::Contains("/grid/0/halving/metric") && Catch::Contains("best, test, train"));
-  CHECK(sweep::parse_sweep(with(R"({"rungs": [10, 20], "metric": "test"})"), "s.json").grid[0].halving->metric == "test");
+  CHECK(sweep::parse_sweep(with(R"({"rungs": [10, 20], "metric": "test"})"), "s.json").grid[0].halving->metric ==
+        sweep::Metric::test);
   CHECK_THROWS_WITH(sweep::parse_sweep(with(R"({"rungs": [10, 20], "admit_ties": 1})"), "s.json"),
                     Catch::Contains("/grid/0/halving/admit_ties"));
   CHECK(sweep::parse_sweep(with(R"({"rungs": [10, 20], "admit_ties": true})"), "s.json").grid[0].halving->admit_ties);
@@ -158,7 +159,7 @@ TEST_CASE("with the coordinator's cache, standings equal a fresh reading, also a
     (void)store.record_result(r, 1.0);
   }
   const auto scores = [&](search::SearchCache* cache) {
-    std::map<std::string, std::pair<std::vector<double>, std::string>> out;
+    std::map<std::string, std::pair<std::vector<double>, search::StandingState>> out;
     for (const auto& s : search::search_standings(store, "search", cache)) out[s.label] = {s.scores, s.state};
     return out;
   };

@@ -172,7 +172,7 @@ TEST_CASE("a stage-wise search fixes a stage per race while the race's best beat
   std::set<std::pair<std::string, int>> once;
   for (const auto& j : stored_jobs(store)) CHECK(once.insert({j.plan, j.rung}).second);
   for (const auto& st : search::search_standings(store, "stages")) {
-    CHECK((st.state == "finished" || st.state == "stopped"));
+    CHECK((st.state == search::StandingState::finished || st.state == search::StandingState::stopped));
     if (st.race == 1) CHECK(st.fixed == "[]");
     if (st.race == 2) CHECK(st.fixed == "[][dim0]");
   }

@@ -461,7 +461,7 @@ json Api::search(const Params& params) {
   if (plans.empty()) throw ApiError(404, "sweep " + sweep + " is not a search (no halving block)");
   json blocks = json::array();
   for (const auto& [block, h] : plans)
-    blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", h.score}, {"metric", h.metric},
+    blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", sweep::score_name(h.score)}, {"metric", sweep::metric_name(h.metric)},
                       {"seeds", h.seeds.empty() ? json() : json(h.seeds)}});
   json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
               {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
@@ -470,7 +470,7 @@ json Api::search(const Params& params) {
     for (double v : s.scores) scores.push_back(score(v));
     out["configurations"].push_back({{"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
                                      {"rung", s.rung}, {"episodes", s.episodes}, {"seeds", s.seeds}, {"scores", scores},
-                                     {"state", s.state}, {"race", s.race < 0 ? json() : json(s.race)},
+                                     {"state", search::standing_state_name(s.state)}, {"race", s.race < 0 ? json() : json(s.race)},
                                      {"fixed", s.race < 0 ? json() : json(s.fixed)}});
   }
   return out;

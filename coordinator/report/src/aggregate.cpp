@@ -172,15 +172,6 @@ std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double 
   return out;
 }
 
-const char* metric_name(Metric m) {
-  switch (m) {
-    case Metric::best: return "best";
-    case Metric::test: return "test";
-    case Metric::train: return "train";
-  }
-  return "?";
-}
-
 const char* run_state_name(RunState s) {
   switch (s) {
     case RunState::completed: return "completed";

@@ -21,11 +21,7 @@ namespace sprout::search {
 namespace {
 
 report::HalvingPlan plan_of(const sweep::Halving& h) {
-  const report::Score score = h.score == "max" ? report::Score::max
-                              : h.score == "area" ? report::Score::area : report::Score::final;
-  const report::Metric metric = h.metric == "test"    ? report::Metric::test
-                                : h.metric == "train" ? report::Metric::train : report::Metric::best;
-  return {h.rungs, h.keep, score, metric, h.admit_ties};
+  return {h.rungs, h.keep, h.score, h.metric, h.admit_ties};
 }
 
 
@@ -114,7 +110,7 @@ double score_of(const report::Configuration& rung, const sweep::Halving& h, cons
     return report::rung_score(rung.runs, static_cast<int>(rung.episodes), plan.score, plan.metric);
   };
   if (!cache) return compute();
-  std::string results = h.score + " " + h.metric;
+  std::string results = std::string(sweep::score_name(h.score)) + " " + sweep::metric_name(h.metric);
   for (const auto& run : rung.runs) results += " " + run.job_id + "@" + std::to_string(run.received);
   auto& [seen, score] = cache->scores[rung.id];
   if (seen != results) {
@@ -231,11 +227,11 @@ std::vector<store::NewJob> race_jobs(store::Store& store, const sweep::SweepFile
 }
 
 // Where a contender stands, given the promotions due now.
-std::string state_of(const report::Contender& c, std::size_t rungs, bool promotion_due, bool rung_closed) {
-  if (c.scores.size() == rungs) return "finished";
-  if (static_cast<int>(c.scores.size()) <= c.admitted) return "running";
-  if (promotion_due) return "promoted";
-  return rung_closed ? "stopped" : "waiting";
+StandingState state_of(const report::Contender& c, std::size_t rungs, bool promotion_due, bool rung_closed) {
+  if (c.scores.size() == rungs) return StandingState::finished;
+  if (static_cast<int>(c.scores.size()) <= c.admitted) return StandingState::running;
+  if (promotion_due) return StandingState::promoted;
+  return rung_closed ? StandingState::stopped : StandingState::waiting;
 }
 
 }  // namespace
@@ -270,6 +266,17 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
     }
   }
   return out;
+}
+
+const char* standing_state_name(StandingState s) {
+  switch (s) {
+    case StandingState::finished: return "finished";
+    case StandingState::running: return "running";
+    case StandingState::promoted: return "promoted";
+    case StandingState::waiting: return "waiting";
+    case StandingState::stopped: return "stopped";
+  }
+  return "?";
 }
 
 std::size_t advance_search(store::Store& store, const std::string& sweep_name, double now,

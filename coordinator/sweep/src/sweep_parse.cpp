@@ -237,14 +237,14 @@ Halving parse_halving(const json& v, const At& at) {
     h.keep = keep->get<double>();
   }
   if (score) {
-    h.score = detail::read_string(*score, at / "score");
-    if (h.score != "final" && h.score != "max" && h.score != "area")
-      detail::fail(at / "score", *score, "unknown score", "one of final, max, area");
+    const auto parsed = parse_score(detail::read_string(*score, at / "score"));
+    if (!parsed) detail::fail(at / "score", *score, "unknown score", score_choices());
+    h.score = *parsed;
   }
   if (metric) {
-    h.metric = detail::read_string(*metric, at / "metric");
-    if (h.metric != "best" && h.metric != "test" && h.metric != "train")
-      detail::fail(at / "metric", *metric, "unknown metric", "one of best, test, train");
+    const auto parsed = parse_metric(detail::read_string(*metric, at / "metric"));
+    if (!parsed) detail::fail(at / "metric", *metric, "unknown metric", metric_choices());
+    h.metric = *parsed;
   }
   if (admit_ties) h.admit_ties = detail::read_bool(*admit_ties, at / "admit_ties");
   if (seeds) {

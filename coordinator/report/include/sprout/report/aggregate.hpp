@@ -11,15 +11,13 @@
 #include <vector>
 
 #include "sprout/protocol/result.hpp"
+#include "sprout/sweep/scoring.hpp"
 
 namespace sprout::report {
 
-// What is plotted per run and episode.
-enum class Metric {
-  best,   // running maximum of the test return (the paper's "best registered performance")
-  test,   // the test return itself
-  train,  // the learning episode's return
-};
+// What is plotted per run and episode (best, test, train: sweep/scoring.hpp, the one source of the names).
+using Metric = sweep::Metric;
+using sweep::metric_name;
 // Which return: discounted (Σ γ^k r_k, as the paper plots) or undiscounted.
 enum class Returns { discounted, undiscounted };
 
@@ -116,7 +114,6 @@ struct GaitRule;
 std::vector<ShockSummary> summarize_shocks(const std::vector<Run>& runs, double gait_return = kGaitReturn,
                                            const GaitRule* rule = nullptr);
 
-const char* metric_name(Metric m);
 const char* run_state_name(RunState s);
 
 }  // namespace sprout::report

@@ -13,8 +13,8 @@
 
 namespace sprout::report {
 
-// Which score of a median curve ranks configurations (`sprout query best --by`).
-enum class Score { final, max, area };
+// Which score of a median curve ranks configurations (`sprout query best --by`; sweep/scoring.hpp).
+using Score = sweep::Score;
 
 struct HalvingPlan {
   std::vector<int> rungs;   // increasing learning-episode budgets; the last one is the full budget

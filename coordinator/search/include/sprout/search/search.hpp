@@ -30,6 +30,13 @@ struct SearchCache {
 std::size_t advance_search(store::Store& store, const std::string& sweep, double now,
                            SearchCache* cache = nullptr);
 
+// Where a configuration of a search stands: finished (the last rung completed), running (its rung's jobs are not
+// all done), promoted (a promotion is due: the coordinator adds its next rung's jobs within a second), waiting
+// (completed its rung, which is still open: later configurations may promote it), stopped (completed its rung,
+// closed without it).
+enum class StandingState { finished, running, promoted, waiting, stopped };
+const char* standing_state_name(StandingState s);
+
 // Where one configuration of a search stands.
 struct SearchStanding {
   std::string block;
@@ -40,10 +47,7 @@ struct SearchStanding {
   int episodes = 0;           // that rung's budget
   int seeds = 0;              // the seeds it runs there
   std::vector<double> scores; // its score at each rung it completed
-  // finished (the last rung completed), running (its rung's jobs are not all done), promoted (a promotion is due:
-  // the coordinator adds its next rung's jobs within a second), waiting (completed its rung, which is still open:
-  // later configurations may promote it), stopped (completed its rung, closed without it)
-  std::string state;
+  StandingState state = StandingState::running;
   int race = -1;              // a stage-wise search's race (0, 1, ...), -1 for a plain search
   std::string fixed;          // the stages its race fixed, as a plan label ("[ankles.state]"); "" in the first race
 };

@@ -15,6 +15,7 @@
 
 #include "sprout/protocol/job_spec.hpp"
 #include "sprout/sweep/plan_generator.hpp"
+#include "sprout/sweep/scoring.hpp"
 
 namespace sprout::sweep {
 
@@ -69,8 +70,8 @@ struct PlanChoice {
 struct Halving {
   std::vector<int> rungs;       // increasing learning-episode budgets, the last the full one
   double keep = 1.0 / 3.0;      // the fraction admitted to the next rung
-  std::string score = "final";  // final | max | area
-  std::string metric = "best";  // best | test | train: the curve scored, as `sprout query best --metric`
+  Score score = Score::final;    // which score of the median curve ranks
+  Metric metric = Metric::best;  // the curve scored, as `sprout query best --metric`
   bool admit_ties = false;      // admit those tied exactly with the last one admitted (plans sharing a first stage)
   // Per rung, how many of the block's seeds run it (empty: all of them at every rung). A promoted configuration's
   // seeds continue and the next ones of seed_pool start at episode 0: the last decisions, among few
