@@ -5,6 +5,15 @@
 
 namespace sprout::cli {
 namespace {
+// "42 s", "17 min", "3.2 h".
+std::string duration_text(double s) {
+  char text[32];
+  if (s < 120) std::snprintf(text, sizeof text, "%.0f s", s);
+  else if (s < 7200) std::snprintf(text, sizeof text, "%.0f min", s / 60);
+  else std::snprintf(text, sizeof text, "%.1f h", s / 3600);
+  return text;
+}
+
 // A string entry of a worker's free-form info, or `fallback` (info comes from the worker: any JSON at all).
 std::string info_text(const nlohmann::json& info, const char* key, const std::string& fallback) {
   if (!info.is_object()) return fallback;
@@ -42,8 +51,9 @@ void print_status(const nlohmann::json& status) {
   }
   if (status.contains("throughput_per_h")) {
     const double eta = status.value("eta_s", -1.0);
-    std::printf("\nthroughput %.1f jobs/h, ETA %s\n", status.value("throughput_per_h", 0.0),
-                eta < 0 ? "unknown" : (std::to_string(static_cast<long>(eta)) + " s").c_str());
+    std::printf("\nthroughput %.1f jobs/h over the last %s, ETA %s\n", status.value("throughput_per_h", 0.0),
+                duration_text(status.value("throughput_window_s", 0.0)).c_str(),
+                eta < 0 ? "unknown" : duration_text(eta).c_str());
   }
 }
 

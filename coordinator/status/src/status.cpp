@@ -33,7 +33,11 @@ std::shared_ptr<const LiveSnapshot> LiveBoard::read() const {
 }
 
 LiveSnapshot stored_snapshot(store::Store& store, double now) {
-  return {nlohmann::json::array(), store::results_since(store, now - 3600.0), now - 3600.0};
+  // The results since the first of the last hour, that one excluded: 12 results in 7 s are a rate over 7 s, not
+  // 12 an hour, and a sweep that stopped long ago has no rate.
+  const store::RecentResults recent = store::results_since(store, now - 3600.0);
+  if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0};
+  return {nlohmann::json::array(), recent.count - 1, recent.first};
 }
 
 nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {
@@ -48,6 +52,7 @@ nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, doub
   const double hours = (now - live.started_unix) / 3600.0;
   const double per_hour = hours > 0 ? live.completed / hours : 0.0;
   return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", per_hour},
+          {"throughput_window_s", std::max(0.0, now - live.started_unix)},
           {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}};
 }
 

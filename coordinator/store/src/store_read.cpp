@@ -36,11 +36,12 @@ std::vector<RungCount> rung_counts(Store& store, const std::string& sweep) {
   return out;
 }
 
-std::int64_t results_since(Store& store, UnixSeconds since) {
-  auto q = store.database().query("SELECT COUNT(*) FROM results WHERE received > ?1");
+RecentResults results_since(Store& store, UnixSeconds since) {
+  auto q = store.database().query(
+      "SELECT COUNT(*), COALESCE(MIN(received), 0), COALESCE(MAX(received), 0) FROM results WHERE received > ?1");
   q->bind(1, since);
   q->step();
-  return q->column_int(0);
+  return {q->column_int(0), q->column_double(1), q->column_double(2)};
 }
 
 std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_id) {

@@ -34,11 +34,12 @@ class LiveBoard {
 };
 
 // Without a coordinator (`sprout status --db`, `sprout dashboard`): no workers, and the throughput of the results
-// stored in the hour before `now`.
+// stored in the hour before `now`, over the time since the first of them (none with fewer than two).
 LiveSnapshot stored_snapshot(store::Store& store, double now);
 
 // The body of STATUS_REPLY and of `sprout status --json`: the sweeps (sweeps_status), the live workers with their
-// last_seen_s at `now` (Unix s), the throughput since the broker started and the ETA of the sweeps' remaining jobs.
+// last_seen_s at `now` (Unix s), the throughput since the broker started (and that window's length) and the ETA of
+// the sweeps' remaining jobs.
 nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now);
 
 // Per sweep (all, or only `only`): {name, total, pending, running, done, failed, diverged, cancelled}, and a

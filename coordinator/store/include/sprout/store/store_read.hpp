@@ -28,8 +28,12 @@ struct RungCount {
 // The rungs of a search sweep's jobs (those of its halving blocks), by rung; empty for a sweep that is no search.
 std::vector<RungCount> rung_counts(Store& store, const std::string& sweep);
 
-// How many results were stored after `since`.
-std::int64_t results_since(Store& store, UnixSeconds since);
+// The results stored after `since`: how many, and when the first and the last of them arrived (0 when none).
+struct RecentResults {
+  std::int64_t count = 0;
+  UnixSeconds first = 0, last = 0;
+};
+RecentResults results_since(Store& store, UnixSeconds since);
 
 // The sweeps in which `job_id` is a search's job below its last rung (keep_state): its result may promote.
 std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_id);
