@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
@@ -15,6 +16,7 @@
 #include "report_options.hpp"
 #include "sprout/report/claims.hpp"
 #include "sprout/report/figure.hpp"
+#include "sprout/search/search.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 
@@ -135,24 +137,27 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   sel.gaits = true;  // how the runs end: the undiscounted final policy and the gaits held
   report::FigureOptions fo = o.report.figure_options();
   std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);
-  // A halving search's configurations: the rung each ran to (its budget is that rung's, so its scores are too).
-  std::map<std::string, std::int64_t> rung_of;
-  {
-    auto q = store.database().query(
-        "SELECT j.configuration, MAX(j.rung) FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j "
-        "ON j.key = m.job WHERE s.name = ?1 AND (j.rung > 0 OR j.keep_state = 1) GROUP BY j.configuration");
-    q->bind(1, o.sweep);
-    while (q->step()) rung_of[q->column_text(0)] = q->column_int(1);
+  // A halving search's configurations once each, at the highest rung each reached (its continuations to lower
+  // rungs have other configuration ids and shorter curves); blocks without a search as they are.
+  std::set<std::string> search_blocks;
+  std::map<std::string, int> rung_of;  // highest rung's configuration id -> that rung
+  for (const search::SearchStanding& st : search::search_standings(store, o.sweep)) {
+    search_blocks.insert(st.block);
+    rung_of[st.at_rung] = st.rung;
   }
+  const auto shown = [&](const report::Series& s) {
+    return !search_blocks.count(s.config.block) || rung_of.count(s.config.id);
+  };
   Table t;
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
                "final_median", "max_median", "max_episode", "area", "final_policy_median",
-               "final_policy_undiscounted_median", "gaits_end", "rung", "configuration"};
+               "final_policy_undiscounted_median", "gaits_end", "tied_with", "rung", "configuration"};
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {
     std::vector<const report::Series*> ranked;
-    for (const report::Series& s : g.series) ranked.push_back(&s);
+    for (const report::Series& s : g.series)
+      if (shown(s)) ranked.push_back(&s);
     std::stable_sort(ranked.begin(), ranked.end(), [&](const report::Series* a, const report::Series* b) {
       const double x = criterion(*a, o.by), y = criterion(*b, o.by);
       if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
@@ -161,6 +166,11 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
     const std::string group = g.name;
     for (std::size_t i = 0; i < ranked.size() && static_cast<int>(i) < o.top; ++i) {
       const report::Series& s = *ranked[i];
+      // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
+      const double score = criterion(s, o.by);
+      std::size_t first_equal = i;
+      while (first_equal > 0 && criterion(*ranked[first_equal - 1], o.by) == score) --first_equal;
+      const bool tied = first_equal < i || (i + 1 < ranked.size() && criterion(*ranked[i + 1], o.by) == score);
       const auto& runs = s.aggregate.runs;
       const Ends ends = ends_of(s.config);
       left_out += runs.running + runs.pending;
@@ -173,6 +183,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
                         real(s.ranking.area), real(median_final_policy(s.config)),
                         real(ends.undiscounted), ends.gaits < 0 ? Cell{} : integer(ends.gaits),
+                        tied ? integer(static_cast<std::int64_t>(first_equal) + 1) : Cell{},
                         rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }

@@ -1,6 +1,8 @@
 // `sprout run`: the embedded coordinator and local workers in one command; interrupted and resumed.
 #include <catch2/catch.hpp>
 
+#include <set>
+
 #include "fixtures/cluster_fixture.hpp"
 
 using namespace sprout::cluster_test;
@@ -45,6 +47,17 @@ TEST_CASE("sprout run carries a halving search through its rungs with checkpoint
   CHECK(c.count("SELECT COUNT(*) FROM results") == 10);
   CHECK(c.count("SELECT COUNT(*) FROM results r JOIN jobs j ON j.key = r.job WHERE j.rung = 2 "
                 "AND r.resumed_from = '[2,4]'") == 2);  // its run continued at episode 2, then at 4
+  // `query best` lists each configuration once, at the highest rung it reached (not its 2-, 4- and 8-episode
+  // continuations as three configurations).
+  Process best({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "best", "--sweep", "race", "--top", "3"},
+               c.file("best.log"));
+  REQUIRE(best.wait_exit(30s) == 0);
+  const auto rows = nlohmann::json::parse(best.log().substr(best.log().find('[')));
+  REQUIRE(rows.size() == 3);
+  std::set<std::string> labels;
+  for (const auto& r : rows) labels.insert(r["label"].get<std::string>());
+  CHECK(labels.size() == 3);
+  CHECK(rows[0]["rung"] == 2);
 }
 
 TEST_CASE("sprout run carries a stage-wise plan search through its races to the end", "[cluster]") {
