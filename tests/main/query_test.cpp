@@ -184,6 +184,10 @@ TEST_CASE("query rejects a missing database, an unknown sweep, job or configurat
   CHECK(cli(d.dir, {"query", "--db", d.db, "failures", "--sweep", "no-such-sweep"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "curve", "--job", "ffffffffzz"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "seeds", "--sweep", "dummy-50", "--configuration", "zz"}).code == 2);
+  // A sweep that is no search is said to be none, not shown as an empty table.
+  const Output not_search = cli(d.dir, {"query", "--db", d.db, "search", "--sweep", "dummy-50"});
+  CHECK(not_search.code == 2);
+  CHECK(not_search.err.find("not a search") != std::string::npos);
 
   std::ofstream(d.dir.file("junk.db")) << "not a database at all, just text that is long enough to be a header....";
   const Output junk = cli(d.dir, {"query", "--db", d.dir.file("junk.db"), "progress"});
