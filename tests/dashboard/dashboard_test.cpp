@@ -266,14 +266,14 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   CHECK(configs["configurations"].size() == 5);  // 3 at rung 0, the winner at rungs 1 and 2
   const json status = json::parse(api.answer("status", {}));
   CHECK(status["sweeps"][0]["rungs"].size() == 3);
-  // `sprout query best` says which rung each ranked configuration ran to.
+  // `sprout query best` ranks each configuration once, at the highest rung it ran to.
   cluster_test::Process best({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "best", "--sweep", "race", "--top", "9"},
                              c.file("best.log"));
   REQUIRE(best.wait_exit(std::chrono::seconds(30)) == 0);
   const std::string text = best.log();
   std::map<std::int64_t, int> per_rung;
   for (const auto& row : json::parse(text.substr(text.find('[')))) per_rung[row["rung"].get<std::int64_t>()]++;
-  CHECK(per_rung == std::map<std::int64_t, int>{{0, 3}, {1, 1}, {2, 1}});
+  CHECK(per_rung == std::map<std::int64_t, int>{{0, 2}, {2, 1}});
 }
 
 TEST_CASE("dashboard: clients that trickle their headers (slowloris) do not stop it answering others", "[dashboard]") {

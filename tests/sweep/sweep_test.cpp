@@ -471,3 +471,15 @@ TEST_CASE("every sweep file of the repository expands into valid jobs", "[sweep]
   }
   CHECK(files >= 30);
 }
+
+TEST_CASE("an explicit plan's label is the plan as its jobs hold it, as the report's plan column shows it", "[sweep]") {
+  const nlohmann::json doc = nlohmann::json::parse(R"({
+    "name": "order", "base": {"env": {"name": "half_cheetah"}, "algorithm": {"name": "nfac"},
+                              "transfer": {"method": "initialization"}, "budget": {"learning_episodes": 10}},
+    "seeds": 1,
+    "grid": [{"name": "b", "plans": {"explicit": [[["thighs", "knees"], ["ankles.action", "ankles.state"]]]}}]})");
+  const sweep::Expansion e = sweep::expand(sweep::parse_sweep(doc, "order.json"));
+  REQUIRE(e.jobs.size() == 1);
+  CHECK(e.jobs[0].labels.front().assignment == "plan=[knees,thighs][ankles]");
+  CHECK(sweep::plan_label(e.jobs[0].spec.development.plan) == "[knees,thighs][ankles]");
+}

@@ -6,6 +6,7 @@
 #include "dotted_key.hpp"
 #include "reader.hpp"
 #include "sprout/protocol/json_text.hpp"
+#include "sprout/protocol/plan.hpp"
 #include "sprout/sweep/sweep.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -84,18 +85,21 @@ std::vector<Exclusion> parse_exclusions(const json& v, const At& at) {
   return out;
 }
 
-// "[a,b][c]" from a development.plan JSON already checked to be an array of arrays of strings.
+// The label of a development.plan JSON already checked to be an array of arrays of strings: the plan as its jobs
+// hold it (each stage normalised, as the report's plan column shows it), or as written when an entry is malformed
+// (the expansion reports it).
 std::string plan_json_label(const json& plan) {
-  std::string out;
+  Plan canonical;
   for (const auto& stage : plan) {
-    out += "[";
-    for (std::size_t i = 0; i < stage.size(); ++i) {
-      if (i) out += ',';
-      out += stage[i].get<std::string>();
+    protocol::Stage entries;
+    for (const auto& text : stage) {
+      const auto entry = protocol::stage_entry_from_text(text.get<std::string>());
+      if (!entry) return plan.dump();
+      entries.push_back(*entry);
     }
-    out += "]";
+    canonical.push_back(protocol::normalize_stage(entries));
   }
-  return out;
+  return plan_label(canonical);
 }
 
 void parse_explicit_plans(const json& v, const At& at, PlanChoice& out) {

@@ -150,21 +150,9 @@ void parse_transfer(const json& v, const Where& at, TransferSpec& out) {
 }
 
 StageEntry parse_stage_entry(const json& v, const Where& at) {
-  const std::string text = detail::read_string(v, at);
-  const auto dot = text.find('.');
-  StageEntry e;
-  e.group = text.substr(0, dot);
-  if (dot != std::string::npos) {
-    const std::string part = text.substr(dot + 1);
-    if (part == "state")
-      e.part = StageEntry::Part::state;
-    else if (part == "action")
-      e.part = StageEntry::Part::action;
-    else
-      detail::fail(at, v, "bad stage entry", "\"group\", \"group.state\" or \"group.action\"");
-  }
-  if (e.group.empty()) detail::fail(at, v, "bad stage entry", "\"group\", \"group.state\" or \"group.action\"");
-  return e;
+  const auto e = stage_entry_from_text(detail::read_string(v, at));
+  if (!e) detail::fail(at, v, "bad stage entry", "\"group\", \"group.state\" or \"group.action\"");
+  return *e;
 }
 
 TriggerSpec parse_trigger(const json& v, const Where& at) {
@@ -196,18 +184,6 @@ void check_fixed_episodes(const JobSpec& spec, const Where& at) {
       detail::fail(at / i, json(episodes[i]), "transfer at or after the last learning episode",
                    "an episode < learning_episodes (" + std::to_string(spec.budget.learning_episodes) + ")");
   }
-}
-
-// Within a stage: "g.state" with "g.action" becomes "g"; entries are sorted by group name.
-Stage normalize_stage(const Stage& stage) {
-  std::map<std::string, int> parts;  // bit 1: state, bit 2: action
-  for (const auto& e : stage)
-    parts[e.group] |= e.part == StageEntry::Part::both ? 3 : (e.part == StageEntry::Part::state ? 1 : 2);
-  Stage out;
-  for (const auto& [group, bits] : parts)
-    out.push_back({group, bits == 3 ? StageEntry::Part::both
-                                    : (bits == 1 ? StageEntry::Part::state : StageEntry::Part::action)});
-  return out;
 }
 
 void parse_development(const json& v, const Where& at, int action_dim, JobSpec& spec) {

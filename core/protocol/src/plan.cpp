@@ -51,6 +51,31 @@ struct DimMarker {
 
 }  // namespace
 
+std::optional<StageEntry> stage_entry_from_text(std::string_view text) {
+  const auto dot = text.find('.');
+  StageEntry e;
+  e.group = std::string(text.substr(0, dot));
+  if (dot != std::string_view::npos) {
+    const std::string_view part = text.substr(dot + 1);
+    if (part == "state") e.part = StageEntry::Part::state;
+    else if (part == "action") e.part = StageEntry::Part::action;
+    else return std::nullopt;
+  }
+  if (e.group.empty()) return std::nullopt;
+  return e;
+}
+
+Stage normalize_stage(const Stage& stage) {
+  std::map<std::string, int> parts;  // bit 1: state, bit 2: action
+  for (const auto& e : stage)
+    parts[e.group] |= e.part == StageEntry::Part::both ? 3 : (e.part == StageEntry::Part::state ? 1 : 2);
+  Stage out;
+  for (const auto& [group, bits] : parts)
+    out.push_back({group, bits == 3 ? StageEntry::Part::both
+                                    : (bits == 1 ? StageEntry::Part::state : StageEntry::Part::action)});
+  return out;
+}
+
 std::string stage_entry_text(const StageEntry& entry) {
   switch (entry.part) {
     case StageEntry::Part::state: return entry.group + ".state";

@@ -1,7 +1,9 @@
 #pragma once
 // A development plan resolved to dims: the stage at which each observation and action dim of the job's env is
 // enabled, through the env catalogue's limb groups (REFERENCE.md 7.4, DESIGN.md "Development plans").
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sprout/protocol/job_spec.hpp"
@@ -28,5 +30,9 @@ ResolvedPlan resolve_plan(const JobSpec& spec, const std::string& source_name = 
 
 // The text form of a stage entry: "group", "group.state" or "group.action".
 std::string stage_entry_text(const StageEntry& entry);
+// The entry of that text form, or nullopt for another text (an empty group, another part).
+std::optional<StageEntry> stage_entry_from_text(std::string_view text);
+// A stage as a job spec holds it (canonical): "g.state" with "g.action" becomes "g"; entries sorted by group name.
+Stage normalize_stage(const Stage& stage);
 
 }  // namespace sprout::protocol
