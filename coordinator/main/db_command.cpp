@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/store/store_read.hpp"
 #include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 
@@ -122,15 +123,16 @@ int db_info(const std::string& db, bool json) {
   char app_hex[16];
   std::snprintf(app_hex, sizeof app_hex, "0x%08llX", static_cast<unsigned long long>(application_id));
   const std::int64_t version = count("PRAGMA user_version");
+  const store::RowCounts rows = store::row_counts(store);
   nlohmann::ordered_json info{
       {"file", db},
       {"schema_version", version},
       {"application_id", app_hex},
-      {"sweeps", count("SELECT COUNT(*) FROM sweeps")},
-      {"jobs", count("SELECT COUNT(*) FROM jobs")},
-      {"results", count("SELECT COUNT(*) FROM results")},
-      {"curve_rows", count("SELECT COUNT(*) FROM curves")},
-      {"workers", count("SELECT COUNT(*) FROM workers")},
+      {"sweeps", rows.sweeps},
+      {"jobs", rows.jobs},
+      {"results", rows.results},
+      {"curve_rows", rows.curve_rows},
+      {"workers", rows.workers},
       {"file_bytes", size_or_zero(db)},
       {"wal_bytes", size_or_zero(db + "-wal")},
       {"page_size", count("PRAGMA page_size")},
@@ -159,32 +161,19 @@ int db_migrate(const std::string& db) {
 int db_prune_checkpoints(const std::string& db, bool dry_run) {
   require_file(db, "--db");
   auto store = schema_as_input([&] { return store::Store::open(db); });
-  auto q = store.database().query(
-      "SELECT j.key, j.id, c.path, c.bytes FROM checkpoints c JOIN jobs j ON j.key = c.job "
-      "WHERE j.state IN ('done', 'diverged') AND NOT EXISTS (SELECT 1 FROM sweep_jobs m JOIN sweep_jobs o ON "
-      "o.sweep = m.sweep JOIN jobs k ON k.key = o.job WHERE m.job = j.key AND k.state IN ('pending', 'leased'))");
-  std::vector<std::pair<std::int64_t, std::string>> pruned;
+  std::vector<std::string> pruned;
   long long removed = 0, missing = 0;
   double bytes = 0;
-  while (q->step()) {
-    const std::string path = q->column_text(2);
+  for (const store::PrunableCheckpoint& c : store::prunable_checkpoints(store)) {
     std::error_code ec;
-    const bool here = fs::is_regular_file(path, ec);
-    if (here) bytes += static_cast<double>(q->column_int(3));
-    if (here && !dry_run && !fs::remove(path, ec))
-      throw util::Error("cannot remove a checkpoint", {path, "", ec.message(), "a file this user may remove"});
+    const bool here = fs::is_regular_file(c.path, ec);
+    if (here) bytes += static_cast<double>(c.bytes);
+    if (here && !dry_run && !fs::remove(c.path, ec))
+      throw util::Error("cannot remove a checkpoint", {c.path, "", ec.message(), "a file this user may remove"});
     here ? ++removed : ++missing;
-    pruned.emplace_back(q->column_int(0), q->column_text(1));
+    pruned.push_back(c.job_id);
   }
-  if (!dry_run) {
-    store::Transaction tx(store.database());
-    for (const auto& [key, id] : pruned) {
-      auto d = store.database().query("DELETE FROM checkpoints WHERE job = ?1");
-      d->bind(1, key);
-      d->run();
-    }
-    tx.commit();
-  }
+  if (!dry_run) store.forget_checkpoints(pruned);
   std::printf("%s %lld checkpoint file(s), %.1f MB; %lld not on this machine (their rows %s)\n",
               dry_run ? "would remove" : "removed", removed, bytes / 1e6, missing, dry_run ? "kept" : "forgotten");
   return kExitOk;

@@ -15,6 +15,7 @@
 #include "report_options.hpp"
 #include "sprout/report/claims.hpp"
 #include "sprout/report/figure.hpp"
+#include "sprout/store/store_read.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
 
@@ -136,14 +137,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   report::FigureOptions fo = o.report.figure_options();
   std::vector<report::Figure> groups = report::make_figures(report::load_configurations(store, sel), fo);
   // A halving search's configurations: the rung each ran to (its budget is that rung's, so its scores are too).
-  std::map<std::string, std::int64_t> rung_of;
-  {
-    auto q = store.database().query(
-        "SELECT j.configuration, MAX(j.rung) FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j "
-        "ON j.key = m.job WHERE s.name = ?1 AND (j.rung > 0 OR j.keep_state = 1) GROUP BY j.configuration");
-    q->bind(1, o.sweep);
-    while (q->step()) rung_of[q->column_text(0)] = q->column_int(1);
-  }
+  const std::map<std::string, std::int64_t> rung_of = store::configuration_rungs(store, o.sweep);
   Table t;
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
                "final_median", "max_median", "max_episode", "area", "final_policy_median",
@@ -173,7 +167,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
                         real(s.ranking.area), real(median_final_policy(s.config)),
                         real(ends.undiscounted), ends.gaits < 0 ? Cell{} : integer(ends.gaits),
-                        rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});
+                        rung_of.count(s.config.id) ? integer(rung_of.at(s.config.id)) : Cell{}, text(s.config.id)});
       winners.emplace_back(group, &s);
     }
   }

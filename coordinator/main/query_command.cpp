@@ -24,6 +24,8 @@
 #include "sprout/report/claims.hpp"
 #include "sprout/report/load.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/store/store_read_jobs.hpp"
+#include "sprout/store/store_read_tables.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::cli {
@@ -36,18 +38,14 @@ namespace fs = std::filesystem;
 int query_progress(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
   if (!sweep.empty()) require_sweep(store, o.db, sweep, "SWEEP");
-  const Table t = run(store,
-      "SELECT sweep, sweep_state AS state, priority, total, pending, leased, done, failed, diverged, cancelled, "
-      "strftime('%Y-%m-%d %H:%M:%S', created, 'unixepoch') AS created_utc FROM sweep_progress "
-      "WHERE ?1 IS NULL OR sweep = ?1 ORDER BY created_utc, sweep",
-      {sweep.empty() ? std::nullopt : std::optional<std::string>(sweep)});
+  Table t{{"sweep", "state", "priority", "total", "pending", "leased", "done", "failed", "diverged", "cancelled",
+           "created_utc"}, {}};
+  for (const auto& r : store::sweep_progress_rows(store, sweep.empty() ? std::nullopt : std::optional(sweep)))
+    t.rows.push_back({cell(r.sweep), cell(r.state), cell(r.priority), cell(r.total), cell(r.jobs.pending),
+                      cell(r.jobs.leased), cell(r.jobs.done), cell(r.jobs.failed), cell(r.jobs.diverged),
+                      cell(r.jobs.cancelled), cell(r.created_utc)});
   return emit(store, o, t);
 }
-
-// The sweep's jobs (key, id, configuration, state, block, label) as a CTE.
-constexpr const char* kMembers =
-    "WITH members AS (SELECT j.key, j.id, j.configuration, j.seed, j.state, m.block, m.label FROM sweeps s "
-    "JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job WHERE s.name = ?1) ";
 
 // The final policy (report/claims.hpp: each run's mean test return over its last 10 % of episodes), its median over
 // a configuration's finished runs, discounted and undiscounted, as two more columns before "configuration".
@@ -80,24 +78,14 @@ Table with_final_policies(store::Store& store, const std::string& sweep, Table t
 int query_configs(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
   require_sweep(store, o.db, sweep, "--sweep");
-  const Table t = run(store, std::string(kMembers) +
-      ", returns AS (SELECT sr.configuration, COUNT(*) AS results, "
-      "AVG(sr.final_test_return) AS mean_final, MIN(sr.final_test_return) AS min_final, "
-      "MAX(sr.final_test_return) AS max_final, AVG(sr.best_test_return) AS mean_best, "
-      "MIN(sr.best_test_return) AS min_best, MAX(sr.best_test_return) AS max_best, "
-      "COUNT(DISTINCT sr.build_id) AS builds "
-      "FROM seed_returns sr WHERE sr.job_id IN (SELECT id FROM members) GROUP BY sr.configuration) "
-      "SELECT MIN(m.block) AS block, MIN(m.label) AS label, COUNT(*) AS seeds, SUM(m.state = 'done') AS done, "
-      "SUM(m.state = 'diverged') AS diverged, SUM(m.state IN ('pending', 'leased')) AS remaining, "
-      "SUM(m.state = 'failed') AS failed, SUM(m.state = 'cancelled') AS cancelled, "
-      "COALESCE(MAX(r.results), 0) AS results, "
-      "MAX(r.mean_final) AS mean_final_test_return, MAX(r.min_final) AS min_final_test_return, "
-      "MAX(r.max_final) AS max_final_test_return, MAX(r.mean_best) AS mean_best_test_return, "
-      "MAX(r.min_best) AS min_best_test_return, MAX(r.max_best) AS max_best_test_return, "
-      "COALESCE(MAX(r.builds), 0) AS builds, m.configuration "
-      "FROM members m LEFT JOIN returns r ON r.configuration = m.configuration "
-      "GROUP BY m.configuration ORDER BY block, label, m.configuration",
-      {sweep});
+  Table t{{"block", "label", "seeds", "done", "diverged", "remaining", "failed", "cancelled", "results",
+           "mean_final_test_return", "min_final_test_return", "max_final_test_return", "mean_best_test_return",
+           "min_best_test_return", "max_best_test_return", "builds", "configuration"}, {}};
+  for (const auto& c : store::configuration_summaries(store, sweep))
+    t.rows.push_back({cell(c.block), cell(c.label), cell(c.seeds), cell(c.done), cell(c.diverged), cell(c.remaining),
+                      cell(c.failed), cell(c.cancelled), cell(c.results), cell(c.mean_final), cell(c.min_final),
+                      cell(c.max_final), cell(c.mean_best), cell(c.min_best), cell(c.max_best), cell(c.builds),
+                      cell(c.configuration)});
   return emit(store, o, with_final_policies(store, sweep, std::move(t)));
 }
 
@@ -106,57 +94,62 @@ int query_seeds(const QueryOptions& o, const std::string& sweep, const std::stri
   require_sweep(store, o.db, sweep, "--sweep");
   std::optional<std::string> config;
   if (!configuration.empty())
-    config = resolve_prefix(store, o.db, std::string(kMembers) +
-        "SELECT DISTINCT configuration FROM members WHERE substr(configuration, 1, length(?2)) = ?2 LIMIT 2",
-        {sweep, configuration}, configuration, "configuration of the sweep", "--configuration");
-  const Table t = run(store, std::string(kMembers) +
-      "SELECT m.block, m.label, sr.seed, sr.status, sr.final_episode, sr.final_test_return, sr.best_test_return, "
-      "sr.best_episode, sr.final_test_discounted_return, sr.best_test_discounted_return, sr.episodes, "
-      "sr.transfers, sr.wall_time_s, "
-      "(SELECT r.resumed_from FROM results r JOIN jobs j ON j.key = r.job WHERE j.id = sr.job_id) AS resumed_from, "
-      "sr.build_id, sr.job_id, sr.configuration "
-      "FROM members m JOIN seed_returns sr ON sr.job_id = m.id "
-      "WHERE ?2 IS NULL OR m.configuration = ?2 ORDER BY m.block, m.label, m.configuration, sr.seed",
-      {sweep, config});
+    config = resolve_prefix(o.db, store::sweep_configurations_with_prefix(store, sweep, configuration), configuration,
+                            "configuration of the sweep", "--configuration");
+  Table t{{"block", "label", "seed", "status", "final_episode", "final_test_return", "best_test_return",
+           "best_episode", "final_test_discounted_return", "best_test_discounted_return", "episodes", "transfers",
+           "wall_time_s", "resumed_from", "build_id", "job_id", "configuration"}, {}};
+  for (const auto& r : store::seed_returns(store, sweep, config))
+    t.rows.push_back({cell(r.block), cell(r.label), cell(r.seed), cell(r.status), cell(r.final_episode),
+                      cell(r.final_test_return), cell(r.best_test_return), cell(r.best_episode),
+                      cell(r.final_test_discounted_return), cell(r.best_test_discounted_return), cell(r.episodes),
+                      cell(r.transfers), cell(r.wall_time_s), cell(r.resumed_from), cell(r.build_id), cell(r.job_id),
+                      cell(r.configuration)});
   return emit(store, o, t);
+}
+
+// A failure's columns from "seed" on.
+std::vector<Cell> failure_cells(const store::Failure& f) {
+  return {cell(f.seed), cell(f.state), cell(f.attempts), cell(f.error_class), cell(f.diverged_episode),
+          cell(f.message), cell(f.job_id), cell(f.configuration)};
 }
 
 int query_failures(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
+  const std::vector<std::string> columns = {"seed", "state", "attempts", "error_class", "diverged_episode",
+                                            "message", "job_id", "configuration"};
   Table t;
   if (!sweep.empty()) {
     require_sweep(store, o.db, sweep, "--sweep");
-    t = run(store, std::string(kMembers) +
-        "SELECT m.block, m.label, f.seed, f.state, f.attempts, f.error_class, f.diverged_episode, f.message, "
-        "f.job_id, f.configuration FROM members m JOIN failures f ON f.job_id = m.id "
-        "ORDER BY m.block, m.label, f.configuration, f.seed",
-        {sweep});
+    t.columns = {"block", "label"};
+    for (const auto& f : store::sweep_failures(store, sweep)) {
+      t.rows.push_back({cell(f.block), cell(f.label)});
+      for (Cell& c : failure_cells(f)) t.rows.back().push_back(std::move(c));
+    }
   } else {
-    t = run(store,
-        "SELECT (SELECT group_concat(s.name, ',') FROM jobs j JOIN sweep_jobs m ON m.job = j.key "
-        "JOIN sweeps s ON s.id = m.sweep WHERE j.id = f.job_id) AS sweeps, f.seed, f.state, f.attempts, "
-        "f.error_class, f.diverged_episode, f.message, f.job_id, f.configuration FROM failures f "
-        "ORDER BY f.configuration, f.seed");
+    t.columns = {"sweeps"};
+    for (const auto& f : store::all_failures(store)) {
+      t.rows.push_back({cell(f.sweeps)});
+      for (Cell& c : failure_cells(f)) t.rows.back().push_back(std::move(c));
+    }
   }
+  t.columns.insert(t.columns.end(), columns.begin(), columns.end());
   return emit(store, o, t);
 }
 
 int query_curve(const QueryOptions& o, const std::string& job) {
   auto store = open_for_query(o.db);
-  const std::string id = resolve_prefix(store, o.db, "SELECT id FROM jobs WHERE substr(id, 1, length(?1)) = ?1 LIMIT 2",
-                                       {job}, job, "job", "--job");
-  const Table who = run(store, "SELECT key, configuration, state FROM jobs WHERE id = ?1", {id});
-  const std::string key = std::to_string(who.rows.at(0)[0].integer);
-  const Table t = run(store,
-      "SELECT c.episode, MAX(c.stage) AS stage, MAX(c.steps) AS steps, MAX(c.train_return) AS train_return, "
-      "MAX(c.train_discounted_return) AS train_discounted_return, AVG(c.test_return) AS test_return, "
-      "AVG(c.test_discounted_return) AS test_discounted_return, AVG(c.test_steps) AS test_steps, "
-      "AVG(c.test_distance) AS test_distance_m, COUNT(c.test_return) AS tests "
-      "FROM curves c WHERE c.job = CAST(?1 AS INTEGER) GROUP BY c.episode ORDER BY c.episode",
-      {key});
+  const std::string id = resolve_prefix(o.db, store::job_ids_with_prefix(store, job), job, "job", "--job");
+  const store::JobRow who = store.job(id).value();
+  Table t{{"episode", "stage", "steps", "train_return", "train_discounted_return", "test_return",
+           "test_discounted_return", "test_steps", "test_distance_m", "tests"}, {}};
+  for (const auto& e : store::curve_of(store, id))
+    t.rows.push_back({cell(e.episode), cell(e.stage), cell(e.steps), cell(e.train_return),
+                      cell(e.train_discounted_return), cell(e.test_return), cell(e.test_discounted_return),
+                      cell(e.test_steps), cell(e.test_distance), cell(e.tests)});
   if (t.rows.empty())
-    std::fprintf(stderr, "sprout: job %s has no result yet (state %s)\n", id.c_str(), who.rows[0][2].text.c_str());
-  return emit(store, o, t, {who.rows[0][1].text});
+    std::fprintf(stderr, "sprout: job %s has no result yet (state %s)\n", id.c_str(), store::job_state_name(who.state));
+  return emit(store, o, t, {who.configuration});
 }
 
 // Read-only SQL: the connection is read-only (mode=ro) and a statement that would write is refused before it

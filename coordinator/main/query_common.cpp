@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sprout/store/store_read.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::cli {
@@ -50,18 +51,12 @@ std::vector<Cell> read_row(sqlite3_stmt* stmt) {
   return row;
 }
 
-Table collect(sqlite3_stmt* stmt, const std::function<bool()>& step) {
-  Table t;
-  t.columns = column_names(stmt);
-  while (step()) t.rows.push_back(read_row(stmt));
-  return t;
-}
-
-Table run(store::Store& store, const std::string& sql, const std::vector<std::optional<std::string>>& params) {
-  store::Query q = store.database().query(sql);
-  for (std::size_t i = 0; i < params.size(); ++i) q->bind(static_cast<int>(i + 1), params[i]);
-  return collect(q->handle(), [&] { return q->step(); });
-}
+Cell cell(std::int64_t v) { return {Cell::Kind::integer, v, 0, ""}; }
+Cell cell(double v) { return {Cell::Kind::real, 0, v, ""}; }
+Cell cell(const std::string& v) { return {Cell::Kind::text, 0, 0, v}; }
+Cell cell(const std::optional<std::int64_t>& v) { return v ? cell(*v) : Cell{}; }
+Cell cell(const std::optional<double>& v) { return v ? cell(*v) : Cell{}; }
+Cell cell(const std::optional<std::string>& v) { return v ? cell(*v) : Cell{}; }
 
 namespace {
 
@@ -252,8 +247,7 @@ store::Store open_for_query(const std::string& path) {
 }
 
 void require_sweep(store::Store& store, const std::string& db, const std::string& sweep, const char* argument) {
-  const Table t = run(store, "SELECT 1 FROM sweeps WHERE name = ?1", {sweep});
-  if (t.rows.empty())
+  if (!store::has_sweep(store, sweep))
     throw util::InputError(std::string("unknown sweep (") + argument + ")",
                            {db, "", "\"" + sweep + "\"", "a sweep of the database: see `sprout query progress`"});
 }
@@ -272,14 +266,13 @@ std::set<std::string> configurations_of(const Table& t) {
 // that is an error (exit 1) and nothing is printed.
 void check_builds(store::Store& store, const QueryOptions& o, const std::set<std::string>& configurations) {
   if (configurations.empty()) return;
-  const Table mixed = run(store, "SELECT configuration, builds, build_ids FROM mixed_builds ORDER BY configuration");
   std::vector<std::string> hits;
-  for (const auto& row : mixed.rows) {
-    if (!configurations.count(row[0].text)) continue;
-    hits.push_back(row[0].text);
+  for (const store::MixedBuild& mixed : store::mixed_builds(store)) {
+    if (!configurations.count(mixed.configuration)) continue;
+    hits.push_back(mixed.configuration);
     std::fprintf(stderr, "sprout: %s: configuration %s mixes results of %lld builds (%s)\n",
-                 o.strict ? "error" : "warning", row[0].text.c_str(), static_cast<long long>(row[1].integer),
-                 row[2].text.c_str());
+                 o.strict ? "error" : "warning", mixed.configuration.c_str(), static_cast<long long>(mixed.builds),
+                 mixed.build_ids.c_str());
   }
   if (!hits.empty() && o.strict)
     throw util::Error(std::to_string(hits.size()) + " configuration(s) mix results of different builds (--strict)",
@@ -299,18 +292,16 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
   return kExitOk;
 }
 
-std::string resolve_prefix(store::Store& store, const std::string& db, const std::string& sql,
-                           const std::vector<std::optional<std::string>>& params, const std::string& given,
+std::string resolve_prefix(const std::string& db, const std::vector<std::string>& matches, const std::string& given,
                            const char* what, const char* argument) {
   if (given.empty()) throw util::InputError(std::string("empty ") + what + " (" + argument + ")");
-  const Table t = run(store, sql, params);
-  if (t.rows.empty())
+  if (matches.empty())
     throw util::InputError(std::string("unknown ") + what + " (" + argument + ")",
                            {db, "", "\"" + given + "\"", std::string("the id (or a unique prefix) of a ") + what});
-  if (t.rows.size() > 1)
+  if (matches.size() > 1)
     throw util::InputError(std::string("ambiguous ") + what + " prefix (" + argument + ")",
                            {db, "", "\"" + given + "\"", "a longer prefix"});
-  return t.rows[0][0].text;
+  return matches[0];
 }
 
 }  // namespace sprout::cli

@@ -30,10 +30,13 @@ struct Table {
   std::vector<std::vector<Cell>> rows;
 };
 
-// Runs a cached statement with text parameters ?1, ?2, ... (nullopt binds NULL) and collects every row.
-Table run(store::Store& store, const std::string& sql, const std::vector<std::optional<std::string>>& params = {});
-// Collects every row of `stmt`; `step` returns true while a row is available (and throws on an error).
-Table collect(sqlite3_stmt* stmt, const std::function<bool()>& step);
+// A typed value as a cell (nullopt: NULL), for the tables built from the store's typed rows.
+Cell cell(std::int64_t v);
+Cell cell(double v);
+Cell cell(const std::string& v);
+Cell cell(const std::optional<std::int64_t>& v);
+Cell cell(const std::optional<double>& v);
+Cell cell(const std::optional<std::string>& v);
 std::vector<std::string> column_names(sqlite3_stmt* stmt);
 std::vector<Cell> read_row(sqlite3_stmt* stmt);  // the row `stmt` is on
 
@@ -77,10 +80,9 @@ void require_sweep(store::Store& store, const std::string& db, const std::string
 void check_builds(store::Store& store, const QueryOptions& o, const std::set<std::string>& configurations);
 // Checks builds (the table's "configuration" column and `configurations`), then prints the table as chosen.
 int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<std::string> configurations = {});
-// Resolves a full id or a unique prefix of one: `sql` yields the matching ids (at least two when ambiguous) with
-// `params`; `given` is what the user typed, `what` names the thing and `argument` the option in errors.
-std::string resolve_prefix(store::Store& store, const std::string& db, const std::string& sql,
-                           const std::vector<std::optional<std::string>>& params, const std::string& given,
+// Resolves a full id or a unique prefix of one: `matches` are the ids with that prefix (at least two when
+// ambiguous); `given` is what the user typed, `what` names the thing and `argument` the option in errors.
+std::string resolve_prefix(const std::string& db, const std::vector<std::string>& matches, const std::string& given,
                            const char* what, const char* argument);
 
 // `sprout query best` (query_best.cpp): rankings of a sweep's configurations, and --emit-spec.

@@ -19,6 +19,7 @@
 #include "sprout/search/search.hpp"
 #include "sprout/ingest/sweep_store.hpp"
 #include "sprout/status/status.hpp"
+#include "sprout/store/store_read.hpp"
 #include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 #include "sprout/util/files.hpp"
@@ -74,19 +75,12 @@ void draw_progress(const nlohmann::json& s, double elapsed) {
 }
 
 void print_summary(store::Store& store, const std::string& sweep) {
-  auto q = store.database().query(
-      "SELECT m.block, m.label, COUNT(*), SUM(r.status = 'diverged'), AVG(sr.best_test_return),"
-      "       AVG(sr.final_test_return), AVG(sr.transfers), AVG(sr.wall_time_s)"
-      " FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j ON j.key = m.job"
-      " JOIN results r ON r.job = j.key JOIN seed_returns sr ON sr.job_id = j.id"
-      " WHERE s.name = ? GROUP BY j.configuration ORDER BY m.block, m.label");
-  q->bind(1, sweep);
   std::printf("\n%-14s %5s %8s %12s %12s %9s %7s  %s\n", "block", "seeds", "diverged", "best test", "final test",
               "transfers", "s/job", "configuration");
-  while (q->step())
-    std::printf("%-14s %5lld %8lld %12.2f %12.2f %9.1f %7.1f  %s\n", q->column_text(0).c_str(),
-                static_cast<long long>(q->column_int(2)), static_cast<long long>(q->column_int(3)), q->column_double(4),
-                q->column_double(5), q->column_double(6), q->column_double(7), q->column_text(1).c_str());
+  for (const store::ConfigurationOutcome& c : store::configuration_outcomes(store, sweep))
+    std::printf("%-14s %5lld %8lld %12.2f %12.2f %9.1f %7.1f  %s\n", c.block.c_str(), static_cast<long long>(c.seeds),
+                static_cast<long long>(c.diverged), c.mean_best_test_return, c.mean_final_test_return,
+                c.mean_transfers, c.mean_wall_time_s, c.label.c_str());
   std::printf("(best and final test: undiscounted test return, mean over seeds; `sprout status --db` and the "
               "database's views give more)\n");
 }

@@ -67,3 +67,29 @@ TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]")
   }
   CHECK(files > 20);
 }
+
+// SQL belongs to the store (store_read*.hpp and the Store's methods): a schema change then touches one module.
+// The one exception is `sprout query sql`, whose statement is the user's own (it prepares it raw, read-only).
+TEST_CASE("no SQL statement outside the store, but `sprout query sql`", "[build]") {
+  const fs::path root = SPROUT_SOURCE_DIR;
+  const fs::path query_sql = root / "coordinator/main/query_command.cpp";
+  const std::regex sql_re(R"re("\s*(SELECT|INSERT|UPDATE|DELETE|WITH|REPLACE|CREATE|DROP|ALTER) )re");
+  int files = 0;
+  for (const auto& [folder, module] : kModuleOfFolder) {
+    if (module == "store") continue;
+    for (const auto& entry : fs::recursive_directory_iterator(root / folder)) {
+      const auto ext = entry.path().extension();
+      if ((ext != ".hpp" && ext != ".cpp") || entry.path() == query_sql) continue;
+      ++files;
+      std::ifstream in(entry.path());
+      std::string line;
+      int line_no = 0;
+      while (std::getline(in, line)) {
+        ++line_no;
+        INFO(entry.path().string() << ":" << line_no << ": " << line);
+        CHECK_FALSE(std::regex_search(line, sql_re));
+      }
+    }
+  }
+  CHECK(files > 20);
+}

@@ -105,10 +105,7 @@ Broker::Broker(store::Store& store, BrokerOptions options)
   started_ = last_periodic_ = last_seen_stored_ = last_renewals_ = last_search_ = last_publish_ = Clock::now();
   started_unix_ = util::unix_now();
   // A search may have results its previous process did not decide on: decide now.
-  auto q = store_.database().query(
-      "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
-      "WHERE j.keep_state = 1 AND s.state = 'active'");
-  while (q->step()) searches_due_.insert(q->column_text(0));
+  for (std::string& sweep : store::active_search_sweeps(store_)) searches_due_.insert(std::move(sweep));
   if (store_.database().path() != ":memory:") status_reader_ = std::make_unique<status::StatusReader>(store_.database().path());
   spdlog::info("serving on {}", router_.endpoint());
 }

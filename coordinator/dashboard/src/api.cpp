@@ -9,6 +9,9 @@
 #include "sprout/report/figure.hpp"
 #include "sprout/report/load.hpp"
 #include "sprout/status/status.hpp"
+#include "sprout/store/store_read.hpp"
+#include "sprout/store/store_read_jobs.hpp"
+#include "sprout/store/store_read_tables.hpp"
 #include "sprout/util/clock.hpp"
 #include "sprout/util/error.hpp"
 
@@ -201,31 +204,19 @@ json Api::sweeps() {
               {"sweeps", json::array()}};
   for (json s : body["sweeps"]) {
     const std::string name = s["name"];
-    auto meta = store->database().query("SELECT description, priority, state, created FROM sweeps WHERE name = ?1");
-    meta->bind(1, name);
-    if (meta->step()) {
-      s["description"] = meta->column_text(0);
-      s["priority"] = meta->column_int(1);
-      s["state"] = meta->column_text(2);
-      s["created"] = meta->column_double(3);
+    if (const auto info = store::sweep_info(*store, name)) {
+      s["description"] = info->description;
+      s["priority"] = info->priority;
+      s["state"] = info->state;
+      s["created"] = info->created;
     }
-    auto failed = store->database().query(
-        "SELECT j.id, j.configuration, m.block, m.label, j.seed, j.state, j.attempts, "
-        "CASE j.state WHEN 'diverged' THEN 'diverged' ELSE j.last_error_class END, r.diverged_episode, "
-        "CASE j.state WHEN 'diverged' THEN r.diverged_reason ELSE j.last_error END "
-        "FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
-        "LEFT JOIN results r ON r.job = j.key WHERE s.name = ?1 AND j.state IN ('failed', 'diverged') "
-        "ORDER BY j.updated DESC, j.key DESC LIMIT ?2");
-    failed->bind(1, name);
-    failed->bind(2, kFailuresShown);
     s["failures"] = json::array();
-    while (failed->step())
-      s["failures"].push_back({{"job_id", failed->column_text(0)}, {"configuration", failed->column_text(1)},
-                               {"block", failed->column_text(2)}, {"label", failed->column_text(3)},
-                               {"seed", failed->column_int(4)}, {"state", failed->column_text(5)},
-                               {"attempts", failed->column_int(6)}, {"error_class", failed->column_text(7)},
-                               {"diverged_episode", failed->is_null(8) ? json() : json(failed->column_int(8))},
-                               {"message", failed->column_text(9)}});
+    for (const store::Failure& f : store::recent_failures(*store, name, kFailuresShown))
+      s["failures"].push_back({{"job_id", f.job_id}, {"configuration", f.configuration}, {"block", f.block},
+                               {"label", f.label}, {"seed", f.seed}, {"state", f.state}, {"attempts", f.attempts},
+                               {"error_class", f.error_class.value_or("")},
+                               {"diverged_episode", f.diverged_episode ? json(*f.diverged_episode) : json()},
+                               {"message", f.message.value_or("")}});
     s["failures_total"] = s["failed"].get<std::int64_t>() + s["diverged"].get<std::int64_t>();
     out["sweeps"].push_back(std::move(s));
   }
@@ -260,14 +251,12 @@ json Api::workers() {
     return out;
   }
   auto store = connect();
-  auto q = store->database().query("SELECT id, info, slots, state, last_seen FROM workers ORDER BY last_seen DESC LIMIT 1000");
   const double now = util::unix_now();
-  while (q->step()) {
-    json info = json::parse(q->column_text(1), nullptr, /*allow_exceptions=*/false);
-    json e = entry(q->column_text(0), info, q->column_int(2));
-    e["state"] = q->column_text(3);
-    e["draining"] = q->column_text(3) == "draining";
-    e["last_seen_s"] = std::max(0.0, now - q->column_double(4));
+  for (const store::WorkerRow& w : store::workers_by_last_seen(*store, 1000)) {
+    json e = entry(w.id, json::parse(w.info, nullptr, /*allow_exceptions=*/false), w.slots);
+    e["state"] = w.state;
+    e["draining"] = w.state == "draining";
+    e["last_seen_s"] = std::max(0.0, now - w.last_seen);
     out["workers"].push_back(std::move(e));
   }
   return out;
@@ -383,31 +372,20 @@ json Api::job(const Params& params) {
   auto store = connect();
   const std::string& given = required(params, "id");
   if (!is_hex_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
-  auto& db = store->database();
-  std::vector<std::string> ids;
-  {
-    auto q = db.query("SELECT id FROM jobs WHERE id >= ?1 AND id < ?1 || 'g' ORDER BY id LIMIT 2");
-    q->bind(1, given);
-    while (q->step()) ids.push_back(q->column_text(0));
-  }
+  const std::vector<std::string> ids = store::job_ids_with_prefix(*store, given);
   if (ids.empty()) throw ApiError(404, "no job " + given + " in the database");
   if (ids.size() > 1) throw ApiError(400, "parameter id: " + given + " names more than one job");
-  auto q = db.query(
-      "SELECT key, id, configuration, seed, state, attempts, priority, spec, last_error_class, last_error, "
-      "lease_owner, lease_expiry FROM jobs WHERE id = ?1");
-  q->bind(1, ids[0]);
-  q->step();
-  const std::int64_t key = q->column_int(0);
-  json out = {{"job_id", q->column_text(1)}, {"configuration", q->column_text(2)}, {"seed", q->column_int(3)},
-              {"state", q->column_text(4)}, {"attempts", q->column_int(5)}, {"priority", q->column_int(6)},
-              {"spec", json::parse(q->column_text(7), nullptr, false)}, {"failure", json()}, {"result", json()},
+  const store::JobDetail j = store::job_detail(*store, ids[0]).value();
+  json out = {{"job_id", j.id}, {"configuration", j.configuration}, {"seed", j.seed},
+              {"state", j.state}, {"attempts", j.attempts}, {"priority", j.priority},
+              {"spec", json::parse(j.spec, nullptr, false)}, {"failure", json()}, {"result", json()},
               {"lease", json()}, {"sweeps", json::array()}, {"block", ""}, {"label", ""}};
-  const std::string state = q->column_text(4);
-  if (state == "failed" || (!q->is_null(8) && state != "done"))
-    out["failure"] = {{"error_class", q->column_text(8)}, {"message", q->column_text(9)}, {"diverged_episode", json()}};
-  if (state == "leased") {
-    const std::string owner = q->column_text(10);
-    out["lease"] = {{"worker_id", owner}, {"expires_in_s", q->column_double(11) - util::unix_now()},
+  if (j.state == "failed" || (j.last_error_class && j.state != "done"))
+    out["failure"] = {{"error_class", j.last_error_class.value_or("")}, {"message", j.last_error.value_or("")},
+                      {"diverged_episode", json()}};
+  if (j.state == "leased") {
+    const std::string owner = j.lease_owner.value_or("");
+    out["lease"] = {{"worker_id", owner}, {"expires_in_s", j.lease_expiry.value_or(0) - util::unix_now()},
                     {"episode", json()}, {"total", json()}};
     if (board_)
       for (const json& w : board_->read()->workers)
@@ -416,41 +394,28 @@ json Api::job(const Params& params) {
           out["lease"]["total"] = w["progress"][ids[0]].value("total", json());
         }
   }
-  auto members = db.query("SELECT s.name, m.block, m.label FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep "
-                          "WHERE m.job = ?1 ORDER BY s.id");
-  members->bind(1, key);
-  while (members->step()) {
+  for (const store::Membership& m : store::memberships_of(*store, j.id)) {
     if (out["sweeps"].empty()) {
-      out["block"] = members->column_text(1);
-      out["label"] = members->column_text(2);
+      out["block"] = m.block;
+      out["label"] = m.label;
     }
-    out["sweeps"].push_back(members->column_text(0));
+    out["sweeps"].push_back(m.sweep);
   }
-  auto result = db.query("SELECT build_id, status, diverged_episode, diverged_reason, wall_time_s, resumed_from "
-                         "FROM results WHERE job = ?1");
-  result->bind(1, key);
-  if (result->step()) {
-    out["result"] = {{"build_id", result->column_text(0)}, {"status", result->column_text(1)},
-                     {"wall_s", result->column_double(4)},
-                     {"resumed_from", result->is_null(5) ? json() : json::parse(result->column_text(5), nullptr, false)}};
-    if (result->column_text(1) == "diverged")
-      out["failure"] = {{"error_class", "diverged"}, {"message", result->column_text(3)},
-                        {"diverged_episode", result->column_int(2)}};
+  if (const auto r = store::result_of(*store, j.id)) {
+    out["result"] = {{"build_id", r->build_id}, {"status", r->status}, {"wall_s", r->wall_time_s},
+                     {"resumed_from", r->resumed_from ? json::parse(*r->resumed_from, nullptr, false) : json()}};
+    if (r->status == "diverged")
+      out["failure"] = {{"error_class", "diverged"}, {"message", r->diverged_reason.value_or("")},
+                        {"diverged_episode", r->diverged_episode.value_or(0)}};
   }
   json train = json::array(), test = json::array(), stage = json::array();
-  auto curve = db.query("SELECT episode, MAX(train_discounted_return), AVG(test_discounted_return), MAX(stage) "
-                        "FROM curves WHERE job = ?1 GROUP BY episode ORDER BY episode");
-  curve->bind(1, key);
-  while (curve->step()) {
-    train.push_back(curve->is_null(1) ? json() : json(rounded(curve->column_double(1))));
-    test.push_back(curve->is_null(2) ? json() : json(rounded(curve->column_double(2))));
-    stage.push_back(curve->is_null(3) ? json() : json(curve->column_int(3)));
+  for (const store::CurveEpisode& e : store::curve_of(*store, j.id)) {
+    train.push_back(e.train_discounted_return ? json(rounded(*e.train_discounted_return)) : json());
+    test.push_back(e.test_discounted_return ? json(rounded(*e.test_discounted_return)) : json());
+    stage.push_back(e.stage ? json(*e.stage) : json());
   }
   out["curve"] = {{"train", train}, {"test", test}, {"stage", stage}};
-  out["transfers"] = json::array();
-  auto transfers = db.query("SELECT episode FROM transfers WHERE job = ?1 ORDER BY stage");
-  transfers->bind(1, key);
-  while (transfers->step()) out["transfers"].push_back(transfers->column_int(0));
+  out["transfers"] = store::transfer_episodes(*store, j.id);
   return out;
 }
 

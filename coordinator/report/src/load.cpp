@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <exception>
 #include <map>
+#include <string_view>
 #include <thread>
 #include <tuple>
 #include <unordered_map>
 
 #include "sprout/protocol/job_json.hpp"
+#include "sprout/store/store_read.hpp"
+#include "sprout/store/store_read_curves.hpp"
 #include "sprout/sweep/plan_generator.hpp"
 #include "sprout/util/error.hpp"
 
@@ -27,33 +30,11 @@ RunState state_of(const std::string& job_state) {
   return RunState::pending;
 }
 
-// The job rows of the selection: ?1 a JSON array of sweep names (NULL: every job), ?2 .. ?3 the seed range.
-constexpr const char* kJobsSql =
-    "SELECT j.key, j.id, j.configuration, j.spec, j.seed, j.state, m.block, m.label, r.build_id, "
-    "r.diverged_episode, r.received FROM jobs j "
-    "JOIN (SELECT job, MIN(block) AS block, MIN(label) AS label FROM sweep_jobs "
-    "      WHERE ?1 IS NULL OR sweep IN (SELECT s.id FROM sweeps s JOIN json_each(?1) n ON s.name = n.value) "
-    "      GROUP BY job) m ON m.job = j.key "
-    "LEFT JOIN results r ON r.job = j.key WHERE j.seed BETWEEN ?2 AND ?3";
+store::JobSelection job_selection(const Selection& sel) { return {sel.sweeps, sel.min_seed, sel.max_seed}; }
 
-// The transfers with their shocks (schema/003_transfer_shocks.sql) of the selection's jobs.
-constexpr const char* kShockColumns =
-    "SELECT t.job, t.stage, t.episode, t.train_before, t.test_before, t.train_after, t.test_after, "
-    "t.test_max_window, t.test_min_window ";
-constexpr const char* kSweepTransfersSql =
-    "FROM jobs j JOIN transfer_shocks t ON t.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND j.key IN "
-    "(SELECT m.job FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN json_each(?1) n ON s.name = n.value)";
-constexpr const char* kAllTransfersSql =
-    "FROM jobs j JOIN transfer_shocks t ON t.job = j.key WHERE j.seed BETWEEN ?2 AND ?3 AND ?1 IS NULL";
-
-void bind_selection(store::Statement& s, const Selection& sel) {
-  s.bind(1, sel.sweeps.empty() ? std::nullopt : std::optional<std::string>(nlohmann::json(sel.sweeps).dump()));
-  s.bind(2, sel.min_seed);
-  s.bind(3, sel.max_seed);
-}
-
-void describe(Configuration& c, const std::string& spec_text, const std::string& source) {
-  const protocol::JobSpec spec = protocol::parse_job_spec(nlohmann::json::parse(spec_text), source);
+void describe(Configuration& c, std::string_view spec_text, const std::string& source) {
+  const protocol::JobSpec spec =
+      protocol::parse_job_spec(nlohmann::json::parse(spec_text.begin(), spec_text.end()), source);
   c.spec = protocol::to_json(spec);
   c.spec.erase("seed");
   c.env = c.spec["env"]["name"].get<std::string>();
@@ -80,31 +61,21 @@ struct TestSum {
   int count[4] = {0, 0, 0, 0};
 };
 
-// The curve rows of one run, in primary-key order (episode, test index): episode, train, test, and with gaits
-// the test episode's steps, distance and undiscounted return.
-std::string curve_sql(const Selection& sel) {
-  std::string sql = sel.returns == Returns::discounted ? "SELECT episode, train_discounted_return, test_discounted_return"
-                                                       : "SELECT episode, train_return, test_return";
-  if (sel.gaits) sql += ", test_steps, test_distance, test_return";
-  return sql + " FROM curves WHERE job = ?1";
-}
-
 // Fills one run's train and test series (test: the mean over the test episodes of each learning episode), and
 // with gaits its test_steps, test_distance and test_undiscounted.
-void read_curve(store::Database& db, const std::string& sql, bool gaits, std::int64_t key, Run& run,
-                std::vector<TestSum>& sums) {
+void read_curve(store::Store& store, const Selection& sel, std::int64_t key, Run& run, std::vector<TestSum>& sums) {
   sums.assign(run.test.size(), TestSum{});
-  store::Query q = db.query(sql);
-  q->bind(1, key);
-  const int columns = gaits ? 4 : 1;
-  while (q->step()) {
-    const std::int64_t e = q->column_int(0);
-    if (e < 0 || static_cast<std::size_t>(e) >= run.train.size()) continue;
-    if (!q->is_null(1)) run.train[static_cast<std::size_t>(e)] = q->column_double(1);
-    TestSum& sum = sums[static_cast<std::size_t>(e)];
-    for (int c = 0; c < columns; ++c)
-      if (!q->is_null(2 + c)) sum.sum[c] += q->column_double(2 + c), ++sum.count[c];
-  }
+  const auto returns = sel.returns == Returns::discounted ? store::CurveReturns::discounted
+                                                          : store::CurveReturns::undiscounted;
+  store::for_each_curve_row(store, key, returns, sel.gaits, [&](const store::CurveRow& row) {
+    if (row.episode < 0 || static_cast<std::size_t>(row.episode) >= run.train.size()) return;
+    if (row.train) run.train[static_cast<std::size_t>(row.episode)] = *row.train;
+    TestSum& sum = sums[static_cast<std::size_t>(row.episode)];
+    const std::optional<double>* tests[4] = {&row.test, &row.test_steps, &row.test_distance, &row.test_undiscounted};
+    for (int c = 0; c < (sel.gaits ? 4 : 1); ++c)
+      if (*tests[c]) sum.sum[c] += **tests[c], ++sum.count[c];
+  });
+  const int columns = sel.gaits ? 4 : 1;
   std::vector<double>* out[4] = {&run.test, &run.test_steps, &run.test_distance, &run.test_undiscounted};
   for (int c = 0; c < columns; ++c) {
     out[c]->assign(sums.size(), kNaN);
@@ -118,22 +89,22 @@ void read_curve(store::Database& db, const std::string& sql, bool gaits, std::in
 // immutable once its job is done, so every connection sees the same rows for the runs it was given.
 constexpr std::size_t kReaders = 4;
 constexpr std::size_t kRunsPerReader = 16;
-void read_curves(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& runs) {
-  const std::string sql = curve_sql(sel);
+void read_curves(store::Store& store, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& runs) {
+  const store::Database& db = store.database();
   const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
   const std::size_t readers = db.path() == ":memory:" ? 1 : std::min({kReaders, cores, runs.size() / kRunsPerReader + 1});
-  auto read_share = [&](store::Database& conn, std::size_t share) {
+  auto read_share = [&](store::Store& conn, std::size_t share) {
     std::vector<TestSum> sums;
-    for (std::size_t i = share; i < runs.size(); i += readers) read_curve(conn, sql, sel.gaits, runs[i].first, *runs[i].second, sums);
+    for (std::size_t i = share; i < runs.size(); i += readers) read_curve(conn, sel, runs[i].first, *runs[i].second, sums);
   };
-  if (readers == 1) return read_share(db, 0);
+  if (readers == 1) return read_share(store, 0);
   std::vector<std::exception_ptr> errors(readers);
   std::vector<std::thread> threads;
   for (std::size_t r = 0; r < readers; ++r)
     threads.emplace_back([&, r] {
       try {
         store::Store reader = store::Store::open_read_only(db.path());
-        read_share(reader.database(), r);
+        read_share(reader, r);
       } catch (...) {
         errors[r] = std::current_exception();
       }
@@ -143,29 +114,22 @@ void read_curves(store::Database& db, const Selection& sel, const std::vector<st
     if (e) std::rethrow_exception(e);
 }
 
-std::optional<double> optional_column(store::Statement& q, int column) {
-  if (q.is_null(column)) return std::nullopt;
-  return q.column_double(column);
-}
-
-void read_transfers(store::Database& db, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& list) {
+void read_transfers(store::Store& store, const Selection& sel, const std::vector<std::pair<std::int64_t, Run*>>& list) {
   const std::unordered_map<std::int64_t, Run*> runs(list.begin(), list.end());
   std::unordered_map<Run*, std::map<std::int64_t, protocol::TransferShock>> stages;  // run -> stage -> shock
-  store::Query q = db.query(std::string(kShockColumns) + (sel.sweeps.empty() ? kAllTransfersSql : kSweepTransfersSql));
-  bind_selection(*q, sel);
-  while (q->step()) {
-    const auto it = runs.find(q->column_int(0));
-    if (it == runs.end() || q->column_int(1) < 1) continue;
-    protocol::TransferShock& s = stages[it->second][q->column_int(1)];
-    s.stage = static_cast<int>(q->column_int(1));
-    s.episode = static_cast<int>(q->column_int(2));
-    s.train_before = optional_column(*q, 3);
-    s.test_before = optional_column(*q, 4);
-    s.train_after = optional_column(*q, 5);
-    s.test_after = optional_column(*q, 6);
-    s.test_max_window = optional_column(*q, 7);
-    s.test_min_window = optional_column(*q, 8);
-  }
+  store::for_each_transfer_shock(store, job_selection(sel), [&](const store::TransferShockRow& t) {
+    const auto it = runs.find(t.job_key);
+    if (it == runs.end() || t.stage < 1) return;
+    protocol::TransferShock& s = stages[it->second][t.stage];
+    s.stage = static_cast<int>(t.stage);
+    s.episode = static_cast<int>(t.episode);
+    s.train_before = t.train_before;
+    s.test_before = t.test_before;
+    s.train_after = t.train_after;
+    s.test_after = t.test_after;
+    s.test_max_window = t.test_max_window;
+    s.test_min_window = t.test_min_window;
+  });
   for (auto& [run, by_stage] : stages)
     for (const auto& [stage, shock] : by_stage) {
       run->transfers.push_back(shock.episode);
@@ -176,46 +140,39 @@ void read_transfers(store::Database& db, const Selection& sel, const std::vector
 }  // namespace
 
 std::vector<Configuration> load_configurations(store::Store& store, const Selection& sel, CurveCache* cache) {
-  store::Database& db = store.database();
-  for (const std::string& sweep : sel.sweeps) {
-    store::Query q = db.query("SELECT 1 FROM sweeps WHERE name = ?1");
-    q->bind(1, sweep);
-    if (!q->step())
-      throw util::InputError("unknown sweep (--sweep)", {db.path(), "", "\"" + sweep + "\"",
+  const std::string& path = store.database().path();
+  for (const std::string& sweep : sel.sweeps)
+    if (!store::has_sweep(store, sweep))
+      throw util::InputError("unknown sweep (--sweep)", {path, "", "\"" + sweep + "\"",
                                                          "a sweep of the database: see `sprout query progress`"});
-  }
   std::map<std::string, Configuration> configs;
-  std::unordered_map<std::string, std::int64_t> key_of;  // job id -> jobs.key
-  {
-    store::Query q = db.query(kJobsSql);
-    bind_selection(*q, sel);
-    while (q->step()) {
-      Run run;
-      run.job_id = q->column_text(1);
-      run.seed = q->column_int(4);
-      run.state = state_of(q->column_text(5));
-      run.build_id = q->column_text(8);
-      if (!q->is_null(9)) run.diverged_episode = q->column_int(9);
-      Configuration& c = configs[q->column_text(2)];
-      if (c.id.empty()) {
-        c.id = q->column_text(2);
-        c.block = q->column_text(6);
-        c.label = q->column_text(7);
-        const Configuration* known = nullptr;
-        if (cache)
-          if (const auto it = cache->descriptions_.find(c.id); it != cache->descriptions_.end()) known = &it->second;
-        if (known) {
-          copy_description(*known, c);
-        } else {
-          describe(c, q->column_text(3), db.path() + ": job " + run.job_id);
-          if (cache) copy_description(c, cache->descriptions_[c.id]);
-        }
+  std::unordered_map<std::string, std::int64_t> key_of;  // job id -> the job's row key
+  store::for_each_selected_job(store, job_selection(sel), [&](const store::SelectedJob& job) {
+    Run run;
+    run.job_id = job.id;
+    run.seed = job.seed;
+    run.state = state_of(job.state);
+    run.build_id = job.build_id;
+    if (job.diverged_episode) run.diverged_episode = *job.diverged_episode;
+    Configuration& c = configs[job.configuration];
+    if (c.id.empty()) {
+      c.id = job.configuration;
+      c.block = job.block;
+      c.label = job.label;
+      const Configuration* known = nullptr;
+      if (cache)
+        if (const auto it = cache->descriptions_.find(c.id); it != cache->descriptions_.end()) known = &it->second;
+      if (known) {
+        copy_description(*known, c);
+      } else {
+        describe(c, job.spec, path + ": job " + run.job_id);
+        if (cache) copy_description(c, cache->descriptions_[c.id]);
       }
-      key_of[run.job_id] = q->column_int(0);
-      if (!q->is_null(10)) run.received = q->column_double(10);
-      c.runs.push_back(std::move(run));
     }
-  }
+    key_of[run.job_id] = job.key;
+    if (job.received) run.received = *job.received;
+    c.runs.push_back(std::move(run));
+  });
   if (cache && (cache->returns_ != sel.returns || cache->gaits_ != sel.gaits)) {
     cache->runs_.clear();
     cache->returns_ = sel.returns;
@@ -240,8 +197,8 @@ std::vector<Configuration> load_configurations(store::Store& store, const Select
     }
   }
   if (!by_key.empty()) {
-    read_curves(db, sel, by_key);
-    read_transfers(db, sel, by_key);
+    read_curves(store, sel, by_key);
+    read_transfers(store, sel, by_key);
   }
   if (cache)
     for (const auto& [key, run] : by_key) cache->runs_[run->job_id] = *run;

@@ -1,7 +1,11 @@
 #pragma once
 // Helpers shared by the Store's source files.
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
+
+#include "sprout/store/database.hpp"
 
 namespace sprout::store::detail {
 
@@ -11,5 +15,13 @@ inline constexpr std::string_view kSweepJobsWhere =
 
 // A file: URI for `path` (percent-encoding '%', '?' and '#'), with mode=ro when read_only. ":memory:" is kept.
 std::string file_uri(const std::string& path, bool read_only);
+
+// A nullable column as an optional (the read API keeps SQL's NULL as "absent").
+inline std::optional<std::int64_t> optional_int(const Statement& q, int column) {
+  return q.is_null(column) ? std::nullopt : std::optional<std::int64_t>(q.column_int(column));
+}
+inline std::optional<double> optional_double(const Statement& q, int column) {
+  return q.is_null(column) ? std::nullopt : std::optional<double>(q.column_double(column));
+}
 
 }  // namespace sprout::store::detail

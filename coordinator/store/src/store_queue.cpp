@@ -64,6 +64,17 @@ std::optional<Checkpoint> Store::checkpoint_of(const std::string& job_id) {
   return Checkpoint{q->column_int(0), q->column_text(1), q->column_int(2), q->column_text(3)};
 }
 
+void Store::forget_checkpoints(const std::vector<std::string>& job_ids) {
+  require_writable("forget checkpoints");
+  Transaction tx(*db_);
+  for (const auto& id : job_ids) {
+    Query q = db_->query("DELETE FROM checkpoints WHERE job = (SELECT key FROM jobs WHERE id = ?1)");
+    q->bind(1, id);
+    q->run();
+  }
+  tx.commit();
+}
+
 bool Store::renew_lease(const LeaseKey& lease, UnixSeconds expiry) {
   require_writable("renew a lease");
   Query q = db_->query(

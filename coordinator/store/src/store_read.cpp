@@ -1,5 +1,7 @@
 #include "sprout/store/store_read.hpp"
 
+#include "store_internal.hpp"
+
 namespace sprout::store {
 
 namespace {
@@ -43,6 +45,15 @@ std::int64_t results_since(Store& store, UnixSeconds since) {
   return q->column_int(0);
 }
 
+std::vector<std::string> active_search_sweeps(Store& store) {
+  auto q = store.database().query(
+      "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
+      "WHERE j.keep_state = 1 AND s.state = 'active'");
+  std::vector<std::string> out;
+  while (q->step()) out.push_back(q->column_text(0));
+  return out;
+}
+
 std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_id) {
   auto q = store.database().query(
       "SELECT s.name FROM jobs j JOIN sweep_jobs m ON m.job = j.key JOIN sweeps s ON s.id = m.sweep "
@@ -50,6 +61,69 @@ std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_i
   q->bind(1, job_id);
   std::vector<std::string> out;
   while (q->step()) out.push_back(q->column_text(0));
+  return out;
+}
+
+std::optional<SweepInfo> sweep_info(Store& store, const std::string& sweep) {
+  auto q = store.database().query("SELECT description, priority, state, created FROM sweeps WHERE name = ?1");
+  q->bind(1, sweep);
+  if (!q->step()) return std::nullopt;
+  return SweepInfo{q->column_text(0), q->column_int(1), q->column_text(2), q->column_double(3)};
+}
+
+bool has_sweep(Store& store, const std::string& sweep) {
+  auto q = store.database().query("SELECT 1 FROM sweeps WHERE name = ?1");
+  q->bind(1, sweep);
+  return q->step();
+}
+
+RowCounts row_counts(Store& store) {
+  auto q = store.database().query(
+      "SELECT (SELECT COUNT(*) FROM sweeps), (SELECT COUNT(*) FROM jobs), (SELECT COUNT(*) FROM results), "
+      "(SELECT COUNT(*) FROM curves), (SELECT COUNT(*) FROM workers)");
+  q->step();
+  return {q->column_int(0), q->column_int(1), q->column_int(2), q->column_int(3), q->column_int(4)};
+}
+
+std::vector<MixedBuild> mixed_builds(Store& store) {
+  auto q = store.database().query("SELECT configuration, builds, build_ids FROM mixed_builds ORDER BY configuration");
+  std::vector<MixedBuild> out;
+  while (q->step()) out.push_back({q->column_text(0), q->column_int(1), q->column_text(2)});
+  return out;
+}
+
+std::vector<PrunableCheckpoint> prunable_checkpoints(Store& store) {
+  auto q = store.database().query(
+      "SELECT j.id, c.path, c.bytes FROM checkpoints c JOIN jobs j ON j.key = c.job "
+      "WHERE j.state IN ('done', 'diverged') AND NOT EXISTS (SELECT 1 FROM sweep_jobs m JOIN sweep_jobs o ON "
+      "o.sweep = m.sweep JOIN jobs k ON k.key = o.job WHERE m.job = j.key AND k.state IN ('pending', 'leased'))");
+  std::vector<PrunableCheckpoint> out;
+  while (q->step()) out.push_back({q->column_text(0), q->column_text(1), q->column_int(2)});
+  return out;
+}
+
+std::map<std::string, std::int64_t> configuration_rungs(Store& store, const std::string& sweep) {
+  auto q = store.database().query(
+      "SELECT j.configuration, MAX(j.rung) FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j "
+      "ON j.key = m.job WHERE s.name = ?1 AND (j.rung > 0 OR j.keep_state = 1) GROUP BY j.configuration");
+  q->bind(1, sweep);
+  std::map<std::string, std::int64_t> out;
+  while (q->step()) out[q->column_text(0)] = q->column_int(1);
+  return out;
+}
+
+std::vector<ConfigurationOutcome> configuration_outcomes(Store& store, const std::string& sweep) {
+  auto q = store.database().query(
+      "SELECT m.block, m.label, COUNT(*), SUM(r.status = 'diverged'), AVG(sr.best_test_return),"
+      "       AVG(sr.final_test_return), AVG(sr.transfers), AVG(sr.wall_time_s)"
+      " FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j ON j.key = m.job"
+      " JOIN results r ON r.job = j.key JOIN seed_returns sr ON sr.job_id = j.id"
+      " WHERE s.name = ? GROUP BY j.configuration ORDER BY m.block, m.label");
+  q->bind(1, sweep);
+  std::vector<ConfigurationOutcome> out;
+  while (q->step())
+    out.push_back({q->column_text(0), q->column_text(1), q->column_int(2), q->column_int(3), q->column_double(4),
+                   q->column_double(5), q->column_double(6), q->column_double(7)});
   return out;
 }
 

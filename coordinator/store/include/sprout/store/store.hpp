@@ -163,6 +163,8 @@ class Store {
   // The job's last checkpoint, replacing the one before (the caller checked that its reporter holds the lease).
   void record_checkpoint(const std::string& job_id, const Checkpoint& checkpoint, UnixSeconds now);
   std::optional<Checkpoint> checkpoint_of(const std::string& job_id);
+  // Deletes the checkpoint rows of these jobs (their files are the caller's), in one transaction.
+  void forget_checkpoints(const std::vector<std::string>& job_ids);
   // Like renew_lease, and also takes back a pending job whose last lease it was (a worker that re-registers still
   // running a job whose lease expired meanwhile keeps it; the expiry's attempt stays charged). False otherwise.
   [[nodiscard]] bool reclaim_lease(const LeaseKey& lease, UnixSeconds expiry);

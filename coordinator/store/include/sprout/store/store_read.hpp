@@ -1,8 +1,12 @@
 #pragma once
 // The store's read API: the typed questions that the coordinator's other modules (status, search, report, the
 // dashboard and the CLI) ask of a database, so that SQL stays in the store and a schema change touches one module.
-// Each is one statement; none changes anything, so they run on a read-only Store too.
+// Each is one statement; none changes anything, so they run on a read-only Store too. Grouped by subject:
+// store_read_jobs.hpp (one job, workers), store_read_tables.hpp (`sprout query`'s per-sweep tables) and
+// store_read_curves.hpp (the report's loader, row by row).
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,10 +32,61 @@ struct RungCount {
 // The rungs of a search sweep's jobs (those of its halving blocks), by rung; empty for a sweep that is no search.
 std::vector<RungCount> rung_counts(Store& store, const std::string& sweep);
 
+// The active sweeps with a search's job below its last rung (keep_state): those a restarted broker decides on.
+std::vector<std::string> active_search_sweeps(Store& store);
+
 // How many results were stored after `since`.
 std::int64_t results_since(Store& store, UnixSeconds since);
 
 // The sweeps in which `job_id` is a search's job below its last rung (keep_state): its result may promote.
 std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_id);
+
+// A sweep's own row; nullopt for an unknown sweep.
+struct SweepInfo {
+  std::string description;
+  std::int64_t priority = 0;
+  std::string state;  // active | cancelled
+  UnixSeconds created = 0;
+};
+std::optional<SweepInfo> sweep_info(Store& store, const std::string& sweep);
+
+// Whether the database has a sweep of that name.
+bool has_sweep(Store& store, const std::string& sweep);
+
+// How many rows the main tables hold (`sprout db info`).
+struct RowCounts {
+  std::int64_t sweeps = 0, jobs = 0, results = 0, curve_rows = 0, workers = 0;
+};
+RowCounts row_counts(Store& store);
+
+// A configuration whose results come from more than one build (the mixed_builds view).
+struct MixedBuild {
+  std::string configuration;
+  std::int64_t builds = 0;
+  std::string build_ids;  // comma-separated
+};
+// Every such configuration, by configuration id.
+std::vector<MixedBuild> mixed_builds(Store& store);
+
+// A checkpoint kept for a search whose job is finished and whose sweeps have nothing left to run.
+struct PrunableCheckpoint {
+  std::string job_id;
+  std::string path;
+  std::int64_t bytes = 0;
+};
+std::vector<PrunableCheckpoint> prunable_checkpoints(Store& store);
+
+// A search sweep's configurations (those of its halving blocks) and the highest rung each has a job at; empty for
+// a sweep that is no search.
+std::map<std::string, std::int64_t> configuration_rungs(Store& store, const std::string& sweep);
+
+// Per configuration of a sweep with results: seeds with a result, diverged ones, and the means over those seeds
+// (`sprout run`'s summary); by block, then label.
+struct ConfigurationOutcome {
+  std::string block, label;
+  std::int64_t seeds = 0, diverged = 0;
+  double mean_best_test_return = 0, mean_final_test_return = 0, mean_transfers = 0, mean_wall_time_s = 0;  // NULL: 0
+};
+std::vector<ConfigurationOutcome> configuration_outcomes(Store& store, const std::string& sweep);
 
 }  // namespace sprout::store
