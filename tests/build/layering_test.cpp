@@ -42,9 +42,10 @@ const std::map<std::string, std::set<std::string>> kAllowed = {
     {"sprout", {"util", "protocol", "sweep", "store", "channel", "report", "ingest", "status", "search", "broker", "dashboard"}}};
 }  // namespace
 
-TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {
+// Calls `line(module, path, line_no, text)` for each line of every .hpp and .cpp of the modules' folders.
+template <class Line>
+int for_each_source_line(const Line& line) {
   const fs::path root = SPROUT_SOURCE_DIR;
-  const std::regex include_re(R"(^\s*#\s*include\s*[<"]sprout/([a-z_]+)/)");
   int files = 0;
   for (const auto& [folder, module] : kModuleOfFolder) {
     const fs::path dir = root / folder;
@@ -54,42 +55,36 @@ TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]")
       if (ext != ".hpp" && ext != ".cpp") continue;
       ++files;
       std::ifstream in(entry.path());
-      std::string line;
-      int line_no = 0;
-      while (std::getline(in, line)) {
-        ++line_no;
-        std::smatch m;
-        if (!std::regex_search(line, m, include_re)) continue;
-        INFO(entry.path().string() << ":" << line_no << ": " << line);
-        CHECK(kAllowed.at(module).count(m[1].str()) == 1);
-      }
+      std::string text;
+      for (int line_no = 1; std::getline(in, text); ++line_no) line(module, entry.path(), line_no, text);
     }
   }
+  return files;
+}
+
+TEST_CASE("every project include obeys the layer table of DESIGN.md", "[build]") {
+  const std::regex include_re(R"(^\s*#\s*include\s*[<"]sprout/([a-z_]+)/)");
+  const int files = for_each_source_line([&](const std::string& module, const fs::path& path, int line_no,
+                                             const std::string& text) {
+    std::smatch m;
+    if (!std::regex_search(text, m, include_re)) return;
+    INFO(path.string() << ":" << line_no << ": " << text);
+    CHECK(kAllowed.at(module).count(m[1].str()) == 1);
+  });
   CHECK(files > 20);
 }
 
 // SQL belongs to the store (store_read*.hpp and the Store's methods): a schema change then touches one module.
 // The one exception is `sprout query sql`, whose statement is the user's own (it prepares it raw, read-only).
 TEST_CASE("no SQL statement outside the store, but `sprout query sql`", "[build]") {
-  const fs::path root = SPROUT_SOURCE_DIR;
-  const fs::path query_sql = root / "coordinator/main/query_command.cpp";
+  const fs::path query_sql = fs::path(SPROUT_SOURCE_DIR) / "coordinator/main/query_command.cpp";
   const std::regex sql_re(R"re("\s*(SELECT|INSERT|UPDATE|DELETE|WITH|REPLACE|CREATE|DROP|ALTER) )re");
-  int files = 0;
-  for (const auto& [folder, module] : kModuleOfFolder) {
-    if (module == "store") continue;
-    for (const auto& entry : fs::recursive_directory_iterator(root / folder)) {
-      const auto ext = entry.path().extension();
-      if ((ext != ".hpp" && ext != ".cpp") || entry.path() == query_sql) continue;
-      ++files;
-      std::ifstream in(entry.path());
-      std::string line;
-      int line_no = 0;
-      while (std::getline(in, line)) {
-        ++line_no;
-        INFO(entry.path().string() << ":" << line_no << ": " << line);
-        CHECK_FALSE(std::regex_search(line, sql_re));
-      }
-    }
-  }
-  CHECK(files > 20);
+  int checked = 0;
+  for_each_source_line([&](const std::string& module, const fs::path& path, int line_no, const std::string& text) {
+    if (module == "store" || path == query_sql) return;
+    ++checked;
+    INFO(path.string() << ":" << line_no << ": " << text);
+    CHECK_FALSE(std::regex_search(text, sql_re));
+  });
+  CHECK(checked > 1000);
 }

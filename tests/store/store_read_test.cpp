@@ -203,7 +203,7 @@ TEST_CASE("store_read: the report's rows, streamed", "[store]") {
   CHECK(shocks[0].episode == 2);
 }
 
-TEST_CASE("forget_checkpoints drops the rows; a pending job keeps its sweep's checkpoints", "[store]") {
+TEST_CASE("forget_checkpoints drops the rows, and a pending job keeps its sweep's checkpoints", "[store]") {
   TempDir dir;
   auto s = small_store(dir);
   s.record_checkpoint("cfgA-s0", {4, dir.file("ckpt"), 10, "w1"}, 1005.0);

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "sprout/store/database.hpp"
 
@@ -22,6 +23,13 @@ inline std::optional<std::int64_t> optional_int(const Statement& q, int column) 
 }
 inline std::optional<double> optional_double(const Statement& q, int column) {
   return q.is_null(column) ? std::nullopt : std::optional<double>(q.column_double(column));
+}
+
+// Column 0 of each remaining row, as text.
+inline std::vector<std::string> first_column_texts(Query& q) {
+  std::vector<std::string> out;
+  while (q->step()) out.push_back(q->column_text(0));
+  return out;
 }
 
 }  // namespace sprout::store::detail

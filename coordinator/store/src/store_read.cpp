@@ -21,10 +21,8 @@ std::string job_spec_text(Store& store, const std::string& job_id) {
 }
 
 std::vector<std::string> sweep_names(Store& store) {
-  std::vector<std::string> names;
   auto q = store.database().query("SELECT name FROM sweeps ORDER BY priority DESC, name");
-  while (q->step()) names.push_back(q->column_text(0));
-  return names;
+  return detail::first_column_texts(q);
 }
 
 std::vector<RungCount> rung_counts(Store& store, const std::string& sweep) {
@@ -49,9 +47,7 @@ std::vector<std::string> active_search_sweeps(Store& store) {
   auto q = store.database().query(
       "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "
       "WHERE j.keep_state = 1 AND s.state = 'active'");
-  std::vector<std::string> out;
-  while (q->step()) out.push_back(q->column_text(0));
-  return out;
+  return detail::first_column_texts(q);
 }
 
 std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_id) {
@@ -59,9 +55,7 @@ std::vector<std::string> search_sweeps_of(Store& store, const std::string& job_i
       "SELECT s.name FROM jobs j JOIN sweep_jobs m ON m.job = j.key JOIN sweeps s ON s.id = m.sweep "
       "WHERE j.id = ?1 AND j.keep_state = 1");
   q->bind(1, job_id);
-  std::vector<std::string> out;
-  while (q->step()) out.push_back(q->column_text(0));
-  return out;
+  return detail::first_column_texts(q);
 }
 
 std::optional<SweepInfo> sweep_info(Store& store, const std::string& sweep) {

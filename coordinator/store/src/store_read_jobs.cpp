@@ -12,9 +12,7 @@ std::vector<std::string> job_ids_with_prefix(Store& store, const std::string& pr
   auto q = store.database().query("SELECT id FROM jobs WHERE id >= ?1 AND id < ?1 || 'g' ORDER BY id LIMIT ?2");
   q->bind(1, prefix);
   q->bind(2, limit);
-  std::vector<std::string> ids;
-  while (q->step()) ids.push_back(q->column_text(0));
-  return ids;
+  return detail::first_column_texts(q);
 }
 
 std::optional<JobDetail> job_detail(Store& store, const std::string& job_id) {

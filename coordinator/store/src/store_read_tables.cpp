@@ -85,9 +85,7 @@ std::vector<std::string> sweep_configurations_with_prefix(Store& store, const st
       "SELECT DISTINCT configuration FROM members WHERE substr(configuration, 1, length(?2)) = ?2 LIMIT 2");
   q->bind(1, sweep);
   q->bind(2, prefix);
-  std::vector<std::string> out;
-  while (q->step()) out.push_back(q->column_text(0));
-  return out;
+  return detail::first_column_texts(q);
 }
 
 std::vector<SeedReturn> seed_returns(Store& store, const std::string& sweep,
