@@ -1,9 +1,19 @@
 # Generates a C++ source holding the dashboard's web files as raw string literals (cmake -P script).
-# Inputs: WEB_DIR, OUTPUT. index.html is served at "/", the others at "/NAME".
+# Inputs: WEB_DIR, WEB_NAMES (the files' paths under WEB_DIR, comma-separated), OUTPUT. index.html is served at "/",
+# the others at "/NAME" ("/js/common.js").
 include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/write_if_changed.cmake)
 set(delimiter "sprout_web")
 set(body "")
-foreach(name index.html app.js style.css)
+string(REPLACE "," ";" names "${WEB_NAMES}")
+list(FIND names "index.html" index)
+if(index EQUAL -1)
+  message(FATAL_ERROR "dashboard: ${WEB_DIR}/index.html is missing")
+endif()
+foreach(name ${names})
+  # The route is an httplib pattern: a name of these characters only needs its dots escaped.
+  if(NOT name MATCHES "^[A-Za-z0-9_./-]+$")
+    message(FATAL_ERROR "dashboard: ${name}: name a web file with letters, digits, '_', '-' and '.' only")
+  endif()
   set(file "${WEB_DIR}/${name}")
   if(NOT EXISTS "${file}")
     message(FATAL_ERROR "dashboard: ${file} is missing")
@@ -17,8 +27,10 @@ foreach(name index.html app.js style.css)
     set(type "text/html; charset=utf-8")
   elseif(name MATCHES "\\.js$")
     set(type "text/javascript; charset=utf-8")
-  else()
+  elseif(name MATCHES "\\.css$")
     set(type "text/css; charset=utf-8")
+  else()
+    message(FATAL_ERROR "dashboard: ${name}: no content type for this file (html, js and css only)")
   endif()
   string(REPLACE "." "\\\\." route "/${name}")
   string(APPEND body "    {\"${route}\", \"${type}\", R\"${delimiter}(${text})${delimiter}\"},\n")

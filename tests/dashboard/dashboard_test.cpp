@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 
 #include <catch2/catch.hpp>
 #include <httplib.h>
@@ -173,6 +174,34 @@ TEST_CASE("dashboard: nothing writes through HTTP, and requests a browser would 
   CHECK(page->status == 200);
   CHECK(page->get_header_value("Content-Security-Policy").find("script-src 'self'") != std::string::npos);
   CHECK(page->get_header_value("X-Content-Type-Options") == "nosniff");
+}
+
+TEST_CASE("dashboard: every script and stylesheet the page loads is served from the binary, typed, with its headers", "[dashboard]") {
+  Served s;
+  auto c = s.client();
+  auto page = c.Get("/");
+  REQUIRE(page);
+  REQUIRE(page->status == 200);
+  // The page's own files (lib/ is Debian's dygraphs, read from disk): a file missing from the embedding is a 404 here.
+  const std::regex asset(R"re((?:src|href)="([a-z_./]+\.(js|css))")re");
+  int scripts = 0;
+  for (std::sregex_iterator it(page->body.begin(), page->body.end(), asset), end; it != end; ++it) {
+    const std::string path = "/" + (*it)[1].str();
+    if (path.starts_with("/lib/")) continue;
+    INFO(path);
+    auto res = c.Get(path.c_str());
+    REQUIRE(res);
+    CHECK(res->status == 200);
+    CHECK(res->get_header_value("Content-Type") ==
+          ((*it)[2] == "js" ? "text/javascript; charset=utf-8" : "text/css; charset=utf-8"));
+    CHECK(res->get_header_value("Cache-Control") == "no-cache");
+    CHECK(res->get_header_value("Content-Security-Policy") == page->get_header_value("Content-Security-Policy"));
+    CHECK(res->get_header_value("X-Content-Type-Options") == "nosniff");
+    CHECK(!res->body.empty());
+    if ((*it)[2] == "js") ++scripts;
+  }
+  CHECK(scripts >= 2);  // the shared module and at least one page
+  CHECK(c.Get("/js/nothing.js")->status == 404);
 }
 
 TEST_CASE("dashboard: with a token nothing answers without it, and the token of the URL becomes an HttpOnly cookie", "[dashboard]") {
