@@ -22,7 +22,7 @@ using Action = std::function<int()>;
 
 // `sprout sweep expand FILE [--json]` (sweep_command.cpp). Sets `action` when the subcommand is chosen.
 void register_sweep_command(CLI::App& app, Action& action);
-// serve, submit, status, cancel, retry, drain.
+// serve, submit, status, cancel, retry, drain, keygen (coordinator_commands.cpp).
 void register_coordinator_commands(CLI::App& app, Action& action);
 // run: the embedded coordinator and local workers in one command.
 void register_run_command(CLI::App& app, Action& action);
