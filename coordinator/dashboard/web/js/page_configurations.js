@@ -32,7 +32,6 @@
     {key: 'search_state', title: 'Search', search: true, badge: true},
   ];
 
-
   // Numbers numerically, text naturally ("run 2" before "run 10"); missing values last in both directions.
   function sortedBy(rows, valueOf, direction) {
     const compare = (a, b) => (typeof a === 'number' && typeof b === 'number' ? a - b

@@ -59,7 +59,6 @@
     ctx.fill();
   }
 
-
   const VIEWS = {paper: 'best so far (paper)', episode: 'per episode'};
 
   // One row per episode: [episode, [q1, median, q3] or null per series], as dygraphs' customBars wants.
