@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "sprout/store/schema.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/store/store_read.hpp"
 #include "sprout/util/clock.hpp"
@@ -96,7 +97,27 @@ int db_merge(const std::string& into, const std::string& from, bool json) {
   if (!fs::is_directory(fs::absolute(into, ec).parent_path(), ec))
     throw util::InputError("no such directory for the database (--db)", {into, "", "", "an existing directory"});
   auto store = schema_as_input([&] { return store::Store::open(into); });
-  const auto r = schema_as_input([&] { return store.merge(from, util::unix_now()); });
+  // An older FROM is merged from a migrated copy: FROM itself is only read.
+  const std::int64_t from_version = schema_as_input([&] { return store::file_schema_version(from); });
+  std::string source = from;
+  const std::string copy = (fs::absolute(into, ec).parent_path() /
+                            ("." + fs::path(from).filename().string() + ".migrated-" + std::to_string(::getpid())))
+                               .string();
+  if (from_version < store::schema_version()) {
+    store::Store::copy_file(from, copy);
+    (void)schema_as_input([&] { return store::Store::open(copy); });  // migrates it
+    source = copy;
+    std::fprintf(stderr, "sprout: %s has schema version %lld: merged from a copy migrated to version %d\n",
+                 from.c_str(), static_cast<long long>(from_version), store::schema_version());
+  }
+  store::MergeReport r;
+  try {
+    r = schema_as_input([&] { return store.merge(source, util::unix_now()); });
+  } catch (...) {
+    if (source == copy) fs::remove(copy, ec), remove_sidecars(copy);
+    throw;
+  }
+  if (source == copy) fs::remove(copy, ec), remove_sidecars(copy);
   if (json) {
     std::printf("%s\n", nlohmann::ordered_json{{"into", into}, {"from", from}, {"sweeps", r.sweeps}, {"jobs", r.jobs},
                                                {"memberships", r.memberships}, {"results", r.results},
@@ -114,15 +135,35 @@ int db_merge(const std::string& into, const std::string& from, bool json) {
   return kExitOk;
 }
 
+// An older database's stamp: what `db info` can say of it without migrating it.
+int db_info_older(const std::string& db, std::int64_t version, bool json) {
+  const nlohmann::ordered_json info{{"file", db},
+                                    {"schema_version", version},
+                                    {"current_schema_version", store::schema_version()},
+                                    {"needs_migration", true},
+                                    {"file_bytes", size_or_zero(db)},
+                                    {"wal_bytes", size_or_zero(db + "-wal")}};
+  if (json) {
+    std::printf("%s\n", info.dump().c_str());
+    return kExitOk;
+  }
+  for (const auto& [key, value] : info.items())
+    std::printf("%-23s %s\n", key.c_str(), value.is_string() ? value.get<std::string>().c_str() : value.dump().c_str());
+  std::printf("(an older schema: `sprout db --db %s migrate` brings it to version %d; `db merge` merges a migrated copy)\n",
+              db.c_str(), store::schema_version());
+  return kExitOk;
+}
+
 int db_info(const std::string& db, bool json) {
   require_file(db, "--db");
+  const std::int64_t version = schema_as_input([&] { return store::file_schema_version(db); });
+  if (version < store::schema_version()) return db_info_older(db, version, json);
   auto store = schema_as_input([&] { return store::Store::open_read_only(db); });
   auto& d = store.database();
   const auto count = [&](const char* sql) { return d.pragma_int(sql); };
   const std::int64_t application_id = count("PRAGMA application_id");
   char app_hex[16];
   std::snprintf(app_hex, sizeof app_hex, "0x%08llX", static_cast<unsigned long long>(application_id));
-  const std::int64_t version = count("PRAGMA user_version");
   const store::RowCounts rows = store::row_counts(store);
   nlohmann::ordered_json info{
       {"file", db},

@@ -23,7 +23,9 @@
 #include "query_common.hpp"
 #include "sprout/report/claims.hpp"
 #include "sprout/report/load.hpp"
+#include "sprout/status/status.hpp"
 #include "sprout/store/store.hpp"
+#include "sprout/store/store_read.hpp"
 #include "sprout/store/store_read_jobs.hpp"
 #include "sprout/store/store_read_tables.hpp"
 #include "sprout/util/error.hpp"
@@ -35,15 +37,29 @@ namespace fs = std::filesystem;
 
 // --- the subcommands ------------------------------------------------------------------------------------------
 
+// The database's one sweep, for a subcommand whose --sweep was left out.
+std::string only_sweep(store::Store& store, const std::string& db) {
+  const std::vector<std::string> names = store::sweep_names(store);
+  if (names.size() == 1) return names.front();
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw util::InputError("--sweep is needed: the database has " + std::to_string(names.size()) + " sweeps",
+                         {db, "--sweep", "", names.empty() ? "a database with a sweep" : "one of " + list});
+}
+
 int query_progress(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
   if (!sweep.empty()) require_sweep(store, o.db, sweep, "SWEEP");
-  Table t{{"sweep", "state", "priority", "total", "pending", "leased", "done", "failed", "diverged", "cancelled",
+  // "running" as `sprout status` says it (the store's state is "leased"), and the state as users read it.
+  Table t{{"sweep", "state", "priority", "total", "pending", "running", "done", "failed", "diverged", "cancelled",
            "created_utc"}, {}};
-  for (const auto& r : store::sweep_progress_rows(store, sweep.empty() ? std::nullopt : std::optional(sweep)))
-    t.rows.push_back({cell(r.sweep), cell(r.state), cell(r.priority), cell(r.total), cell(r.jobs.pending),
+  for (const auto& r : store::sweep_progress_rows(store, sweep.empty() ? std::nullopt : std::optional(sweep))) {
+    const std::string state = status::shown_sweep_state(r.state, r.total, r.jobs.pending + r.jobs.leased);
+    t.rows.push_back({cell(r.sweep), cell(state), cell(r.priority),
+                      cell(r.total), cell(r.jobs.pending),
                       cell(r.jobs.leased), cell(r.jobs.done), cell(r.jobs.failed), cell(r.jobs.diverged),
                       cell(r.jobs.cancelled), cell(r.created_utc)});
+  }
   return emit(store, o, t);
 }
 
@@ -75,8 +91,9 @@ Table with_final_policies(store::Store& store, const std::string& sweep, Table t
   return t;
 }
 
-int query_configs(const QueryOptions& o, const std::string& sweep) {
+int query_configs(const QueryOptions& o, std::string sweep) {
   auto store = open_for_query(o.db);
+  if (sweep.empty()) sweep = only_sweep(store, o.db);
   require_sweep(store, o.db, sweep, "--sweep");
   Table t{{"block", "label", "seeds", "done", "diverged", "remaining", "failed", "cancelled", "results",
            "mean_final_test_return", "min_final_test_return", "max_final_test_return", "mean_best_test_return",
@@ -229,7 +246,7 @@ void register_query_command(CLI::App& app, Action& action) {
       "configs", "per configuration of a sweep: block, label, seeds done and diverged, mean/min/max of the last "
                  "episode's and the best undiscounted test returns over its seeds with a result, and the median final "
                  "policy (each run's mean test return over its last 10 % of episodes)");
-  configs->add_option("--sweep", *sweep, "the sweep")->required();
+  configs->add_option("--sweep", *sweep, "the sweep (default: the database's only one)");
   configs->callback([&action, o, sweep] { action = [o, sweep] { return query_configs(*o, *sweep); }; });
 
   auto* seeds = query->add_subcommand("seeds", "per seed with a result: final and best test returns (seed_returns)");

@@ -16,8 +16,9 @@
 #include "commands.hpp"
 #include "dashboard_options.hpp"
 #include "sprout/broker/broker.hpp"
-#include "sprout/search/search.hpp"
 #include "sprout/ingest/sweep_store.hpp"
+#include "sprout/report/claims.hpp"
+#include "sprout/search/search.hpp"
 #include "sprout/status/status.hpp"
 #include "sprout/store/store_read.hpp"
 #include "sprout/util/clock.hpp"
@@ -74,15 +75,33 @@ void draw_progress(const nlohmann::json& s, double elapsed) {
   if (!tty) std::fputc('\n', stderr);
 }
 
+// Per configuration: medians over its seeds (one fallen seed at -996 does not make the configuration's final test
+// -502), and how many of its runs fell at their end or diverged.
 void print_summary(store::Store& store, const std::string& sweep) {
-  std::printf("\n%-14s %5s %8s %12s %12s %9s %7s  %s\n", "block", "seeds", "diverged", "best test", "final test",
-              "transfers", "s/job", "configuration");
-  for (const store::ConfigurationOutcome& c : store::configuration_outcomes(store, sweep))
-    std::printf("%-14s %5lld %8lld %12.2f %12.2f %9.1f %7.1f  %s\n", c.block.c_str(), static_cast<long long>(c.seeds),
-                static_cast<long long>(c.diverged), c.mean_best_test_return, c.mean_final_test_return,
-                c.mean_transfers, c.mean_wall_time_s, c.label.c_str());
-  std::printf("(best and final test: undiscounted test return, mean over seeds; `sprout status --db` and the "
-              "database's views give more)\n");
+  std::printf("\n%-14s %5s %8s %4s %12s %12s %9s %7s  %s\n", "block", "seeds", "diverged", "fell", "best test",
+              "final test", "transfers", "s/job", "configuration");
+  const std::vector<store::RunOutcome> runs = store::run_outcomes(store, sweep);
+  int fell = 0;
+  for (std::size_t i = 0; i < runs.size();) {
+    std::size_t end = i;
+    std::vector<double> best, final, transfers, wall;
+    int diverged = 0, fell_here = 0;
+    for (; end < runs.size() && runs[end].configuration == runs[i].configuration; ++end) {
+      best.push_back(runs[end].best_test_return);
+      final.push_back(runs[end].final_test_return);
+      transfers.push_back(static_cast<double>(runs[end].transfers));
+      wall.push_back(runs[end].wall_time_s);
+      diverged += runs[end].diverged;
+      fell_here += runs[end].fell;
+    }
+    fell += fell_here;
+    std::printf("%-14s %5zu %8d %4d %12.2f %12.2f %9.1f %7.1f  %s\n", runs[i].block.c_str(), end - i, diverged,
+                fell_here, report::quartiles(best).median, report::quartiles(final).median,
+                report::quartiles(transfers).median, report::quartiles(wall).median, runs[i].label.c_str());
+    i = end;
+  }
+  std::printf("(best and final test: undiscounted test return, median over seeds; fell: runs whose final test "
+              "episode ended in a fall, %d in all; `sprout query best` and `sprout query seeds` give more)\n", fell);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "fixtures/cli_fixture.hpp"
 #include "sprout/report/claims.hpp"
+#include "sprout/store/database.hpp"
 #include "sprout/store/schema.hpp"
 
 using namespace sprout::cluster_test;
@@ -43,6 +44,8 @@ TEST_CASE("query progress, configs and seeds give the counts of the dummy-50 swe
   CHECK(progress[0]["done"] == 60);
   CHECK(progress[0]["pending"] == 0);
   CHECK(progress[0]["failed"] == 0);
+  CHECK(progress[0]["running"] == 0);        // status's word, not the store's "leased"
+  CHECK(progress[0]["state"] == "finished");  // active, and nothing left to run
   // The sweep may also be named, and the options may come first.
   CHECK(cli_json(d.dir, {"query", "--json", "--db", d.db, "progress", "dummy-50"}).size() == 1);
 
@@ -184,6 +187,10 @@ TEST_CASE("query rejects a missing database, an unknown sweep, job or configurat
   CHECK(cli(d.dir, {"query", "--db", d.db, "failures", "--sweep", "no-such-sweep"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "curve", "--job", "ffffffffzz"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "seeds", "--sweep", "dummy-50", "--configuration", "zz"}).code == 2);
+  // configs without --sweep takes the database's only sweep.
+  const Output only = cli(d.dir, {"query", "--db", d.db, "--json", "configs"});
+  CHECK(only.code == 0);
+  CHECK(json::parse(only.out).size() == 4);
   // A sweep that is no search is said to be none, not shown as an empty table.
   const Output not_search = cli(d.dir, {"query", "--db", d.db, "search", "--sweep", "dummy-50"});
   CHECK(not_search.code == 2);
@@ -407,4 +414,29 @@ TEST_CASE("query compare: medians and exact rank-sum p-values against the baseli
   const auto bad = cli(dir, {"query", "--db", db, "compare", "--sweep", "cmp", "--baseline", "nothing"});
   CHECK(bad.code == 2);
   CHECK(bad.err.find("--baseline") != std::string::npos);
+}
+
+TEST_CASE("db info shows an older database's schema version, and db merge of it merges a migrated copy", "[query]") {
+  auto& d = dummy();
+  const std::string old = d.dir.file("schema7.db");
+  fs::remove(old);
+  {
+    sprout::store::Database db(old, 0x6, 1000);  // SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
+    sprout::store::migrate(db, 7);
+  }
+  const json info = cli_json(d.dir, {"db", "info", "--db", old, "--json"});
+  CHECK(info["schema_version"] == 7);
+  CHECK(info["current_schema_version"] == sprout::store::schema_version());
+  CHECK(info["needs_migration"] == true);
+
+  const std::string into = d.dir.file("merged-from-old.db");
+  fs::remove(into);
+  CHECK(cli(d.dir, {"db", "merge", "--db", into, d.db}).code == 0);
+  const Output merged = cli(d.dir, {"db", "merge", "--db", into, old});
+  INFO(merged.err);
+  CHECK(merged.code == 0);
+  CHECK(merged.err.find("migrated") != std::string::npos);
+  CHECK(sprout::store::file_schema_version(old) == 7);  // FROM itself is only read
+  for (const auto& entry : fs::directory_iterator(fs::path(into).parent_path()))  // the copy is gone
+    CHECK(entry.path().filename().string().find(".migrated-") == std::string::npos);
 }

@@ -53,12 +53,13 @@ TEST_CASE("store_read: sweeps, counts and builds", "[store]") {
   CHECK(rows.curve_rows > 0);
   CHECK(rows.workers == 1);
   CHECK(store::mixed_builds(s).empty());
-  const auto outcomes = store::configuration_outcomes(s, "alpha");
+  const auto outcomes = store::run_outcomes(s, "alpha");
   REQUIRE(outcomes.size() == 1);
   CHECK(outcomes[0].label == "cfgA");
-  CHECK(outcomes[0].seeds == 1);
-  CHECK(outcomes[0].diverged == 0);
-  CHECK(store::configuration_outcomes(s, "nope").empty());
+  CHECK(outcomes[0].seed == 0);
+  CHECK_FALSE(outcomes[0].diverged);
+  CHECK_FALSE(outcomes[0].fell);  // every test episode of the fixture's result has 50 steps
+  CHECK(store::run_outcomes(s, "nope").empty());
 }
 
 TEST_CASE("store_read: one job, and an unknown one", "[store]") {
@@ -209,4 +210,20 @@ TEST_CASE("forget_checkpoints drops the rows, and a pending job keeps its sweep'
   CHECK(store::prunable_checkpoints(s).empty());  // cfgB-s0 of the same sweep may still run
   s.forget_checkpoints({"cfgA-s0"});
   CHECK_FALSE(s.checkpoint_of("cfgA-s0"));
+}
+
+TEST_CASE("store_read: a run whose final test episode ends before its longest one fell at its end", "[store]") {
+  TempDir dir;
+  auto s = store::Store::open(dir.file("fell.db"));
+  s.add_sweep("falls", "", 0, "{}", {make_job("c", 0), make_job("c", 1)}, 1000.0);
+  auto fallen = make_result("c-s0", 4, 1, -10.0);
+  fallen.tests.back().steps = 7;  // the head touched the ground at step 7 of 50
+  REQUIRE(s.record_result(fallen, 1001.0) == store::RecordOutcome::recorded);
+  REQUIRE(s.record_result(make_result("c-s1", 4, 1), 1002.0) == store::RecordOutcome::recorded);
+  const auto runs = store::run_outcomes(s, "falls");
+  REQUIRE(runs.size() == 2);
+  CHECK(runs[0].seed == 0);
+  CHECK(runs[0].fell);
+  CHECK_FALSE(runs[1].fell);
+  CHECK(runs[1].final_test_return == 3.0);  // make_result: base + the last episode
 }

@@ -207,7 +207,8 @@ json Api::sweeps() {
     if (const auto info = store::sweep_info(*store, name)) {
       s["description"] = info->description;
       s["priority"] = info->priority;
-      s["state"] = info->state;
+      s["state"] = status::shown_sweep_state(info->state, s["total"].get<std::int64_t>(),
+                                             s["pending"].get<std::int64_t>() + s["running"].get<std::int64_t>());
       s["created"] = info->created;
     }
     s["failures"] = json::array();

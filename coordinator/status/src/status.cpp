@@ -6,6 +6,10 @@
 
 namespace sprout::status {
 
+std::string shown_sweep_state(const std::string& stored, std::int64_t total, std::int64_t left) {
+  return stored == "active" && total > 0 && left == 0 ? "finished" : stored;
+}
+
 nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
   const std::vector<std::string> names = only.empty() ? store::sweep_names(store) : std::vector<std::string>{only};
   nlohmann::json sweeps = nlohmann::json::array();

@@ -1,9 +1,12 @@
 #include "sprout/store/schema.hpp"
 
+#include <sqlite3.h>
+
 #include <cstdio>
 #include <string>
 
 #include "sprout/store/database.hpp"
+#include "store_internal.hpp"
 
 namespace sprout::store {
 namespace {
@@ -43,6 +46,13 @@ void check_stamp(Database& db, const Stamp& s, const std::string& file, const st
 }  // namespace
 
 int schema_version() { return migrations().back().version; }
+
+std::int64_t file_schema_version(const std::string& path) {
+  Database db(detail::file_uri(path, true), SQLITE_OPEN_READONLY, 10000, path);
+  const Stamp s = read_stamp(db);
+  check_stamp(db, s, path, "main");
+  return s.version;
+}
 
 void migrate(Database& db, int up_to) {
   const int target = up_to < 0 ? schema_version() : up_to;

@@ -30,19 +30,30 @@ std::string file_uri(const std::string& path, bool read_only) {
 
 }  // namespace detail
 
+namespace {
+// A consistent copy of `source` into the new file `path`: one backup step copies every page under one read
+// transaction of the source (with WAL it never blocks a writer).
+void backup(Database& source, const std::string& path) {
+  Database target(detail::file_uri(path, false), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 10000, path);
+  sqlite3_backup* b = sqlite3_backup_init(target.handle(), "main", source.handle(), "main");
+  if (!b) target.fail("cannot start the backup");
+  const int rc = sqlite3_backup_step(b, -1);
+  sqlite3_backup_finish(b);
+  if (rc != SQLITE_DONE) target.fail("cannot copy the database");
+}
+}  // namespace
+
 void Store::snapshot(const std::string& path) const {
   std::error_code ec;
   if (std::filesystem::exists(path, ec) && std::filesystem::equivalent(path, db_->path(), ec))
     throw StoreError("cannot snapshot a database onto itself", {path, "", "", ""});
-  Database target(detail::file_uri(path, false), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 10000,
-                  path);
-  sqlite3_backup* backup = sqlite3_backup_init(target.handle(), "main", db_->handle(), "main");
-  if (!backup) target.fail("cannot start the backup");
-  // One step copies every page under one read transaction of the source: a consistent copy. With WAL it never
-  // blocks the writer.
-  const int rc = sqlite3_backup_step(backup, -1);
-  sqlite3_backup_finish(backup);
-  if (rc != SQLITE_DONE) target.fail("cannot copy the database");
+  backup(*db_, path);
+}
+
+void Store::copy_file(const std::string& from, const std::string& to) {
+  (void)file_schema_version(from);  // a Sprout database, of a version this binary can migrate
+  Database source(detail::file_uri(from, true), SQLITE_OPEN_READONLY, 10000, from);
+  backup(source, to);
 }
 
 namespace {

@@ -97,18 +97,28 @@ std::vector<PrunableCheckpoint> prunable_checkpoints(Store& store) {
   return out;
 }
 
-std::vector<ConfigurationOutcome> configuration_outcomes(Store& store, const std::string& sweep) {
+std::vector<RunOutcome> run_outcomes(Store& store, const std::string& sweep) {
   auto q = store.database().query(
-      "SELECT m.block, m.label, COUNT(*), SUM(r.status = 'diverged'), AVG(sr.best_test_return),"
-      "       AVG(sr.final_test_return), AVG(sr.transfers), AVG(sr.wall_time_s)"
+      "SELECT j.configuration, m.block, m.label, j.seed, r.status = 'diverged', sr.best_test_return,"
+      "       sr.final_test_return, sr.transfers, sr.wall_time_s,"
+      "       (SELECT MIN(c.test_steps) FROM curves c WHERE c.job = j.key AND c.episode = sr.final_episode) <"
+      "       (SELECT MAX(c.test_steps) FROM curves c WHERE c.job = j.key)"
       " FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j ON j.key = m.job"
       " JOIN results r ON r.job = j.key JOIN seed_returns sr ON sr.job_id = j.id"
-      " WHERE s.name = ? GROUP BY j.configuration ORDER BY m.block, m.label");
+      " WHERE s.name = ?1 ORDER BY m.block, m.label, j.seed");
   q->bind(1, sweep);
-  std::vector<ConfigurationOutcome> out;
-  while (q->step())
-    out.push_back({q->column_text(0), q->column_text(1), q->column_int(2), q->column_int(3), q->column_double(4),
-                   q->column_double(5), q->column_double(6), q->column_double(7)});
+  std::vector<RunOutcome> out;
+  while (q->step()) {
+    RunOutcome o{q->column_text(0), q->column_text(1), q->column_text(2)};
+    o.seed = static_cast<std::uint64_t>(q->column_int(3));
+    o.diverged = q->column_int(4) != 0;
+    o.best_test_return = q->column_double(5);
+    o.final_test_return = q->column_double(6);
+    o.transfers = q->column_int(7);
+    o.wall_time_s = q->column_double(8);
+    o.fell = q->column_int(9) != 0;
+    out.push_back(std::move(o));
+  }
   return out;
 }
 

@@ -42,6 +42,10 @@ LiveSnapshot stored_snapshot(store::Store& store, double now);
 // the sweeps' remaining jobs.
 nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now);
 
+// A sweep's state as users read it: the stored one (active | cancelled), except that an active sweep with jobs and
+// none left to run (`left`: pending and running) is "finished".
+std::string shown_sweep_state(const std::string& stored, std::int64_t total, std::int64_t left);
+
 // Per sweep (all, or only `only`): {name, total, pending, running, done, failed, diverged, cancelled}, and a
 // search's jobs per rung.
 nlohmann::json sweeps_status(store::Store& store, const std::string& only = "");

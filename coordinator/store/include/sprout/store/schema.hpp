@@ -32,6 +32,11 @@ int schema_version();
 // back, the ones before it stay).
 void migrate(Database& db, int up_to = -1);
 
+// The schema version of the Sprout database file at `path`, older ones included, read without changing it.
+// Throws SchemaError for a file that is not a Sprout database or is newer than this binary; StoreError when it
+// cannot be opened.
+std::int64_t file_schema_version(const std::string& path);
+
 // Checks a database opened read-only (or attached as `schema`, named `file` in errors): the Sprout
 // application_id and exactly schema_version() (an older file must be opened read-write once to migrate).
 // Throws SchemaError.

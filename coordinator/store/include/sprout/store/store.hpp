@@ -222,6 +222,9 @@ class Store {
   // Writes a consistent copy of the database to `path` (online backup API; replaces the file). Works on a
   // read-only store too. Throws StoreError.
   void snapshot(const std::string& path) const;
+  // The same of the Sprout database at `from` whatever its schema version (`db merge` of an older file migrates
+  // such a copy, never the file itself). Throws SchemaError for a file that is not a Sprout database, StoreError.
+  static void copy_file(const std::string& from, const std::string& to);
   // Copies from the Sprout database at `from_path` (same version) what this one lacks, by job id and sweep name:
   // sweeps, jobs (leased there: pending here), memberships, and results with their curves, transfers and actors
   // for jobs without a result here. A job with results in both keeps ours. One transaction. Throws SchemaError or

@@ -79,13 +79,16 @@ struct PrunableCheckpoint {
 };
 std::vector<PrunableCheckpoint> prunable_checkpoints(Store& store);
 
-// Per configuration of a sweep with results: seeds with a result, diverged ones, and the means over those seeds
-// (`sprout run`'s summary); by block, then label.
-struct ConfigurationOutcome {
-  std::string block, label;
-  std::int64_t seeds = 0, diverged = 0;
-  double mean_best_test_return = 0, mean_final_test_return = 0, mean_transfers = 0, mean_wall_time_s = 0;  // NULL: 0
+// Per run of a sweep with a result (`sprout run`'s summary), by block, label and seed: its undiscounted best and
+// final test returns, transfers and wall time, and whether it fell at its end: its final test episode ended before
+// its longest one did (an absorbing state; a time limit truncates every test episode at the same length).
+struct RunOutcome {
+  std::string configuration, block, label;
+  std::uint64_t seed = 0;
+  bool diverged = false, fell = false;
+  double best_test_return = 0, final_test_return = 0, wall_time_s = 0;  // NULL: 0
+  std::int64_t transfers = 0;
 };
-std::vector<ConfigurationOutcome> configuration_outcomes(Store& store, const std::string& sweep);
+std::vector<RunOutcome> run_outcomes(Store& store, const std::string& sweep);
 
 }  // namespace sprout::store
