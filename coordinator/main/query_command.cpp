@@ -232,6 +232,9 @@ void register_query_command(CLI::App& app, Action& action) {
   auto* csv = query->add_flag("--csv", o->csv, "CSV: a header row, RFC 4180 quoting");
   auto* json = query->add_flag("--json", o->json, "JSON: an array of objects, one per row");
   csv->excludes(json);
+  query->add_option("--columns", o->columns,
+                    "only these columns of the table, in this order, comma-separated (not for `sql`: select there)")
+      ->delimiter(',');
   query->add_flag("--strict", o->strict,
                   "exit 1 when a printed configuration mixes results of different builds (default: a warning)");
 

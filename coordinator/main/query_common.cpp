@@ -3,6 +3,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -286,8 +287,30 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
   const auto more = configurations_of(t);
   configurations.insert(more.begin(), more.end());
   check_builds(store, o, configurations);
-  RowPrinter printer(o, t.columns);
-  for (const auto& row : t.rows) printer.add(row);
+  if (o.columns.empty()) {
+    RowPrinter printer(o, t.columns);
+    for (const auto& row : t.rows) printer.add(row);
+    printer.finish();
+    return kExitOk;
+  }
+  std::vector<std::size_t> picked;
+  for (const std::string& name : o.columns) {
+    const auto it = std::find(t.columns.begin(), t.columns.end(), name);
+    if (it == t.columns.end()) {
+      std::string known;
+      for (const auto& c : t.columns) known += (known.empty() ? "" : ", ") + c;
+      throw util::InputError("unknown column (--columns)", {o.db, "--columns", "\"" + name + "\"", "one of " + known});
+    }
+    picked.push_back(static_cast<std::size_t>(it - t.columns.begin()));
+  }
+  std::vector<std::string> names;
+  for (std::size_t c : picked) names.push_back(t.columns[c]);
+  RowPrinter printer(o, names);
+  for (const auto& row : t.rows) {
+    std::vector<Cell> cells;
+    for (std::size_t c : picked) cells.push_back(row[c]);
+    printer.add(std::move(cells));
+  }
   printer.finish();
   return kExitOk;
 }

@@ -43,6 +43,7 @@ std::vector<Cell> read_row(sqlite3_stmt* stmt);  // the row `stmt` is on
 struct QueryOptions {
   std::string db;
   bool csv = false, json = false, strict = false;
+  std::vector<std::string> columns;  // --columns: these of a table, in this order (empty: all)
 };
 
 // Prints a table row by row as chosen (aligned text, CSV or JSON), so that a large result is never held whole:

@@ -187,6 +187,14 @@ TEST_CASE("query rejects a missing database, an unknown sweep, job or configurat
   CHECK(cli(d.dir, {"query", "--db", d.db, "failures", "--sweep", "no-such-sweep"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "curve", "--job", "ffffffffzz"}).code == 2);
   CHECK(cli(d.dir, {"query", "--db", d.db, "seeds", "--sweep", "dummy-50", "--configuration", "zz"}).code == 2);
+  // --columns picks columns of any table, in its order; an unknown one is named with the choices.
+  const Output picked = cli(d.dir, {"query", "--db", d.db, "--json", "configs", "--columns", "label,seeds"});
+  CHECK(picked.code == 0);
+  for (const auto& row : json::parse(picked.out)) CHECK(row.size() == 2);
+  const Output unknown = cli(d.dir, {"query", "--db", d.db, "configs", "--columns", "label,nope"});
+  CHECK(unknown.code == 2);
+  CHECK(unknown.err.find("\"nope\"") != std::string::npos);
+  CHECK(unknown.err.find("median_final_policy") != std::string::npos);
   // configs without --sweep takes the database's only sweep.
   const Output only = cli(d.dir, {"query", "--db", d.db, "--json", "configs"});
   CHECK(only.code == 0);
