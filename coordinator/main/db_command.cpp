@@ -56,6 +56,17 @@ void remove_sidecars(const std::string& path) {
   for (const char* suffix : {"-wal", "-shm", "-journal"}) fs::remove(path + suffix, ec);
 }
 
+// A file removed with its sidecars when the scope ends, however it ends (nothing when path is empty).
+struct RemovedAtExit {
+  std::string path;
+  ~RemovedAtExit() {
+    if (path.empty()) return;
+    std::error_code ec;
+    fs::remove(path, ec);
+    remove_sidecars(path);
+  }
+};
+
 int db_snapshot(const std::string& db, const std::string& out, bool force) {
   require_file(db, "--db");
   std::error_code ec;
@@ -97,27 +108,20 @@ int db_merge(const std::string& into, const std::string& from, bool json) {
   if (!fs::is_directory(fs::absolute(into, ec).parent_path(), ec))
     throw util::InputError("no such directory for the database (--db)", {into, "", "", "an existing directory"});
   auto store = schema_as_input([&] { return store::Store::open(into); });
-  // An older FROM is merged from a migrated copy: FROM itself is only read.
+  // An older FROM is merged from a migrated copy beside INTO, removed however the merge ends: FROM is only read.
   const std::int64_t from_version = schema_as_input([&] { return store::file_schema_version(from); });
-  std::string source = from;
-  const std::string copy = (fs::absolute(into, ec).parent_path() /
-                            ("." + fs::path(from).filename().string() + ".migrated-" + std::to_string(::getpid())))
-                               .string();
+  RemovedAtExit copy;
   if (from_version < store::schema_version()) {
-    store::Store::copy_file(from, copy);
-    (void)schema_as_input([&] { return store::Store::open(copy); });  // migrates it
-    source = copy;
+    copy.path = (fs::absolute(into, ec).parent_path() /
+                 ("." + fs::path(from).filename().string() + ".migrated-" + std::to_string(::getpid())))
+                    .string();
+    store::Store::copy_file(from, copy.path);
+    (void)schema_as_input([&] { return store::Store::open(copy.path); });  // migrates it
     std::fprintf(stderr, "sprout: %s has schema version %lld: merged from a copy migrated to version %d\n",
                  from.c_str(), static_cast<long long>(from_version), store::schema_version());
   }
-  store::MergeReport r;
-  try {
-    r = schema_as_input([&] { return store.merge(source, util::unix_now()); });
-  } catch (...) {
-    if (source == copy) fs::remove(copy, ec), remove_sidecars(copy);
-    throw;
-  }
-  if (source == copy) fs::remove(copy, ec), remove_sidecars(copy);
+  const std::string& source = copy.path.empty() ? from : copy.path;
+  const auto r = schema_as_input([&] { return store.merge(source, util::unix_now()); });
   if (json) {
     std::printf("%s\n", nlohmann::ordered_json{{"into", into}, {"from", from}, {"sweeps", r.sweeps}, {"jobs", r.jobs},
                                                {"memberships", r.memberships}, {"results", r.results},

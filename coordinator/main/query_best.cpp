@@ -2,7 +2,8 @@
 // configurations of a sweep ranked as the authors ranked them (sprout_report): the median curve's mean over the
 // last 10 % of episodes ("final", the default: the paper's "best median of J over the testing phase"), its
 // maximum, the area under it, or the median final policy (report/claims.hpp); a header line on stderr names the
-// rule. In a halving search each rung's configuration is ranked on its own budget, and the column rung says which. --emit-spec writes the winners as a sweep file whose blocks set every field of
+// rule. A halving search's configuration is ranked once, at the highest rung it reached (the column rung), and
+// exact ties are marked (tied_with). --emit-spec writes the winners as a sweep file whose blocks set every field of
 // their spec, so that a plan or EWC setting chosen by a search feeds the next sweep.
 #include <cmath>
 #include <cstdio>
@@ -155,22 +156,21 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {
-    std::vector<const report::Series*> ranked;
+    // Each series' score once: --by final-policy takes a median over its runs.
+    std::vector<std::pair<double, const report::Series*>> ranked;
     for (const report::Series& s : g.series)
-      if (shown(s)) ranked.push_back(&s);
-    std::stable_sort(ranked.begin(), ranked.end(), [&](const report::Series* a, const report::Series* b) {
-      const double x = criterion(*a, o.by), y = criterion(*b, o.by);
-      if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
-      return x > y;
+      if (shown(s)) ranked.emplace_back(criterion(s, o.by), &s);
+    std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+      if (std::isnan(a.first) != std::isnan(b.first)) return std::isnan(b.first);
+      return a.first > b.first;
     });
     const std::string group = g.name;
+    std::size_t first_equal = 0;  // the first rank of the current score: tied_with (exact ties are common, a plateau)
     for (std::size_t i = 0; i < ranked.size() && static_cast<int>(i) < o.top; ++i) {
-      const report::Series& s = *ranked[i];
-      // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
-      const double score = criterion(s, o.by);
-      std::size_t first_equal = i;
-      while (first_equal > 0 && criterion(*ranked[first_equal - 1], o.by) == score) --first_equal;
-      const bool tied = first_equal < i || (i + 1 < ranked.size() && criterion(*ranked[i + 1], o.by) == score);
+      const auto& [score, series] = ranked[i];
+      const report::Series& s = *series;
+      if (i > 0 && ranked[i - 1].first != score) first_equal = i;
+      const bool tied = first_equal < i || (i + 1 < ranked.size() && ranked[i + 1].first == score);
       const auto& runs = s.aggregate.runs;
       const Ends ends = ends_of(s.config);
       left_out += runs.running + runs.pending;

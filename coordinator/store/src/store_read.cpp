@@ -105,7 +105,7 @@ std::vector<RunOutcome> run_outcomes(Store& store, const std::string& sweep) {
       "       (SELECT MAX(c.test_steps) FROM curves c WHERE c.job = j.key)"
       " FROM sweep_jobs m JOIN sweeps s ON s.id = m.sweep JOIN jobs j ON j.key = m.job"
       " JOIN results r ON r.job = j.key JOIN seed_returns sr ON sr.job_id = j.id"
-      " WHERE s.name = ?1 ORDER BY m.block, m.label, j.seed");
+      " WHERE s.name = ?1 ORDER BY m.block, m.label, j.configuration, j.seed");
   q->bind(1, sweep);
   std::vector<RunOutcome> out;
   while (q->step()) {

@@ -79,9 +79,10 @@ struct PrunableCheckpoint {
 };
 std::vector<PrunableCheckpoint> prunable_checkpoints(Store& store);
 
-// Per run of a sweep with a result (`sprout run`'s summary), by block, label and seed: its undiscounted best and
-// final test returns, transfers and wall time, and whether it fell at its end: its final test episode ended before
-// its longest one did (an absorbing state; a time limit truncates every test episode at the same length).
+// Per run of a sweep with a result (`sprout run`'s summary), by block, label, configuration (a search's rungs share
+// a label) and seed: its undiscounted best and final test returns, transfers and wall time, and whether it fell at
+// its end: its final test episode ended before its longest one did (an absorbing state; a time limit truncates
+// every test episode at the same length).
 struct RunOutcome {
   std::string configuration, block, label;
   std::uint64_t seed = 0;
