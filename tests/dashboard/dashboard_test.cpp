@@ -267,6 +267,20 @@ TEST_CASE("dashboard: a token file others can read, or no token off loopback, is
   }
 }
 
+TEST_CASE("dashboard: a second dashboard on a port in use is refused rather than served beside the first", "[dashboard]") {
+  Served first;
+  dashboard::ServerOptions options;
+  options.address = "127.0.0.1:" + std::to_string(first.server->port());
+  try {
+    dashboard::Server second(first.api, options);
+    FAIL("a second dashboard bound a port in use (SO_REUSEPORT), so the kernel would split the connections");
+  } catch (const util::InputError& e) {
+    CHECK(std::string(e.what()).find("in use") != std::string::npos);
+    CHECK(std::string(e.what()).find(options.address) != std::string::npos);
+  }
+  CHECK(first.get("/api/sweeps")["sweeps"].size() == 1);
+}
+
 TEST_CASE("dashboard API: a halving search's rungs, standings and configurations", "[dashboard]") {
   cluster_test::Cluster c;
   json sweep = cluster_test::dummy_sweep("race", 2, 0, 8);

@@ -4,6 +4,7 @@
 
 #include <sys/random.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <unistd.h>
 #include <sys/stat.h>
 
@@ -213,6 +214,12 @@ Server::Server(std::shared_ptr<Api> api, ServerOptions options)
   http_->set_keep_alive_timeout(5);
   http_->set_write_timeout(10);
   http_->set_keep_alive_max_count(1000);
+  // httplib's default also sets SO_REUSEPORT, under which a second dashboard on a port in use binds silently and
+  // the kernel splits the connections between the two: keep only SO_REUSEADDR (a restart may reuse the port).
+  http_->set_socket_options([](socket_t sock) {
+    const int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   port_ = port == 0 ? http_->bind_to_any_port(host_) : (http_->bind_to_port(host_, port) ? port : -1);
   if (port_ <= 0)
     throw util::InputError("cannot listen there (in use, or not an address of this machine)",
