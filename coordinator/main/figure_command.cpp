@@ -1,5 +1,6 @@
-// `sprout figure --db FILE (--sweep S | --paper [--sweep S ...]) --out DIR`: median/quartile figures from a
-// database (sprout_report). Per figure DIR/<name>.csv, .json and .svg, and .png when rsvg-convert is installed.
+// `sprout figure --db FILE (--sweep S [--configs ID,...] | --paper [--sweep S ...]) --out DIR`: median/quartile
+// figures from a database (sprout_report). Per figure DIR/<name>.csv, .json and .svg, and .png when rsvg-convert is
+// installed.
 // --paper builds the panels of the paper's Figures 5 (no DL vs DL + EWC) and 6 (no DL vs DL + initialization) per
 // env and algorithm from the jobs with a panel seed (0-59) of the named panel sweeps (or of the whole database),
 // choosing per panel the configuration of each method with the best final median of the best curve (--plan
@@ -31,20 +32,9 @@ struct FigureCommand {
   bool paper = false, strict = false, png = true;
   std::vector<std::string> plans;  // ENV=PLAN
   std::vector<std::string> blocks;  // only the configurations of these grid blocks (empty: all)
+  std::vector<std::string> configs;  // exactly these configurations (ids or unique prefixes), in this order
   ReportOptions report;
 };
-
-// rsvg-convert SVG -> PNG at twice the SVG's size (for screens), through a temporary file; false when it fails.
-bool convert_png(const std::string& converter, const std::string& svg, const std::string& png) {
-  const std::string tmp = png + ".tmp";
-  if (!util::run_program(converter, {converter, "--zoom", "2", "--background-color", "white", "-o", tmp, svg})) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    return false;
-  }
-  fs::rename(tmp, png);
-  return true;
-}
 
 // Refuses (--strict) or warns about series whose results come from more than one build.
 void check_series_builds(const std::vector<report::Figure>& figures, const FigureCommand& o) {
@@ -66,7 +56,7 @@ void write_figures(const std::vector<report::Figure>& figures, const FigureComma
   std::error_code ec;
   fs::create_directories(o.out, ec);
   if (ec) throw util::InputError("cannot create the output directory (--out)", {o.out, "", "", ec.message()});
-  const std::string converter = o.png ? util::find_program("rsvg-convert") : "";
+  const std::string converter = o.png ? report::png_converter() : "";
   if (o.png && converter.empty())
     std::fprintf(stderr, "sprout: note: rsvg-convert not found (Debian: librsvg2-bin): SVG only, no PNG\n");
   for (const report::Figure& f : figures) {
@@ -76,7 +66,7 @@ void write_figures(const std::vector<report::Figure>& figures, const FigureComma
     util::write_file_atomically(stem.string() + ".svg", report::figure_svg(f));
     bool png = false;
     if (!converter.empty()) {
-      png = convert_png(converter, stem.string() + ".svg", stem.string() + ".png");
+      png = report::convert_png(converter, stem.string() + ".svg", stem.string() + ".png");
       if (!png) std::fprintf(stderr, "sprout: warning: %s: rsvg-convert failed, no PNG\n", f.name.c_str());
     }
     std::printf("%s.{csv,json,svg%s}: %s\n", stem.c_str(), png ? ",png" : "", f.title.c_str());
@@ -185,6 +175,24 @@ std::vector<report::Configuration> only_blocks(std::vector<report::Configuration
   return configs;
 }
 
+// The configurations named by --configs, in that order (all without it): what the dashboard's figure page shows.
+std::vector<report::Configuration> only_configs(std::vector<report::Configuration> configs, const FigureCommand& o) {
+  if (o.configs.empty()) return configs;
+  std::vector<report::Configuration> out;
+  for (const std::string& p : o.configs) {
+    std::vector<const report::Configuration*> match;
+    for (const auto& c : configs)
+      if (c.id.compare(0, p.size(), p) == 0) match.push_back(&c);
+    if (match.size() != 1)
+      throw util::InputError(match.empty() ? "no configuration of the sweep has this id (--configs)"
+                                           : "more than one configuration has this id prefix (--configs)",
+                             {o.db, "--configs", p,
+                              "configuration ids or unique prefixes: see `sprout query configs`"});
+    out.push_back(*match[0]);
+  }
+  return out;
+}
+
 // A search's configurations as one series each: its highest rung's (whose curve continues the rungs before),
 // the label marked with where it stands ("stopped at rung 0, 80 episodes"). Other configurations are kept as they are.
 // `cache` holds the curves the figure read, so that the standings do not read them again.
@@ -230,6 +238,11 @@ int run_figure(const FigureCommand& o) {
     return kExitOk;
   }
   search::SearchCache cache;
+  if (!o.configs.empty()) {  // picked: as they are, a search's rungs too (as the dashboard shows them)
+    auto configs = only_configs(only_blocks(report::load_configurations(store, sel), o), o);
+    write_figures(report::make_figures(std::move(configs), o.report.figure_options()), o);
+    return kExitOk;
+  }
   auto configs = one_per_search_configuration(only_blocks(report::load_configurations(store, sel, &cache.curves), o),
                                              store, o.sweeps[0], cache);
   if (configs.empty()) throw util::InputError("the sweep has no jobs", {o.db, "", o.sweeps[0], ""});
@@ -254,6 +267,9 @@ void register_figure_command(CLI::App& app, Action& action) {
   cmd->add_option("--plan", o->plans, "with --paper: pin the development plan of an env, e.g. "
                                       "half_cheetah=[][ankles][knees] (repeatable)");
   cmd->add_option("--blocks", o->blocks, "with --sweep: only the configurations of these grid blocks")
+      ->delimiter(',');
+  cmd->add_option("--configs", o->configs, "with --sweep: exactly these configurations (ids or unique prefixes), "
+                                          "in this order, a search's rungs each on its own (the dashboard's figure)")
       ->delimiter(',');
   cmd->add_flag("--strict", o->strict, "refuse series that mix results of different builds (default: a warning)");
   cmd->add_flag_callback("--no-png", [o] { o->png = false; }, "SVG only, even when rsvg-convert is installed");

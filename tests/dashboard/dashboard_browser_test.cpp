@@ -160,7 +160,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
     CHECK(s["line"].get<int>() >= 100);
     CHECK(s["band"].get<int>() >= 100);
   }
-  maybe_screenshot(b, "figure");
+  // (figure.png is of real data: docs/dashboard/README.md)
   b.go(url + "#/figure/live?view=episode&configs=" + configurations[0] + "," + configurations[1]);
   REQUIRE(ready(b));
   CHECK(b.wait_for("window.sproutFigure && window.sproutFigure.series.length === 2"));

@@ -91,14 +91,48 @@ TEST_CASE("configurations are grouped into figures with the paper's legends", "[
   CHECK(figures[0].series[0].legend == "no DL (n = 3)");
   CHECK(figures[0].series[1].legend == "DL + EWC (n = 4, 1 diverged)");
   CHECK(figures[1].series[0].legend == "DL + initialization (n = 2)");
-  // Two series of one method are told apart by their label.
+  // Two series of one method that nothing else tells apart: by their configuration id.
   const auto two = make_figures({config("aaaa", "ddpg", "ewc", 1), config("bbbb", "ddpg", "ewc", 1)}, {});
   REQUIRE(two.size() == 1);
-  CHECK(two[0].series[0].legend == "DL + EWC, plan=[][ankles][knees] (n = 1)");
+  CHECK(two[0].series[0].legend == "DL + EWC, aaaa (n = 1)");
+  CHECK(two[0].series[1].legend == "DL + EWC, bbbb (n = 1)");
   // No keys: one figure of everything.
   FigureOptions all;
   all.group_by.clear();
   CHECK(make_figures({config("a", "ddpg", "none", 1), config("b", "nfac", "none", 1)}, all).size() == 1);
+}
+
+TEST_CASE("series of one method are labelled by their block and the axis values that differ", "[report]") {
+  auto with = [](const std::string& id, const std::string& method, const std::string& block, const std::string& label) {
+    Configuration c = config(id, "nfac", method, 2);
+    c.block = block;
+    c.label = label;
+    return c;
+  };
+  // Blocks without axes (a sweep of experiments): the block names each one; a method alone keeps its bare legend.
+  auto figures = make_figures({with("a1", "initialization", "E5-bn-reset", ""),
+                               with("a2", "initialization", "fixed", ""), with("a3", "none", "no-dl", "")}, {});
+  REQUIRE(figures.size() == 1);
+  CHECK(figures[0].series[0].legend == "DL + initialization, E5-bn-reset (n = 2)");
+  CHECK(figures[0].series[0].distinction == "E5-bn-reset");
+  CHECK(figures[0].series[1].legend == "DL + initialization, fixed (n = 2)");
+  CHECK(figures[0].series[2].legend == "no DL (n = 2)");
+  // One block, axes: only the values that differ, by the last part of their key; the shared ones are left out.
+  figures = make_figures({with("b1", "ewc", "dl", "algorithm.params.tau=0.01 development.trigger.wi=20 plan=[][knees]"),
+                          with("b2", "ewc", "dl", "algorithm.params.tau=0.01 development.trigger.wi=50 plan=[][knees]"),
+                          with("b3", "ewc", "dl", "algorithm.params.tau=0.01 development.trigger.wi=50 plan=[knees]")},
+                         {});
+  REQUIRE(figures.at(0).series.size() == 3);
+  CHECK(figures[0].series[0].legend == "DL + EWC, wi=20 plan=[][knees] (n = 2)");
+  CHECK(figures[0].series[1].legend == "DL + EWC, wi=50 plan=[][knees] (n = 2)");
+  CHECK(figures[0].series[2].legend == "DL + EWC, wi=50 plan=[knees] (n = 2)");
+  // Two keys with one last part keep their whole key; blocks and axes both differ: both.
+  figures = make_figures({with("c1", "ewc", "x", "a.beta=1 b.beta=2"), with("c2", "ewc", "y", "a.beta=1 b.beta=3"),
+                          with("c3", "ewc", "y", "a.beta=2 b.beta=3")}, {});
+  CHECK(figures[0].series[0].legend == "DL + EWC, x, a.beta=1 b.beta=2 (n = 2)");
+  CHECK(figures[0].series[2].legend == "DL + EWC, y, a.beta=2 b.beta=3 (n = 2)");
+  using Values = std::vector<std::pair<std::string, std::string>>;
+  CHECK(axis_values("k=[1, 2] plan=[]") == Values{{"k", "[1, 2]"}, {"plan", "[]"}});
 }
 
 TEST_CASE("the CSV has a header and one row per series and episode, and the JSON holds the statistics", "[report]") {

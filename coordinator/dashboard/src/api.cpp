@@ -1,5 +1,7 @@
 #include "sprout/dashboard/api.hpp"
 
+#include "api_detail.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,7 +24,6 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kFailuresShown = 50;
-constexpr std::size_t kMaxPicked = 100;
 // A sweep's aggregation is reused while younger than this many times what it took, at least kMinAge: a sweep
 // whose curves take 2 s to load is re-aggregated at most every 10 s however fast its results come.
 constexpr double kAgeFactor = 5;
@@ -35,6 +36,9 @@ std::int64_t version_of(const std::string& text) {
   return static_cast<std::int64_t>(h & ((1ull << 53) - 1));
 }
 
+}  // namespace
+
+// Shared with api_figure.cpp (api_detail.hpp).
 // Five significant digits: what a chart can show, and a third of the bytes of a double's shortest form.
 double rounded(double v) {
   if (!std::isfinite(v) || v == 0) return v;
@@ -84,6 +88,8 @@ bool is_hex_prefix(const std::string& s, std::size_t min_size) {
          std::all_of(s.begin(), s.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
+namespace {
+
 std::string info_text(const json& info, const char* key) {
   if (!info.is_object()) return "";
   const auto it = info.find(key);
@@ -107,40 +113,7 @@ std::vector<std::pair<std::string, sweep::Halving>> plans_of(store::Store& store
   }
 }
 
-json series_json(const report::Series& s) {
-  json transfers = json::array();
-  for (const auto& t : s.aggregate.transfers)
-    transfers.push_back({{"transfer", t.transfer}, {"reached", t.reached}, {"median", t.median}, {"mean", t.mean}});
-  return {{"id", s.config.id}, {"legend", s.legend}, {"block", s.config.block}, {"label", s.config.label},
-          {"n", s.aggregate.runs.used}, {"median", numbers(s.aggregate.band.median)},
-          {"q1", numbers(s.aggregate.band.q1)}, {"q3", numbers(s.aggregate.band.q3)}, {"transfers", transfers}};
-}
-
 }  // namespace
-
-// A sweep's configurations aggregated under both views, and when.
-struct Api::Cached {
-  store::Progress progress;  // of the sweep when it was loaded: unchanged, nothing of its curves changed
-  Clock::time_point at;
-  double seconds = 0;        // what the aggregation took
-  std::vector<report::Series> paper, episode;
-};
-
-class Api::Connection {
- public:
-  Connection(Api& api, std::unique_ptr<store::Store> store) : api_(api), store_(std::move(store)) {}
-  ~Connection() {
-    std::lock_guard lock(api_.pool_mutex_);
-    api_.pool_.push_back(std::move(store_));
-  }
-  Connection(Connection&&) = default;
-  store::Store& operator*() { return *store_; }
-  store::Store* operator->() { return store_.get(); }
-
- private:
-  Api& api_;
-  std::unique_ptr<store::Store> store_;
-};
 
 Api::Api(std::string db_path, std::shared_ptr<const status::LiveBoard> board)
     : db_path_(std::move(db_path)), board_(std::move(board)) {
@@ -327,45 +300,6 @@ json Api::configurations(const Params& params) {
     }
     out["configurations"].push_back(std::move(e));
   }
-  return out;
-}
-
-json Api::figure(const Params& params) {
-  auto store = connect();
-  const std::string& sweep = sweep_param(*store, params);
-  const auto view_it = params.find("view");
-  const std::string view = view_it == params.end() || view_it->second.empty() ? "paper" : view_it->second;
-  if (view != "paper" && view != "episode")
-    throw ApiError(400, "parameter view: \"" + view + "\" is not paper or episode");
-  std::vector<std::string> picked;
-  if (const auto it = params.find("configs"); it != params.end()) picked = split(it->second, ',');
-  if (picked.size() > kMaxPicked) throw ApiError(400, "parameter configs: more than 100 configurations");
-  for (const auto& p : picked)
-    if (!is_hex_prefix(p, 1)) throw ApiError(400, "parameter configs: \"" + p + "\" is not a configuration id");
-  const auto cached = aggregated(*store, sweep);
-  const auto& all = view == "paper" ? cached->paper : cached->episode;
-  json out = {{"sweep", sweep}, {"view", view},
-              {"y_label", report::metric_label(view == "paper" ? report::Metric::best : report::Metric::test,
-                                               report::Returns::discounted)},
-              {"episodes", 0}, {"series", json::array()}};
-  std::size_t episodes = 0;
-  auto add = [&](const report::Series& s) {
-    episodes = std::max(episodes, s.aggregate.band.size());
-    out["series"].push_back(series_json(s));
-  };
-  if (picked.empty()) {
-    for (const auto& s : all) add(s);
-  } else {
-    for (const auto& p : picked) {
-      std::vector<const report::Series*> match;
-      for (const auto& s : all)
-        if (s.config.id.compare(0, p.size(), p) == 0) match.push_back(&s);
-      if (match.empty()) throw ApiError(404, "parameter configs: no configuration " + p + " in sweep " + sweep);
-      if (match.size() > 1) throw ApiError(400, "parameter configs: " + p + " names more than one configuration");
-      add(*match[0]);
-    }
-  }
-  out["episodes"] = episodes;
   return out;
 }
 

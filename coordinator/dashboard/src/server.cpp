@@ -299,6 +299,24 @@ void Server::route() {
     res.set_header("Cache-Control", "max-age=3600");
     res.set_content(body, name.ends_with(".js") ? "text/javascript" : "text/css");
   });
+  // A figure's CSV, SVG or PNG (API.md): saved under the name `sprout figure` gives the file.
+  http_->Get("/api/figure\\.([a-z]+)", [this](const httplib::Request& req, httplib::Response& res) {
+    Params params;
+    for (const auto& [key, value] : req.params)
+      if (key != "token") params.emplace(key, value);
+    lower_priority();
+    try {
+      const Download file = api_->figure_file(req.matches[1], params);
+      res.set_header("Cache-Control", "no-store");
+      res.set_header("Content-Disposition", "attachment; filename=\"" + file.filename + "\"");
+      res.set_content(file.body, file.type);
+    } catch (const ApiError& e) {
+      send_json(res, e.status(), {{"error", e.what()}});
+    } catch (const std::exception& e) {
+      spdlog::warn("dashboard: {}: {}", req.path, e.what());
+      send_json(res, 500, {{"error", e.what()}});
+    }
+  });
   http_->Get("/api/([a-z]+)", [this](const httplib::Request& req, httplib::Response& res) {
     Params params;
     for (const auto& [key, value] : req.params)

@@ -1,10 +1,14 @@
 #include "sprout/report/figure.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <set>
 
 #include <nlohmann/json.hpp>
+
+#include "sprout/util/files.hpp"
 
 namespace sprout::report {
 namespace {
@@ -35,15 +39,63 @@ std::string file_stem(const std::string& s) {
   return out.empty() ? "figure" : out;
 }
 
-std::string legend_of(const Series& s, bool disambiguate) {
+std::string legend_of(const Series& s) {
   std::string legend = method_legend(s.config.method);
-  if (disambiguate)  // the assignment label, else the grid block, else the configuration id
-    legend += ", " + (!s.config.label.empty() ? s.config.label
-                      : !s.config.block.empty() ? s.config.block
-                                                : s.config.id.substr(0, 8));
+  if (!s.distinction.empty()) legend += ", " + s.distinction;
   legend += " (n = " + std::to_string(s.aggregate.runs.used);
   if (s.aggregate.runs.diverged) legend += ", " + std::to_string(s.aggregate.runs.diverged) + " diverged";
   return legend + ")";
+}
+
+// What tells each of `members` (series of one method in one figure) apart from the others: see label_series.
+void distinguish(std::vector<Series>& series, const std::vector<std::size_t>& members) {
+  std::set<std::string> blocks;
+  std::set<std::size_t> budgets;
+  std::vector<std::string> keys;  // in order of first appearance
+  std::vector<std::map<std::string, std::string>> values;
+  for (std::size_t i : members) {
+    const Configuration& c = series[i].config;
+    blocks.insert(c.block);
+    budgets.insert(c.episodes);
+    auto& v = values.emplace_back();
+    for (auto& [key, value] : axis_values(c.label)) {
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+      v.emplace(key, value);
+    }
+  }
+  std::vector<std::string> differing;  // keys whose value (or absence) is not the same in all members
+  for (const std::string& key : keys) {
+    std::set<std::string> seen;
+    for (const auto& v : values) seen.insert(v.count(key) ? "=" + v.at(key) : "");
+    if (seen.size() > 1) differing.push_back(key);
+  }
+  std::map<std::string, int> short_uses;
+  auto short_name = [](const std::string& key) {
+    const auto dot = key.rfind('.');
+    return dot == std::string::npos ? key : key.substr(dot + 1);
+  };
+  for (const std::string& key : differing) ++short_uses[short_name(key)];
+  std::map<std::string, int> uses;
+  for (std::size_t m = 0; m < members.size(); ++m) {
+    const Configuration& c = series[members[m]].config;
+    std::vector<std::string> parts;
+    if (blocks.size() > 1 && !c.block.empty()) parts.push_back(c.block);
+    std::string axes;
+    for (const std::string& key : differing)
+      if (const auto it = values[m].find(key); it != values[m].end()) {
+        const std::string name = short_uses[short_name(key)] > 1 || key.empty() ? key : short_name(key);
+        axes += (axes.empty() ? "" : " ") + (name.empty() ? it->second : name + "=" + it->second);
+      }
+    if (!axes.empty()) parts.push_back(axes);
+    if (budgets.size() > 1) parts.push_back(std::to_string(c.episodes) + " episodes");
+    std::string text;
+    for (const auto& p : parts) text += (text.empty() ? "" : ", ") + p;
+    series[members[m]].distinction = text;
+    ++uses[text];
+  }
+  for (std::size_t i : members)  // nothing else tells them apart
+    if (uses[series[i].distinction] > 1)
+      series[i].distinction += (series[i].distinction.empty() ? "" : ", ") + series[i].config.id.substr(0, 8);
 }
 
 }  // namespace
@@ -82,16 +134,54 @@ Series make_series(Configuration config, Metric metric) {
     if (r.state == RunState::completed || r.state == RunState::diverged) finals.push_back(final_policy(r, config.episodes));
   s.final_policy = quartiles(finals);
   s.config = std::move(config);
-  s.legend = legend_of(s, false);
+  s.legend = legend_of(s);
   return s;
 }
 
+std::vector<std::pair<std::string, std::string>> axis_values(const std::string& label) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::size_t start = 0;
+  while (start < label.size()) {
+    std::size_t end = label.find(' ', start);
+    if (end == std::string::npos) end = label.size();
+    const std::string token = label.substr(start, end - start);
+    start = end + 1;
+    if (token.empty()) continue;
+    const auto eq = token.find('=');
+    if (eq == std::string::npos || eq == 0) {  // a value with a space in it ("[1, 2]") goes on
+      if (out.empty()) out.emplace_back("", token);
+      else out.back().second += " " + token;
+      continue;
+    }
+    out.emplace_back(token.substr(0, eq), token.substr(eq + 1));
+  }
+  return out;
+}
+
+void label_series(std::vector<Series>& series) {
+  std::map<std::string, std::vector<std::size_t>> by_method;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    series[i].distinction.clear();
+    by_method[method_legend(series[i].config.method)].push_back(i);
+  }
+  for (const auto& [method, members] : by_method)
+    if (members.size() > 1) distinguish(series, members);
+  for (Series& s : series) s.legend = legend_of(s);
+}
+
 std::vector<Figure> make_figures(std::vector<Configuration> configs, const FigureOptions& options) {
+  std::vector<Series> series;
+  series.reserve(configs.size());
+  for (Configuration& c : configs) series.push_back(make_series(std::move(c), options.metric));
+  return group_series(std::move(series), options);
+}
+
+std::vector<Figure> group_series(std::vector<Series> series, const FigureOptions& options) {
   std::vector<Figure> figures;
   std::map<std::vector<std::string>, std::size_t> index;  // group values -> figure
-  for (Configuration& c : configs) {
+  for (Series& s : series) {
     std::vector<std::string> values;
-    for (const auto& key : options.group_by) values.push_back(spec_text(c, key));
+    for (const auto& key : options.group_by) values.push_back(spec_text(s.config, key));
     auto [it, fresh] = index.emplace(values, figures.size());
     if (fresh) {
       Figure f;
@@ -108,15 +198,25 @@ std::vector<Figure> make_figures(std::vector<Configuration> configs, const Figur
       f.title = title.empty() ? "all configurations" : title;
       figures.push_back(std::move(f));
     }
-    figures[it->second].series.push_back(make_series(std::move(c), options.metric));
+    figures[it->second].series.push_back(std::move(s));
   }
-  for (Figure& f : figures) {
-    std::map<std::string, int> uses;
-    for (const Series& s : f.series) ++uses[method_legend(s.config.method)];
-    for (Series& s : f.series) s.legend = legend_of(s, uses[method_legend(s.config.method)] > 1);
-  }
+  for (Figure& f : figures) label_series(f.series);
   return figures;
 }
+
+bool convert_png(const std::string& converter, const std::string& svg, const std::string& png) {
+  namespace fs = std::filesystem;
+  const std::string tmp = png + ".tmp";
+  if (!util::run_program(converter, {converter, "--zoom", "2", "--background-color", "white", "-o", tmp, svg})) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return false;
+  }
+  fs::rename(tmp, png);
+  return true;
+}
+
+std::string png_converter() { return util::find_program("rsvg-convert"); }
 
 std::string figure_csv(const Figure& figure) {
   std::string out = "figure,series,configuration,method,plan,episode,n,median,q1,q3,mean,min,max\n";

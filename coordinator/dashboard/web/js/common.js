@@ -335,3 +335,26 @@ const Sprout = (() => {
     dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS,
   };
 })();
+
+/* ---------- table CSV download ---------- */
+// Any rendered table as CSV (RFC 4180: every field quoted, quotes doubled, CRLF line ends): one line per row of its
+// head and body, each cell's text as shown; a cell's data-csv attribute, when set, is taken instead (a full id
+// behind a shortened one). downloadTableCsv saves it under `filename`.
+Sprout.tableCsv = function tableCsv(table) {
+  const quote = text => '"' + String(text).replace(/\s+/g, ' ').trim().replace(/"/g, '""') + '"';
+  const lines = [];
+  for (const row of table.querySelectorAll('tr')) {
+    if (row.classList.contains('empty')) continue;  // "nothing yet"
+    lines.push([...row.cells].map(cell => quote(cell.dataset.csv ?? cell.textContent)).join(','));
+  }
+  return lines.map(line => line + '\r\n').join('');
+};
+
+Sprout.downloadTableCsv = function downloadTableCsv(table, filename) {
+  const url = URL.createObjectURL(new Blob([Sprout.tableCsv(table)], {type: 'text/csv'}));
+  const link = Sprout.h('a', {href: url, download: filename, hidden: true});
+  document.body.append(link);
+  link.click();
+  link.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+};

@@ -32,6 +32,11 @@ class ApiError : public std::runtime_error {
 
 using Params = std::map<std::string, std::string>;
 
+// A file to download: its bytes, Content-Type and the file name to save it as.
+struct Download {
+  std::string body, type, filename;
+};
+
 class Api {
  public:
   // `board` is the running broker's, or nullptr for a database without a coordinator (`sprout dashboard`).
@@ -48,6 +53,8 @@ class Api {
   nlohmann::json workers();
   nlohmann::json configurations(const Params& params);
   nlohmann::json figure(const Params& params);
+  // GET /api/figure.csv|svg|png (api_figure.cpp): one figure of /api/figure as the file `sprout figure` writes.
+  Download figure_file(const std::string& format, const Params& params);
   nlohmann::json job(const Params& params);
   nlohmann::json search(const Params& params);
 
@@ -61,6 +68,8 @@ class Api {
   std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
   std::shared_ptr<const status::LiveSnapshot> live(store::Store& store) const;
   std::vector<search::SearchStanding> standings(store::Store& store, const std::string& sweep);
+  struct Figures;  // the figures of a /api/figure request (api_figure.cpp)
+  Figures figures_of(store::Store& store, const Params& params);
 
   std::string db_path_;
   std::shared_ptr<const status::LiveBoard> board_;
