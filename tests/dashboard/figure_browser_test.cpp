@@ -96,6 +96,9 @@ TEST_CASE("in a real browser the figure page draws one chart per env and algorit
     CHECK(l["episode"] == (d.block_of.at(l["id"]) == "dl-early" ? 4 : 7));
   }
   CHECK(labelled == std::set<std::string>{"dl-early", "dl-late"});
+  // At most 3 series: every band, at the page's alpha.
+  CHECK(b.run("return window.sproutFigure.charts.find(c => c.name === 'dummy-ddpg').bands;") ==
+        json::array({0.15, 0.15, 0.15}));
   // The series table's CSV: a header and one line per series, the page's legend texts in it.
   const std::string csv = b.run("return Sprout.tableCsv(document.querySelector('#figure-series'));");
   const auto records = parse_csv(csv);
@@ -145,6 +148,12 @@ TEST_CASE("in a real browser the figure page keeps smoothing and the y clip in i
   CHECK(shown[0][1].get<double>() != raw[0][1].get<double>());  // the median at episode 6, smoothed
   CHECK(shown[1][1].get<double>() - shown[1][0].get<double>() <= raw[1][1].get<double>() - raw[1][0].get<double>());
   CHECK(b.run("return location.hash;") == hash);
+  // Bands off, from the URL too.
+  b.go(page + "&bands=none");
+  REQUIRE(ready(b));
+  REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 1"));
+  CHECK(b.run("return window.sproutFigure.charts[0].bands;") == json::array({0, 0, 0}));
+  CHECK(b.run("return document.querySelector('#bands').value;") == "none");
 
   // The chart's CSV link gives what `sprout figure` writes for the same sweep, configurations and view.
   const std::string downloaded = b.run(

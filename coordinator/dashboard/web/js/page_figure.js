@@ -186,6 +186,9 @@
           fillAlpha: FILL_ALPHA,
           valueRange: clip,
           plotter: [quartileBandPlotter, Dygraph.Plotters.linePlotter],
+          // The series nearest the pointer is named to highlightCallback (its band shown when bands are 'auto').
+          highlightSeriesOpts: {strokeWidth: 2.5},
+          highlightSeriesBackgroundAlpha: 1,
           underlayCallback: (ctx, area, chart) => this.drawTransfers(ctx, area, chart),
           highlightCallback: (event, x, points, row, name) => this.showValues(row, name),
           unhighlightCallback: () => this.showValues(null, null),
@@ -438,8 +441,8 @@
         name: c.figure.name, title: c.figure.title, env: c.figure.env, algorithm: c.figure.algorithm,
         series: c.series.map((s, i) => ({id: s.id, color: c.colors[i], legend: s.legend})),
         transferLabels: c.transferLabels, chart: c.chart,
-        bands: c.series.map((_, i) => (c.chart ? c.chart.getNumericOption('fillAlpha', `s${i}`) : 0)),
-        valueRange: c.chart ? c.chart.yAxisRange() : null,
+        get bands() { return c.series.map((_, i) => (c.chart ? c.chart.getNumericOption('fillAlpha', `s${i}`) : 0)); },
+        get highlighted() { return c.hover; },
       }));
       window.sproutFigure = {
         series: charts.flatMap(c => c.series), charts, fillAlpha: FILL_ALPHA,
