@@ -204,3 +204,30 @@ TEST_CASE("sprout figure --blocks draws only the named grid blocks", "[report][c
   CHECK(bad.err.find("nope") != std::string::npos);
   CHECK_FALSE(fs::exists(d.dir.file("bad-figures")));
 }
+
+TEST_CASE("sprout figure --configs draws exactly the named configurations in that order", "[report][cli]") {
+  auto& d = figure_db();
+  const json all = json::parse(slurp([&] {
+    const std::string out = d.dir.file("all-figures");
+    REQUIRE(cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--out", out, "--no-png"}).code == 0);
+    return out + "/dummy-ddpg.json";
+  }()));
+  REQUIRE(all["series"].size() == 3);
+  // The last two, in reverse order, one by a prefix: the figure holds those two in that order.
+  const std::string first = all["series"][2]["configuration"], second = all["series"][1]["configuration"];
+  const std::string out = d.dir.file("picked-figures");
+  const Output o = cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--configs",
+                               first + "," + second.substr(0, 8), "--out", out, "--no-png"});
+  INFO(o.err);
+  REQUIRE(o.code == 0);
+  const json fig = json::parse(slurp(out + "/dummy-ddpg.json"));
+  REQUIRE(fig["series"].size() == 2);
+  CHECK(fig["series"][0]["configuration"] == first);
+  CHECK(fig["series"][1]["configuration"] == second);
+  CHECK_FALSE(fs::exists(fs::path(out) / "dummy-dummy.json"));
+  const Output bad = cli(d.dir, {"figure", "--db", d.db, "--sweep", "fig-test", "--configs", "ffffffffff", "--out",
+                                 d.dir.file("bad-picked"), "--no-png"});
+  CHECK(bad.code == 2);
+  CHECK(bad.err.find("--configs") != std::string::npos);
+  CHECK(bad.err.find("ffffffffff") != std::string::npos);
+}
