@@ -12,21 +12,6 @@
 namespace sprout::cli {
 namespace {
 
-// The score a configuration is ranked by: its score at the highest rung it completed (NaN before its first).
-double last_score(const search::SearchStanding& s) { return s.scores.empty() ? NAN : s.scores.back(); }
-
-// Ranked: the configurations that completed a higher rung first, then by their score there (NaN last).
-bool ranks_before(const search::SearchStanding& a, const search::SearchStanding& b) {
-  if (a.scores.size() != b.scores.size()) return a.scores.size() > b.scores.size();
-  const double x = last_score(a), y = last_score(b);
-  if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
-  return x > y;
-}
-
-bool same_rank(const search::SearchStanding& a, const search::SearchStanding& b) {
-  return a.scores.size() == b.scores.size() && !a.scores.empty() && last_score(a) == last_score(b);
-}
-
 int query_search(const QueryOptions& qo, const std::string& sweep) {
   auto store = open_for_query(qo.db);
   require_sweep(store, qo.db, sweep, "--sweep");
@@ -36,7 +21,7 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
                             "a sweep with a halving block (`sprout query best` ranks the configurations of any sweep)"});
   Table t;
   auto standings = search::search_standings(store, sweep);
-  std::stable_sort(standings.begin(), standings.end(), ranks_before);
+  const std::vector<search::Rank> ranks = search::rank_standings(standings);
   // A stage-wise search's configurations also give their race and the stages it fixed.
   const bool races = std::any_of(standings.begin(), standings.end(), [](const auto& s) { return s.race >= 0; });
   t.columns = {"rank", "tied_with", "block", "label", "state", "rung", "episodes", "seeds", "scores", "configuration"};
@@ -45,13 +30,10 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
   for (std::size_t i = 0; i < standings.size(); ++i) {
     const search::SearchStanding& s = standings[i];
-    // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
-    std::size_t first = i;
-    while (first > 0 && same_rank(standings[first - 1], s)) --first;
-    const bool tied = first < i || (i + 1 < standings.size() && same_rank(standings[i + 1], s));
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
-    t.rows.push_back({integer(static_cast<std::int64_t>(i) + 1), tied ? integer(static_cast<std::int64_t>(first) + 1) : Cell{},
+    // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
+    t.rows.push_back({integer(ranks[i].rank), ranks[i].tied_with ? integer(ranks[i].tied_with) : Cell{},
                       text(s.block), text(s.label), text(search::standing_state_name(s.state)), integer(s.rung),
                       integer(s.episodes), integer(s.seeds), text(scores), text(s.configuration)});
     if (races) t.rows.back().insert(t.rows.back().begin() + 3, {integer(s.race), text(s.fixed)});

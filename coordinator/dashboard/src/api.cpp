@@ -1,5 +1,7 @@
 #include "sprout/dashboard/api.hpp"
 
+#include "api_util.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,6 +21,7 @@ namespace sprout::dashboard {
 namespace {
 
 using json = nlohmann::json;
+using namespace detail;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kFailuresShown = 50;
@@ -35,33 +38,10 @@ std::int64_t version_of(const std::string& text) {
   return static_cast<std::int64_t>(h & ((1ull << 53) - 1));
 }
 
-// Five significant digits: what a chart can show, and a third of the bytes of a double's shortest form.
-double rounded(double v) {
-  if (!std::isfinite(v) || v == 0) return v;
-  const double scale = std::pow(10.0, 4 - std::floor(std::log10(std::fabs(v))));
-  return std::round(v * scale) / scale;
-}
-
 json numbers(const std::vector<double>& values) {
   json out = json::array();
   for (double v : values) out.push_back(std::isnan(v) ? json() : json(rounded(v)));
   return out;
-}
-
-json score(double v) { return std::isnan(v) ? json() : json(rounded(v)); }
-
-const std::string& required(const Params& params, const std::string& name) {
-  const auto it = params.find(name);
-  if (it == params.end() || it->second.empty()) throw ApiError(400, "missing parameter " + name);
-  return it->second;
-}
-
-// The parameter `sweep`, a sweep of the database.
-const std::string& sweep_param(store::Store& store, const Params& params) {
-  const std::string& sweep = required(params, "sweep");
-  if (sweep.size() > 1000) throw ApiError(400, "parameter sweep: longer than 1000 characters");
-  if (!store.progress(sweep)) throw ApiError(404, "no sweep named \"" + sweep + "\" in the database");
-  return sweep;
 }
 
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -79,11 +59,6 @@ std::vector<std::string> split(const std::string& text, char sep) {
   return out;
 }
 
-bool is_hex_prefix(const std::string& s, std::size_t min_size) {
-  return s.size() >= min_size && s.size() <= 32 &&
-         std::all_of(s.begin(), s.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
-}
-
 std::string info_text(const json& info, const char* key) {
   if (!info.is_object()) return "";
   const auto it = info.find(key);
@@ -97,16 +72,6 @@ std::string slurm_id(const json& info) {
   return info_text(info, "SLURM_JOB_ID");
 }
 
-// The sweep's halving blocks. A sweep stored by an older Sprout whose file no longer parses is no search: its
-// other pages still show.
-std::vector<std::pair<std::string, sweep::Halving>> plans_of(store::Store& store, const std::string& sweep) {
-  try {
-    return search::search_plans(store, sweep);
-  } catch (const util::InputError&) {
-    return {};
-  }
-}
-
 json series_json(const report::Series& s) {
   json transfers = json::array();
   for (const auto& t : s.aggregate.transfers)
@@ -117,30 +82,6 @@ json series_json(const report::Series& s) {
 }
 
 }  // namespace
-
-// A sweep's configurations aggregated under both views, and when.
-struct Api::Cached {
-  store::Progress progress;  // of the sweep when it was loaded: unchanged, nothing of its curves changed
-  Clock::time_point at;
-  double seconds = 0;        // what the aggregation took
-  std::vector<report::Series> paper, episode;
-};
-
-class Api::Connection {
- public:
-  Connection(Api& api, std::unique_ptr<store::Store> store) : api_(api), store_(std::move(store)) {}
-  ~Connection() {
-    std::lock_guard lock(api_.pool_mutex_);
-    api_.pool_.push_back(std::move(store_));
-  }
-  Connection(Connection&&) = default;
-  store::Store& operator*() { return *store_; }
-  store::Store* operator->() { return store_.get(); }
-
- private:
-  Api& api_;
-  std::unique_ptr<store::Store> store_;
-};
 
 Api::Api(std::string db_path, std::shared_ptr<const status::LiveBoard> board)
     : db_path_(std::move(db_path)), board_(std::move(board)) {
@@ -172,6 +113,7 @@ std::string Api::answer(const std::string& endpoint, const Params& params) {
   else if (endpoint == "sweeps") out = sweeps();
   else if (endpoint == "workers") out = workers();
   else if (endpoint == "configurations") out = configurations(params);
+  else if (endpoint == "configuration") out = configuration(params);
   else if (endpoint == "figure") out = figure(params);
   else if (endpoint == "job") out = job(params);
   else if (endpoint == "search") out = search(params);
@@ -219,6 +161,12 @@ json Api::sweeps() {
                                {"diverged_episode", f.diverged_episode ? json(*f.diverged_episode) : json()},
                                {"message", f.message.value_or("")}});
     s["failures_total"] = s["failed"].get<std::int64_t>() + s["diverged"].get<std::int64_t>();
+    // Its own rate, from its results stored in the last hour (a coordinator counts only all sweeps' together).
+    const double now = util::unix_now();
+    const status::Rate rate = status::rate_of(status::stored_snapshot(*store, now, name),
+                                              s["pending"].get<std::int64_t>() + s["running"].get<std::int64_t>(), now);
+    s["throughput_per_h"] = rate.per_hour;
+    s["eta_s"] = rate.eta_s;
     out["sweeps"].push_back(std::move(s));
   }
   return out;
@@ -293,41 +241,6 @@ std::shared_ptr<const Api::Cached> Api::aggregated(store::Store& store, const st
 std::vector<search::SearchStanding> Api::standings(store::Store& store, const std::string& sweep) {
   std::lock_guard lock(search_mutex_);
   return search::search_standings(store, sweep, &search_cache_);
-}
-
-json Api::configurations(const Params& params) {
-  auto store = connect();
-  const std::string& sweep = sweep_param(*store, params);
-  const auto cached = aggregated(*store, sweep);
-  const bool is_search = !plans_of(*store, sweep).empty();
-  std::map<std::string, const search::SearchStanding*> standing;
-  const auto search = is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{};
-  for (const auto& s : search) standing[s.configuration] = &s;
-  json out = {{"sweep", sweep}, {"search", is_search},
-              {"configurations", json::array()}};
-  for (const report::Series& s : cached->paper) {
-    const auto& c = s.config;
-    const auto& r = s.aggregate.runs;
-    const bool scored = r.used > 0;
-    json e = {{"id", c.id}, {"block", c.block}, {"label", c.label}, {"env", c.env}, {"algorithm", c.algorithm},
-              {"method", c.method}, {"plan", c.plan}, {"episodes", c.episodes}, {"seeds", c.runs.size()},
-              {"done", r.completed}, {"diverged", r.diverged}, {"running", r.running}, {"pending", r.pending},
-              {"failed", r.failed}, {"cancelled", r.cancelled},
-              {"final", scored ? score(s.ranking.final_median) : json()},
-              {"max", scored ? score(s.ranking.max_median) : json()},
-              {"max_episode", scored ? json(s.ranking.max_episode) : json()},
-              {"area", scored ? score(s.ranking.area) : json()},
-              {"final_policy", scored ? score(s.final_policy.median) : json()}, {"rung", json()}, {"rung_episodes", json()},
-              {"search_state", json()}, {"race", json()}};
-    if (const auto it = standing.find(c.id); it != standing.end()) {
-      e["rung"] = it->second->rung;
-      e["rung_episodes"] = it->second->episodes;
-      e["search_state"] = it->second->state;
-      if (it->second->race >= 0) e["race"] = it->second->race;
-    }
-    out["configurations"].push_back(std::move(e));
-  }
-  return out;
 }
 
 json Api::figure(const Params& params) {
@@ -431,10 +344,17 @@ json Api::search(const Params& params) {
                       {"seeds", h.seeds.empty() ? json() : json(h.seeds)}});
   json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
               {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
-  for (const auto& s : standings(*store, sweep)) {
+  // Ranked as `sprout query search` ranks them (one source: search::rank_standings).
+  auto ranked = standings(*store, sweep);
+  const std::vector<search::Rank> ranks = search::rank_standings(ranked);
+  for (std::size_t i = 0; i < ranked.size(); ++i) {
+    const search::SearchStanding& s = ranked[i];
     json scores = json::array();
     for (double v : s.scores) scores.push_back(score(v));
-    out["configurations"].push_back({{"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
+    out["configurations"].push_back({{"rank", ranks[i].rank},
+                                     {"tied_with", ranks[i].tied_with ? json(ranks[i].tied_with) : json()},
+                                     {"at_rung", s.at_rung}, {"rung_ids", s.rung_ids},
+                                     {"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
                                      {"rung", s.rung}, {"episodes", s.episodes}, {"seeds", s.seeds}, {"scores", scores},
                                      {"state", search::standing_state_name(s.state)}, {"race", s.race < 0 ? json() : json(s.race)},
                                      {"fixed", s.race < 0 ? json() : json(s.fixed)}});

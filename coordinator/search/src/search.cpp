@@ -1,6 +1,7 @@
 #include "sprout/search/search.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -92,15 +93,6 @@ struct LoadedSweep {
   std::vector<LoadedSearch> searches;
   std::vector<NextRace> next;
 };
-
-// The stored sweep file, parsed; nullopt for an unknown sweep.
-std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::string& sweep_name) {
-  const std::string source = store::sweep_source(store, sweep_name);
-  if (source.empty()) return std::nullopt;
-  return sweep::parse_sweep(
-      protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
-      "the stored sweep " + sweep_name);
-}
 
 // The score of a complete rung's configuration, from the cache when its runs' results are those it was computed
 // from.
@@ -236,6 +228,14 @@ StandingState state_of(const report::Contender& c, std::size_t rungs, bool promo
 
 }  // namespace
 
+std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::string& sweep_name) {
+  const std::string source = store::sweep_source(store, sweep_name);
+  if (source.empty()) return std::nullopt;
+  return sweep::parse_sweep(
+      protocol::parse_json(source, {"the stored sweep " + sweep_name, "a sweep file", /*comments=*/true}),
+      "the stored sweep " + sweep_name);
+}
+
 std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& store, const std::string& sweep_name) {
   std::vector<std::pair<std::string, sweep::Halving>> out;
   if (const auto file = stored_sweep(store, sweep_name))
@@ -259,11 +259,43 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
       const int rung = c.admitted;
       const bool promotion_due = std::any_of(due.begin(), due.end(), [&](const auto& p) { return p.id == c.id; });
       const report::Configuration& top = *search.families[i][rung];
-      out.push_back({search.block->name, c.id, top.id, top.label, rung, h.rungs[rung],
+      std::vector<std::string> rung_ids;
+      for (int k = 0; k <= rung; ++k) rung_ids.push_back(search.families[i][k] ? search.families[i][k]->id : "");
+      out.push_back({search.block->name, c.id, top.id, std::move(rung_ids), top.label, rung, h.rungs[rung],
                      static_cast<int>(top.runs.size()), c.scores,
                      state_of(c, h.rungs.size(), promotion_due, closed[rung]), search.race,
                      search.race < 0 ? "" : sweep::plan_label(search.fixed)});
     }
+  }
+  return out;
+}
+
+namespace {
+
+// The score a configuration is ranked by: its score at the highest rung it completed (NaN before its first).
+double last_score(const SearchStanding& s) { return s.scores.empty() ? NAN : s.scores.back(); }
+
+bool ranks_before(const SearchStanding& a, const SearchStanding& b) {
+  if (a.scores.size() != b.scores.size()) return a.scores.size() > b.scores.size();
+  const double x = last_score(a), y = last_score(b);
+  if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
+  return x > y;
+}
+
+bool same_rank(const SearchStanding& a, const SearchStanding& b) {
+  return a.scores.size() == b.scores.size() && !a.scores.empty() && last_score(a) == last_score(b);
+}
+
+}  // namespace
+
+std::vector<Rank> rank_standings(std::vector<SearchStanding>& standings) {
+  std::stable_sort(standings.begin(), standings.end(), ranks_before);
+  std::vector<Rank> out;
+  for (std::size_t i = 0; i < standings.size(); ++i) {
+    std::size_t first = i;
+    while (first > 0 && same_rank(standings[first - 1], standings[i])) --first;
+    const bool tied = first < i || (i + 1 < standings.size() && same_rank(standings[i + 1], standings[i]));
+    out.push_back({static_cast<int>(i) + 1, tied ? static_cast<int>(first) + 1 : 0});
   }
   return out;
 }

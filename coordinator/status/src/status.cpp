@@ -36,10 +36,11 @@ std::shared_ptr<const LiveSnapshot> LiveBoard::read() const {
   return snapshot_;
 }
 
-LiveSnapshot stored_snapshot(store::Store& store, double now) {
+LiveSnapshot stored_snapshot(store::Store& store, double now, const std::string& sweep) {
   // The results since the first of the last hour, that one excluded: 12 results in 7 s are a rate over 7 s, not
   // 12 an hour, and a sweep that stopped long ago has no rate.
-  const store::RecentResults recent = store::results_since(store, now - 3600.0);
+  const store::RecentResults recent = sweep.empty() ? store::results_since(store, now - 3600.0)
+                                                    : store::sweep_results_since(store, sweep, now - 3600.0);
   if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0};
   return {nlohmann::json::array(), recent.count - 1, recent.first};
 }
@@ -53,11 +54,15 @@ nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, doub
     w.erase("last_seen_unix");
     workers.push_back(std::move(w));
   }
+  const Rate rate = rate_of(live, remaining, now);
+  return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", rate.per_hour},
+          {"throughput_window_s", rate.window_s}, {"eta_s", rate.eta_s}};
+}
+
+Rate rate_of(const LiveSnapshot& live, std::int64_t remaining, double now) {
   const double hours = (now - live.started_unix) / 3600.0;
   const double per_hour = hours > 0 ? live.completed / hours : 0.0;
-  return {{"sweeps", std::move(sweeps)}, {"workers", std::move(workers)}, {"throughput_per_h", per_hour},
-          {"throughput_window_s", std::max(0.0, now - live.started_unix)},
-          {"eta_s", per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0}};
+  return {per_hour, std::max(0.0, now - live.started_unix), per_hour > 0 ? remaining / per_hour * 3600.0 : -1.0};
 }
 
 }  // namespace sprout::status

@@ -44,6 +44,16 @@ RecentResults results_since(Store& store, UnixSeconds since) {
   return {q->column_int(0), q->column_double(1), q->column_double(2)};
 }
 
+RecentResults sweep_results_since(Store& store, const std::string& sweep, UnixSeconds since) {
+  auto q = store.database().query(
+      "SELECT COUNT(*), COALESCE(MIN(r.received), 0), COALESCE(MAX(r.received), 0) FROM sweep_jobs m JOIN sweeps s "
+      "ON s.id = m.sweep JOIN results r ON r.job = m.job WHERE s.name = ?1 AND r.received > ?2");
+  q->bind(1, sweep);
+  q->bind(2, since);
+  q->step();
+  return {q->column_int(0), q->column_double(1), q->column_double(2)};
+}
+
 std::vector<std::string> active_search_sweeps(Store& store) {
   auto q = store.database().query(
       "SELECT DISTINCT s.name FROM sweeps s JOIN sweep_jobs m ON m.sweep = s.id JOIN jobs j ON j.key = m.job "

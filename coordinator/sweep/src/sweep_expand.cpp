@@ -100,6 +100,32 @@ Combination assemble(const SweepFile& sweep, const Block& block, const std::vect
   return c;
 }
 
+}  // namespace
+
+std::vector<std::pair<std::string, json>> assignment_values(const Block& block, const std::string& assignment) {
+  const std::string words = " " + assignment + " ";
+  const auto has = [&](const std::string& word) { return words.find(" " + word + " ") != std::string::npos; };
+  std::vector<std::pair<std::string, json>> out;
+  for (const Axis& axis : block.axes) {
+    json found;
+    for (const json& v : axis.values)
+      if (has(axis.key + "=" + value_text(v))) found = v;
+    out.emplace_back(axis.key, found);
+  }
+  if (!block.plans.options.empty() || block.plans.generation) {
+    json found;
+    for (const PlanOption& plan : block.plans.options)
+      if (has("plan=" + plan.label)) found = plan.label;
+    if (found.is_null())
+      if (const auto at = words.find(" plan="); at != std::string::npos)
+        found = words.substr(at + 6, words.find(' ', at + 6) - at - 6);
+    out.emplace_back("plan", found);
+  }
+  return out;
+}
+
+namespace {
+
 // The context of a job in error messages: block "dl" (transfer.ewc.beta=0.1 seed=0). Values can be any size.
 std::string job_context(const Block& block, const Combination& c) {
   std::string what = c.assignment;

@@ -116,6 +116,7 @@ const Sprout = (() => {
   const links = {
     sweep: name => '#/sweep/' + encodeURIComponent(name),
     job: id => '#/job/' + encodeURIComponent(id),
+    configuration: (sweep, id) => '#/configuration/' + encodeURIComponent(id) + '?sweep=' + encodeURIComponent(sweep),
     figure(name, view, configs) {
       let href = '#/figure/' + encodeURIComponent(name) + '?view=' + encodeURIComponent(view);
       if (configs && configs.length) href += '&configs=' + configs.map(encodeURIComponent).join(',');
@@ -321,6 +322,25 @@ const Sprout = (() => {
     async refresh() {}
   }
 
+  /* ---------- table CSV download ---------- */
+
+  // Saves `rows` (arrays of values; null and undefined as empty fields) under `header` as FILENAME.csv (RFC 4180
+  // quoting), through a Blob: nothing leaves the browser.
+  function downloadCsv(filename, header, rows) {
+    const field = v => {
+      const s = v === null || v === undefined ? '' : String(v);
+      return /[",\r\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
+    };
+    const text = [header, ...rows].map(row => row.map(field).join(',')).join('\r\n') + '\r\n';
+    const url = URL.createObjectURL(new Blob([text], {type: 'text/csv'}));
+    const link = h('a', {href: url, download: filename});
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 0);
+    return text;
+  }
+
   /* ---------- start ---------- */
 
   // Deferred scripts run in order before DOMContentLoaded: by then every page file has added its route.
@@ -333,5 +353,6 @@ const Sprout = (() => {
   return {
     DASH, routes, h, td, headRow, emptyRow, escapeHtml, isNumber, isMissing, pad2, plain, count, score, duration, ago,
     dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS,
+    downloadCsv,
   };
 })();

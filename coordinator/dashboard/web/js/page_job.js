@@ -119,7 +119,9 @@
         ['sweeps', sweeps.length ? sweeps.map((name, i) => [i ? ', ' : '', h('a', {href: links.sweep(name)}, name)]) : DASH, 'sweeps'],
         ['block', plain(job.block), 'block'],
         ['label', plain(job.label), 'label'],
-        ['configuration', [h('span', {className: 'mono', title: job.configuration}, shortId(job.configuration)),
+        ['configuration', [sweeps.length ? h('a', {id: 'job-configuration', href: links.configuration(sweeps[0], job.configuration),
+          className: 'mono', title: job.configuration}, shortId(job.configuration))
+          : h('span', {className: 'mono', title: job.configuration}, shortId(job.configuration)),
           figures.length ? [' · figure in ', figures.map((a, i) => [i ? ', ' : '', a])] : ''], 'configuration'],
       ]),
       h('div', {className: 'fact-stack'}, factList(result ? [

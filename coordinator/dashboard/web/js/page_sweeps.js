@@ -45,8 +45,10 @@
       h('th', {}, 'Sweep'), h('th', {}, 'State'), h('th', {className: 'num'}, 'Priority'),
       h('th', {className: 'progress-col'}, 'Progress'),
       COUNT_FIELDS.map(f => h('th', {className: 'num'}, f[0].toUpperCase() + f.slice(1))),
-      h('th', {}, 'Rungs (finished/jobs)'));
-    const rows = sweeps.length ? sweeps.map(sweepRow) : emptyRow(11, 'No sweeps in the database yet.');
+      h('th', {}, 'Rungs (finished/jobs)'),
+      h('th', {className: 'num', title: 'jobs per hour, from its results stored in the last hour'}, 'Jobs/h'),
+      h('th', {className: 'num'}, 'ETA'));
+    const rows = sweeps.length ? sweeps.map(sweepRow) : emptyRow(13, 'No sweeps in the database yet.');
     return [h('table', {id: 'sweeps', className: 'grid'}, h('thead', {}, head), h('tbody', {}, rows)), progressKey()];
   }
 
@@ -64,7 +66,16 @@
       td(count(s.priority), {num: true}),
       td(progressBar(s)),
       COUNT_FIELDS.map(f => td(count(s[f]), {num: true, field: f})),
-      td(rungList(s.rungs), {field: 'rungs'}));
+      td(rungList(s.rungs), {field: 'rungs'}),
+      td(isNumber(s.throughput_per_h) && s.throughput_per_h > 0 ? s.throughput_per_h.toFixed(1) : DASH,
+        {num: true, field: 'throughput', title: 'from its results stored in the last hour'}),
+      td(sweepEta(s), {num: true, field: 'eta', className: 'nowrap'}));
+  }
+
+  // A sweep with nothing left to run is finished (or cancelled); else its ETA at its own rate, unknown without one.
+  function sweepEta(s) {
+    if ((s.pending || 0) + (s.running || 0) === 0) return s.state === 'cancelled' ? DASH : 'finished';
+    return duration(s.eta_s);
   }
 
   function progressBar(s) {

@@ -46,7 +46,8 @@ class Api {
   nlohmann::json status();
   nlohmann::json sweeps();
   nlohmann::json workers();
-  nlohmann::json configurations(const Params& params);
+  nlohmann::json configurations(const Params& params);  // api_runs.cpp
+  nlohmann::json configuration(const Params& params);   // api_runs.cpp: one configuration and its runs
   nlohmann::json figure(const Params& params);
   nlohmann::json job(const Params& params);
   nlohmann::json search(const Params& params);

@@ -4,6 +4,7 @@
 // the sweep with the budget of that rung and the checkpoint of the rung before. The decisions depend only on what
 // is stored (results, and the rungs already added), so a restarted coordinator makes the same ones.
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -42,6 +43,7 @@ struct SearchStanding {
   std::string block;
   std::string configuration;  // its first rung's configuration id
   std::string at_rung;        // the configuration id of its highest rung's jobs (their curves are the longest)
+  std::vector<std::string> rung_ids;  // the configuration id of its jobs at each rung admitted to, from rung 0
   std::string label;          // its assignment label
   int rung = 0;               // the highest rung it was admitted to
   int episodes = 0;           // that rung's budget
@@ -52,11 +54,24 @@ struct SearchStanding {
   std::string fixed;          // the stages its race fixed, as a plan label ("[ankles.state]"); "" in the first race
 };
 
+// The sweep file a sweep was stored with, parsed; nullopt for an unknown sweep or one stored without its source.
+// Throws util::InputError when it does not parse.
+std::optional<sweep::SweepFile> stored_sweep(store::Store& store, const std::string& sweep_name);
+
 // The sweep's halving blocks: (block name, its plan), in block order; empty without one.
 std::vector<std::pair<std::string, sweep::Halving>> search_plans(store::Store& store, const std::string& sweep);
 
 // Every configuration of the sweep's halving blocks, in block order; empty without one.
 std::vector<SearchStanding> search_standings(store::Store& store, const std::string& sweep,
                                              SearchCache* cache = nullptr);
+
+// A standing's place in the ranking of `sprout query search` and the dashboard: the configurations that completed
+// a higher rung first, then by their score there (NaN last). Exact ties are common (a plateau of the curve).
+struct Rank {
+  int rank = 0;       // 1, 2, ...
+  int tied_with = 0;  // the first rank of its score when another configuration has exactly the same, else 0
+};
+// Sorts `standings` (stably) into that ranking; returns each one's rank, in the new order.
+std::vector<Rank> rank_standings(std::vector<SearchStanding>& standings);
 
 }  // namespace sprout::search

@@ -34,8 +34,17 @@ class LiveBoard {
 };
 
 // Without a coordinator (`sprout status --db`, `sprout dashboard`): no workers, and the throughput of the results
-// stored in the hour before `now`, over the time since the first of them (none with fewer than two).
-LiveSnapshot stored_snapshot(store::Store& store, double now);
+// stored in the hour before `now`, over the time since the first of them (none with fewer than two). With `sweep`,
+// only that sweep's results (the dashboard's throughput per sweep).
+LiveSnapshot stored_snapshot(store::Store& store, double now, const std::string& sweep = "");
+
+// A throughput and the ETA of `remaining` jobs at it: what status_body reports, and the dashboard per sweep.
+struct Rate {
+  double per_hour = 0;
+  double window_s = 0;  // the time the rate is over
+  double eta_s = -1;    // -1: unknown (no rate)
+};
+Rate rate_of(const LiveSnapshot& live, std::int64_t remaining, double now);
 
 // The body of STATUS_REPLY and of `sprout status --json`: the sweeps (sweeps_status), the live workers with their
 // last_seen_s at `now` (Unix s), the throughput since the broker started (and that window's length) and the ETA of

@@ -37,6 +37,8 @@ struct RecentResults {
   UnixSeconds first = 0, last = 0;
 };
 RecentResults results_since(Store& store, UnixSeconds since);
+// The same of one sweep's jobs' results (a job in two sweeps counts in both).
+RecentResults sweep_results_since(Store& store, const std::string& sweep, UnixSeconds since);
 
 // The active sweeps with a search's job below its last rung (keep_state): those a restarted broker decides on.
 std::vector<std::string> active_search_sweeps(Store& store);

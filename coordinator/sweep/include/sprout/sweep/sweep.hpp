@@ -188,6 +188,11 @@ Expansion expand(const SweepFile& sweep);
 Expansion expand_each(const SweepFile& sweep, const std::function<void(ExpandedJob&&)>& on_job,
                       const std::function<void(std::size_t, const JobLabel&)>& on_repeat = nullptr);
 
+// The values of `block`'s axes and its plan label in an assignment label it produced (JobLabel::assignment), in the
+// block's order: (axis key, value) and ("plan", label). A plan not among the block's options (a later stage-wise
+// race's) is read from the label's word; a value not found is null.
+std::vector<std::pair<std::string, nlohmann::json>> assignment_values(const Block& block, const std::string& assignment);
+
 // The configuration id of a spec: protocol::job_id of the spec with its seed set to 0 (so jobs differing only in
 // their seed share it, and the seed-0 job's id equals it).
 std::string configuration_id(const protocol::JobSpec& spec);
