@@ -239,7 +239,11 @@ TEST_CASE("in a real browser markup in a sweep, a block and an error message is 
   b.go(url + "#/sweep/" + encoded);
   REQUIRE(ready(b));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.block).dump() + ")"));
+  // The label on the configuration's page (the runs table has a column per axis instead).
+  b.go(url + "#/configuration/" + made.configurations[0] + "?sweep=" + encoded);
+  REQUIRE(ready(b));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.label + "=10").dump() + ")"));
+  CHECK(b.run("return window.pwned === undefined && document.querySelectorAll('img, iframe, b').length === 0;") == true);
   dash.kill(SIGTERM);
   CHECK(dash.wait_exit(10s) == 0);
 }

@@ -292,7 +292,25 @@ TEST_CASE("dashboard API: a halving search's rungs, standings and configurations
   CHECK(stopped == 2);
   const json configs = json::parse(api.answer("configurations", {{"sweep", "race"}}));
   CHECK(configs["search"] == true);
-  CHECK(configs["configurations"].size() == 5);  // 3 at rung 0, the winner at rungs 1 and 2
+  // One row per configuration: the winner's rungs 1 and 2 are in its row, which scores at its highest rung.
+  REQUIRE(configs["configurations"].size() == 3);
+  for (const auto& row : configs["configurations"]) {
+    CHECK(row["rung_ids"][0] == row["id"]);
+    CHECK(row["at_rung"] == row["rung_ids"].back());
+    if (row["search_state"] == "finished") CHECK(row["episodes"] == 8);
+  }
+  // Ranked as `sprout query search` ranks (search::rank_standings), ties and all.
+  cluster_test::Process query({SPROUT_CLI_EXE, "query", "--db", c.db(), "--json", "search", "--sweep", "race"}, c.file("query.log"));
+  REQUIRE(query.wait_exit(std::chrono::seconds(30)) == 0);
+  const std::string query_text = query.log();
+  const json ranked = json::parse(query_text.substr(query_text.find('[')));
+  REQUIRE(ranked.size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(search["configurations"][i]["configuration"] == ranked[i]["configuration"]);
+    CHECK(search["configurations"][i]["rank"] == ranked[i]["rank"]);
+    CHECK(search["configurations"][i]["tied_with"] == ranked[i]["tied_with"]);
+  }
+  CHECK(!search["configurations"][2]["tied_with"].is_null());  // the two stopped ones tie exactly
   const json status = json::parse(api.answer("status", {}));
   CHECK(status["sweeps"][0]["rungs"].size() == 3);
   // `sprout query best` ranks each configuration once, at the highest rung it ran to.

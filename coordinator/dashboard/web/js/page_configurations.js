@@ -554,7 +554,7 @@
       const s = c.search;
       const rungs = c.rungs || [];
       const top = rungs.length ? rungs[rungs.length - 1] : null;
-      const axes = Object.entries(c.axes || {});
+      const axes = Object.entries(c.axes || {}).filter(([key]) => key !== 'plan');  // the plan has its own line
       const facts = [
         ['block', plain(c.block)], ['label', plain(c.label)], ['env', plain(c.env)], ['algorithm', plain(c.algorithm)],
         ['method', plain(c.method)], ['plan', plain(c.plan)],
