@@ -12,7 +12,6 @@
 
 #include "dashboard/browser_fixture.hpp"
 #include "fixtures/cluster_fixture.hpp"
-#include "sprout/store/store_read.hpp"
 
 using namespace sprout;
 using namespace sprout::cluster_test;
@@ -48,7 +47,7 @@ void run_sweep(Cluster& c, const json& sweep) {
 // The runs table's rows as the page shows them: per row its configuration and its cells' text by field.
 json shown_rows(Browser& b) {
   return b.run("return [...document.querySelectorAll('#configurations tbody tr[data-configuration]')].map(tr => {"
-               "const out = {id: tr.dataset.configuration};"
+               "const out = {configuration: tr.dataset.configuration};"
                "tr.querySelectorAll('td[data-field]').forEach(td => out[td.dataset.field] = td.textContent.trim());"
                "return out; });");
 }
@@ -105,12 +104,15 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   json rows = shown_rows(b);
   REQUIRE(rows.size() == 4);
   std::map<std::string, std::pair<std::string, std::string>> axis_of;  // id -> (steps, sleep_ms) shown
-  for (const auto& r : rows) axis_of[r["id"]] = {r["axis:env.params.steps"], r["axis:algorithm.params.sleep_ms"]};
+  for (const auto& r : rows) axis_of[r["configuration"]] = {r["axis:env.params.steps"], r["axis:algorithm.params.sleep_ms"]};
   // Each row's axis cells are its configuration's values, as its spec holds them.
   {
     auto store = store::Store::open_read_only(c.db());
     for (const auto& [id, values] : axis_of) {
-      const json spec = json::parse(store::job_spec_text(store, id));
+      auto q = store.database().query("SELECT spec FROM jobs WHERE configuration = ?1 LIMIT 1");
+      q->bind(1, id);
+      REQUIRE(q->step());
+      const json spec = json::parse(q->column_text(0));
       CHECK(values.first == std::to_string(spec["env"]["params"]["steps"].get<int>()));
       CHECK(values.second == std::to_string(spec["algorithm"]["params"]["sleep_ms"].get<int>()));
     }
@@ -124,18 +126,24 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   rows = shown_rows(b);
   CHECK(rows[0]["axis:env.params.steps"] == "40");
   CHECK(rows[3]["axis:env.params.steps"] == "10");
-  // The text filter keeps the rows whose text matches.
-  b.run("const f = document.querySelector('#runs-filter'); f.value = '40'; f.dispatchEvent(new Event('input')); return 0;");
+  // The filter: "column=value" keeps the rows with that value there, other text the rows with it anywhere.
+  b.run("window.pageErrors = []; window.addEventListener('error', e => window.pageErrors.push(e.message)); return 0;");
+  b.run("const f = document.querySelector('#runs-filter'); f.value = 'env.params.steps=40'; f.dispatchEvent(new Event('input')); return 0;");
   rows = shown_rows(b);
   CHECK(rows.size() == 2);
   for (const auto& r : rows) CHECK(r["axis:env.params.steps"] == "40");
+  b.run("const f = document.querySelector('#runs-filter'); f.value = " + json(axis_of.begin()->first.substr(0, 12)).dump() +
+        "; f.dispatchEvent(new Event('input')); return 0;");
+  rows = shown_rows(b);
+  REQUIRE(rows.size() == 1);
+  CHECK(rows[0]["configuration"] == axis_of.begin()->first);
   b.run("const f = document.querySelector('#runs-filter'); f.value = ''; f.dispatchEvent(new Event('input')); return 0;");
   CHECK(shown_rows(b).size() == 4);
   // Group by steps: two groups, each with the median of its configurations' final score (two: their mean).
   b.run("const s = document.querySelector('#group-by'); s.value = 'axis:env.params.steps'; s.dispatchEvent(new Event('change')); return 0;");
   const json groups = b.run("return [...document.querySelectorAll('#groups tbody tr')].map(tr => ({group: tr.dataset.group,"
                             "n: tr.querySelector('[data-field=n]').textContent, median: tr.querySelector('[data-field=median]').textContent}));");
-  INFO(groups.dump());
+  INFO(groups.dump() << " " << b.run("return window.pageErrors;").dump());
   REQUIRE(groups.size() == 2);
   const json configs = cli_json(c, {"query", "--db", c.db(), "--json", "best", "--sweep", "grid", "--top", "9"});
   std::map<std::string, std::vector<double>> finals;  // steps -> final medians
@@ -157,7 +165,7 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   // Parallel coordinates: one polyline per configuration.
   CHECK(b.run("return document.querySelectorAll('#parallel-svg polyline.pc-line').length;") == 4);
   // The configuration -> its runs -> a job page, which links back to its configuration.
-  const std::string some = rows[0]["id"];
+  const std::string some = rows[0]["configuration"];
   REQUIRE(b.run(click("#configurations tr[data-configuration=\"" + some + "\"] td[data-field=id] a")) == true);
   REQUIRE(b.wait_for("document.body.dataset.page === 'configuration' && document.querySelectorAll('.rung-runs tr[data-job]').length === 3"));
   REQUIRE(b.run(click(".rung-runs tr[data-job] a")) == true);

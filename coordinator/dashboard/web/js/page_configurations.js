@@ -119,7 +119,7 @@
       this.compare = h('a', {id: 'compare', className: 'button', href: links.figure(sweep, 'paper')}, 'Compare in a figure');
       this.pickedNote = h('span', {className: 'muted'});
       this.summary = h('span', {className: 'muted'});
-      this.filter = h('input', {id: 'runs-filter', type: 'search', placeholder: 'filter rows (text in any column)',
+      this.filter = h('input', {id: 'runs-filter', type: 'search', placeholder: 'filter: text, or column=value',
         'aria-label': 'filter the configurations', on: {input: () => { this.filterText = this.filter.value; this.renderRows(); }}});
       this.groupSelect = h('select', {id: 'group-by', 'aria-label': 'group by',
         on: {change: () => { this.groupKey = this.groupSelect.value; this.renderRows(); }}});
@@ -185,10 +185,10 @@
       const groupable = columns.filter(c => c.axis || ['block', 'search_state', 'rung'].includes(c.key));
       if (!groupable.some(c => c.key === this.groupKey)) this.groupKey = '';
       this.groupSelect.replaceChildren(h('option', {value: ''}, 'none'),
-        groupable.map(c => h('option', {value: c.key, selected: c.key === this.groupKey}, c.title)));
+        ...groupable.map(c => h('option', {value: c.key, selected: c.key === this.groupKey}, c.title)));
       const scores = SCORES.filter(s => !s.search || this.data.search);
       if (!scores.some(s => s.key === this.scoreKey)) this.scoreKey = this.data.search ? 'score' : 'final';
-      this.scoreSelect.replaceChildren(scores.map(s => h('option', {value: s.key, selected: s.key === this.scoreKey}, s.title)));
+      this.scoreSelect.replaceChildren(...scores.map(s => h('option', {value: s.key, selected: s.key === this.scoreKey}, s.title)));
     }
 
     sortableHeader(col) {
@@ -209,7 +209,12 @@
       const columns = this.columns();
       let rows = this.data.configurations || [];
       const needle = this.filterText.trim().toLowerCase();
-      if (needle) rows = rows.filter(c => columns.some(col => textOf(col, c).toLowerCase().includes(needle) ||
+      // "COLUMN=VALUE" (a column's title, key or axis key) keeps the rows with exactly that text there; any other
+      // text, the rows with it in any column.
+      const pair = needle.match(/^([^=]+?)\s*=\s*(.*)$/);
+      const named = pair && columns.find(col => [col.title, col.key, col.axis].some(n => n && n.toLowerCase() === pair[1]));
+      if (named) rows = rows.filter(c => textOf(named, c).toLowerCase() === pair[2]);
+      else if (needle) rows = rows.filter(c => columns.some(col => textOf(col, c).toLowerCase().includes(needle) ||
         (col.key === 'id' && String(c.id).includes(needle))));
       if (this.brushes.size) {
         const dims = this.dimensions();
