@@ -29,8 +29,8 @@ constexpr const char* kPlanKey = "development.plan";
 
 // Each row's value on every axis the sweep varies. The axes of its blocks (and their plans) read from each
 // configuration's assignment label (sweep::assignment_values: the value as the sweep file gives it, not its
-// expansion: pi+ 0.25, not one per stage); then any other spec key whose values differ between the rows (a key a
-// block sets another way than the others, or every varied key of a sweep stored without its file).
+// expansion: pi+ 0.25, not one per stage); then any key the blocks set whose values differ between the rows (a
+// sweep stored without its file: any spec key whose values differ).
 struct Axes {
   std::vector<std::string> keys;  // varied: two or more values among the rows (the plan as "plan")
   std::vector<json> values;       // per row, {key: value}
@@ -55,14 +55,38 @@ Axes axes_of(store::Store& store, const std::string& sweep, const std::vector<co
           }
     out.values.push_back(std::move(values));
   }
+  // Other keys: those the blocks set (the defaults of one algorithm's parameters differ from another's, but only
+  // the algorithm was chosen); without the file, every leaf of the specs.
   std::set<std::string> keys;
-  for (const auto* c : rows) leaf_keys(c->spec, "", keys);
+  if (file)
+    for (const auto& block : file->grid)
+      for (const auto& a : block.set) keys.insert(a.key);
+  else
+    for (const auto* c : rows) leaf_keys(c->spec, "", keys);
   std::vector<std::string> others;
+  const auto declared_has = [&](const std::string& key) {
+    return std::find(declared.begin(), declared.end(), key) != declared.end();
+  };
   for (const std::string& key : keys) {
-    if (key == kPlanKey || std::find(declared.begin(), declared.end(), key) != declared.end()) continue;
-    const json first = report::spec_value(*rows[0], key);
-    if (std::any_of(rows.begin(), rows.end(), [&](const auto* c) { return report::spec_value(*c, key) != first; }))
+    if (declared_has(key)) continue;
+    // A key that holds others in some specs (null in a no-DL spec, an object in a DL one): its leaves tell.
+    const auto next = keys.upper_bound(key);
+    if (next != keys.end() && next->rfind(key + ".", 0) == 0) continue;
+    // An algorithm's parameter is compared among its own configurations: another algorithm's defaults differ.
+    const bool per_algorithm = key.rfind("algorithm.params.", 0) == 0;
+    std::map<std::string, json> first;  // per algorithm (or one group)
+    bool varied = false;
+    for (std::size_t i = 0; i < rows.size() && !varied; ++i) {
+      json value = report::spec_value(*rows[i], key);
+      const auto [at, added] = first.try_emplace(per_algorithm ? rows[i]->algorithm : "", value);
+      varied = !added && at->second != value;
+    }
+    if (!varied) continue;
+    if (key == kPlanKey) {
+      if (!declared_has("plan")) declared.insert(declared.begin(), "plan");
+    } else {
       others.push_back(key);
+    }
   }
   // A block without an axis another block has: the value its spec holds.
   for (std::size_t i = 0; i < rows.size(); ++i) {
