@@ -343,7 +343,7 @@ json Api::search(const Params& params) {
     blocks.push_back({{"block", block}, {"rungs", h.rungs}, {"keep", h.keep}, {"score", sweep::score_name(h.score)}, {"metric", sweep::metric_name(h.metric)},
                       {"seeds", h.seeds.empty() ? json() : json(h.seeds)}});
   json out = {{"sweep", sweep}, {"rungs", plans[0].second.rungs}, {"keep", plans[0].second.keep},
-              {"score", plans[0].second.score}, {"blocks", blocks}, {"configurations", json::array()}};
+              {"score", sweep::score_name(plans[0].second.score)}, {"blocks", blocks}, {"configurations", json::array()}};
   // Ranked as `sprout query search` ranks them (one source: search::rank_standings).
   auto ranked = standings(*store, sweep);
   const std::vector<search::Rank> ranks = search::rank_standings(ranked);

@@ -305,7 +305,7 @@
     renderParallel(rows) {
       const all = this.data.configurations || [];
       const dims = this.dimensions();
-      const width = Math.max(900, 160 * dims.length), height = 300, top = 24, bottom = 28, left = 60, right = 60;
+      const width = Math.max(900, 170 * dims.length), height = 300, top = 24, bottom = 28, left = 150, right = 60;
       const x = i => left + (dims.length > 1 ? (i * (width - left - right)) / (dims.length - 1) : (width - left - right) / 2);
       const y = at => top + (1 - at) * (height - top - bottom);
       const shown = new Set(rows.map(c => c.id));
@@ -331,7 +331,9 @@
         g.append(svg('text', {x: x(i), y: top - 8, class: 'pc-title'}, d.title));
         for (const t of d.scale.ticks) {
           const at = d.scale.at(t);
-          g.append(svg('text', {x: x(i) - 6, y: y(at) + 3, class: 'pc-tick'}, d.scale.label(t)));
+          const label = d.scale.label(t);
+          g.append(svg('text', {x: x(i) - 6, y: y(at) + 3, class: 'pc-tick'}, label.length > 24 ? '…' + label.slice(-23) : label,
+            svg('title', {}, label)));
         }
         const brush = this.brushes.get(i);
         if (brush) g.append(svg('rect', {class: 'pc-brush', x: x(i) - 8, width: 16, y: y(brush[1]), height: Math.max(2, y(brush[0]) - y(brush[1]))}));
@@ -464,7 +466,7 @@
       h('h2', {}, 'Search standings'),
       h('p', {className: 'muted'}, `successive halving over rungs of ${rungs.join(', ')} episodes · keeps ${plain(search.keep)} per rung · score: ${plain(search.score)}` +
         seedsPerRung(search.blocks) + ` · ranked as \`sprout query search\` ranks: the higher rung completed first, then its score` +
-        (ties ? ` · ${ties} configurations tie exactly with another (=k: the rank they tie)` : '')),
+        (ties ? ` · ${ties} configurations tie exactly with another ("tie a–b": the ranks that share the score)` : '')),
       h('div', {className: 'scroll'}, table),
       h('h2', {}, 'Rung plot'),
       h('p', {className: 'hint muted'}, 'Each configuration\'s score at each rung it completed; the stopped ones dimmed, the finished ones bold.'),
@@ -498,7 +500,7 @@
     const rungs = search.rungs || [];
     const configurations = (search.configurations || []).filter(c => (c.scores || []).some(isNumber));
     const values = configurations.flatMap(c => c.scores.filter(isNumber));
-    const width = 640, height = 280, left = 56, right = 16, top = 12, bottom = 36;
+    const width = 640, height = 280, left = 56, right = 44, top = 12, bottom = 36;
     const plot = svg('svg', {id: 'rung-plot', viewBox: `0 0 ${width} ${height}`, width, height, role: 'img',
       'aria-label': 'score per rung of each configuration'});
     if (!values.length || !rungs.length) {
