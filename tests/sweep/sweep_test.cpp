@@ -483,3 +483,30 @@ TEST_CASE("an explicit plan's label is the plan as its jobs hold it, as the repo
   CHECK(e.jobs[0].labels.front().assignment == "plan=[knees,thighs][ankles]");
   CHECK(sweep::plan_label(e.jobs[0].spec.development.plan) == "[knees,thighs][ankles]");
 }
+
+TEST_CASE("assignment_values reads back each job's axis values and plan from its label", "[sweep]") {
+  const auto file = parse(R"({
+    "name": "values", "base": {"env": {"name": "dummy"}, "algorithm": {"name": "dummy"}},
+    "seeds": 1,
+    "grid": [
+      {"name": "a", "set": {"transfer.method": "initialization"},
+       "axes": {"env.params.steps": [1, 10, 100], "algorithm.params.sleep_ms": [0, 5]},
+       "plans": {"explicit": [[[], ["all"]], [["all.state"], ["all.action"]]]}}
+    ]})");
+  const auto e = sweep::expand(file);
+  REQUIRE(e.jobs.size() == 12);
+  std::set<std::string> seen;
+  for (const auto& j : e.jobs) {
+    const auto values = sweep::assignment_values(file.grid[0], j.labels.front().assignment);
+    REQUIRE(values.size() == 3);
+    CHECK(values[0].first == "algorithm.params.sleep_ms");  // in key order, as the block holds them
+    CHECK(values[0].second.is_number_integer());
+    CHECK(values[1].first == "env.params.steps");
+    CHECK(values[1].second == j.spec.env.params.at("steps"));  // 1 is not read as the 1 of 10 or 100
+    CHECK(values[2].first == "plan");
+    seen.insert(values[0].second.dump() + " " + values[1].second.dump() + " " + values[2].second.get<std::string>());
+  }
+  CHECK(seen.size() == 12);  // every combination told apart
+  CHECK(sweep::assignment_values(file.grid[0], "plan=[x][y]")[2].second == "[x][y]");  // a plan not listed
+  CHECK(sweep::assignment_values(file.grid[0], "")[0].second.is_null());
+}
