@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <regex>
+#include <set>
 
 #include <catch2/catch.hpp>
 
@@ -162,8 +163,34 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   CHECK(csv.find("env.params.steps") != std::string::npos);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);
   for (const auto& [id, values] : axis_of) CHECK(csv.find(id) != std::string::npos);
-  // Parallel coordinates: one polyline per configuration.
+  // Parallel coordinates: one polyline per configuration. Brushing the upper half of the score's axis keeps the
+  // configurations whose final score is in the upper half of the range, in the plot and in the table.
   CHECK(b.run("return document.querySelectorAll('#parallel-svg polyline.pc-line').length;") == 4);
+  b.run(R"(const axis = document.querySelector('#parallel-svg .pc-axis[data-axis="final"]');
+           const box = axis.querySelector('line').getBoundingClientRect();
+           const at = y => ({clientY: y, clientX: box.left, bubbles: true});
+           axis.querySelector('.pc-hit').dispatchEvent(new PointerEvent('pointerdown', at(box.top + 1)));
+           window.dispatchEvent(new PointerEvent('pointermove', at(box.top + box.height / 2)));
+           window.dispatchEvent(new PointerEvent('pointerup', at(box.top + box.height / 2)));
+           return 0;)");
+  double lo = 1e300, hi = -1e300;
+  for (const auto& row : configs) lo = std::min(lo, row["final_median"].get<double>()), hi = std::max(hi, row["final_median"].get<double>());
+  std::set<std::string> upper;
+  for (const auto& row : configs)
+    if (row["final_median"].get<double>() >= (lo + hi) / 2) upper.insert(row["configuration"]);
+  rows = shown_rows(b);
+  std::set<std::string> brushed;
+  for (const auto& r : rows) brushed.insert(r["configuration"]);
+  CHECK(brushed == upper);
+  CHECK_FALSE(upper.empty());
+  CHECK(b.run("return document.querySelectorAll('#parallel-svg polyline.pc-out').length;") == 4 - upper.size());
+  CHECK(b.run("return document.querySelectorAll('#parallel-svg .pc-brush').length;") == 1);
+  b.run(R"(const hit = document.querySelector('#parallel-svg .pc-axis[data-axis="final"] .pc-hit');
+           const y = hit.getBoundingClientRect().top + 10;
+           hit.dispatchEvent(new PointerEvent('pointerdown', {clientY: y, bubbles: true}));
+           window.dispatchEvent(new PointerEvent('pointerup', {clientY: y, bubbles: true}));
+           return 0;)");
+  CHECK(shown_rows(b).size() == 4);  // a click clears the brush
   // The configuration -> its runs -> a job page, which links back to its configuration.
   const std::string some = rows[0]["configuration"];
   REQUIRE(b.run(click("#configurations tr[data-configuration=\"" + some + "\"] td[data-field=id] a")) == true);

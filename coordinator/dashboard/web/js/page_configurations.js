@@ -360,7 +360,11 @@
         window.removeEventListener('pointermove', move);
         window.removeEventListener('pointerup', up);
         if (Math.abs(end - start) < 0.02) this.brushes.delete(index);
-        else this.brushes.set(index, [Math.min(start, end), Math.max(start, end)]);
+        else {
+          // Within 2 % of an end is the end: a drag from the top keeps the highest value.
+          const lo = Math.min(start, end), hi = Math.max(start, end);
+          this.brushes.set(index, [lo < 0.02 ? 0 : lo, hi > 0.98 ? 1 : hi]);
+        }
         this.renderRows();
       };
       window.addEventListener('pointermove', move);
