@@ -1,31 +1,88 @@
 #pragma once
-// What api.cpp and api_figure.cpp share: parameter checks, the rounding of numbers sent, and the cached
-// aggregation of a sweep. Not a public header.
+// What the API's endpoints share (api.cpp, api_figure.cpp, api_runs.cpp): numbers as the pages show them, the
+// parameters, and the cached aggregation of a sweep. Not a public header.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "sprout/dashboard/api.hpp"
 #include "sprout/report/figure.hpp"
+#include "sprout/search/search.hpp"
+#include "sprout/util/error.hpp"
 
-namespace sprout::dashboard {
+namespace sprout::dashboard::detail {
 
 // Five significant digits: what a chart can show, and a third of the bytes of a double's shortest form.
-double rounded(double v);
+inline double rounded(double v) {
+  if (!std::isfinite(v) || v == 0) return v;
+  const double scale = std::pow(10.0, 4 - std::floor(std::log10(std::fabs(v))));
+  return std::round(v * scale) / scale;
+}
+
+inline nlohmann::json score(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(rounded(v)); }
+
 // Rounded, NaN as null.
-nlohmann::json numbers(const std::vector<double>& values);
-// The parameter `name`; ApiError 400 when it is missing or empty.
-const std::string& required(const Params& params, const std::string& name);
-// The parameter `sweep`, a sweep of the database (ApiError 404 otherwise).
-const std::string& sweep_param(store::Store& store, const Params& params);
+inline nlohmann::json numbers(const std::vector<double>& values) {
+  nlohmann::json out = nlohmann::json::array();
+  for (double v : values) out.push_back(score(v));
+  return out;
+}
+
 // The non-empty items of `text` between `sep`s.
-std::vector<std::string> split(const std::string& text, char sep);
-// Lower-case hex digits, min_size to 32 of them.
-bool is_hex_prefix(const std::string& s, std::size_t min_size);
+inline std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char ch : text) {
+    if (ch == sep) {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else {
+      item += ch;
+    }
+  }
+  if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+inline const std::string& required(const Params& params, const std::string& name) {
+  const auto it = params.find(name);
+  if (it == params.end() || it->second.empty()) throw ApiError(400, "missing parameter " + name);
+  return it->second;
+}
+
+// The parameter `sweep`, a sweep of the database.
+inline const std::string& sweep_param(store::Store& store, const Params& params) {
+  const std::string& sweep = required(params, "sweep");
+  if (sweep.size() > 1000) throw ApiError(400, "parameter sweep: longer than 1000 characters");
+  if (!store.progress(sweep)) throw ApiError(404, "no sweep named \"" + sweep + "\" in the database");
+  return sweep;
+}
+
+inline bool is_hex_prefix(const std::string& s, std::size_t min_size) {
+  return s.size() >= min_size && s.size() <= 32 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+// The sweep's halving blocks. A sweep stored by an older Sprout whose file no longer parses is no search: its
+// other pages still show.
+inline std::vector<std::pair<std::string, sweep::Halving>> plans_of(store::Store& store, const std::string& sweep) {
+  try {
+    return search::search_plans(store, sweep);
+  } catch (const util::InputError&) {
+    return {};
+  }
+}
+
+}  // namespace sprout::dashboard::detail
+
+namespace sprout::dashboard {
 
 // A sweep's configurations aggregated under both views, and when.
 struct Api::Cached {

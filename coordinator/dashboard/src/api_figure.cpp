@@ -17,6 +17,7 @@ namespace {
 
 using json = nlohmann::json;
 namespace fs = std::filesystem;
+using namespace detail;
 
 constexpr std::size_t kMaxPicked = 100;
 

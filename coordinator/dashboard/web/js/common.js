@@ -116,6 +116,7 @@ const Sprout = (() => {
   const links = {
     sweep: name => '#/sweep/' + encodeURIComponent(name),
     job: id => '#/job/' + encodeURIComponent(id),
+    configuration: (sweep, id) => '#/configuration/' + encodeURIComponent(id) + '?sweep=' + encodeURIComponent(sweep),
     figure(name, view, configs) {
       let href = '#/figure/' + encodeURIComponent(name) + '?view=' + encodeURIComponent(view);
       if (configs && configs.length) href += '&configs=' + configs.map(encodeURIComponent).join(',');
@@ -321,6 +322,42 @@ const Sprout = (() => {
     async refresh() {}
   }
 
+  /* ---------- table CSV download ---------- */
+
+  // CSV text of `rows` (arrays of values; null and undefined as empty fields) under `header`: RFC 4180, a field
+  // quoted when it holds a quote, a comma or a line end, CRLF line ends.
+  function csvText(header, rows) {
+    const field = v => {
+      const s = v === null || v === undefined ? '' : String(v);
+      return /[",\r\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
+    };
+    return [header, ...rows].map(row => row.map(field).join(',')).join('\r\n') + '\r\n';
+  }
+
+  // Saves `text` as FILENAME through a Blob: nothing leaves the browser.
+  function saveText(filename, text) {
+    const url = URL.createObjectURL(new Blob([text], {type: 'text/csv'}));
+    const link = h('a', {href: url, download: filename, hidden: true});
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 1000);
+    return text;
+  }
+
+  // Saves rows under a header as FILENAME.csv; returns the text.
+  function downloadCsv(filename, header, rows) { return saveText(filename, csvText(header, rows)); }
+
+  // Any rendered table as CSV: one line per row of its head and body ("nothing yet" rows left out), each cell's
+  // text as shown, or its data-csv attribute when set (a full id behind a shortened one).
+  function tableCsv(table) {
+    const rows = [...table.querySelectorAll('tr')].filter(row => !row.classList.contains('empty'))
+      .map(row => [...row.cells].map(cell => (cell.dataset.csv ?? cell.textContent).replace(/\s+/g, ' ').trim()));
+    return rows.length ? csvText(rows[0], rows.slice(1)) : '';
+  }
+
+  function downloadTableCsv(table, filename) { return saveText(filename, tableCsv(table)); }
+
   /* ---------- start ---------- */
 
   // Deferred scripts run in order before DOMContentLoaded: by then every page file has added its route.
@@ -333,28 +370,6 @@ const Sprout = (() => {
   return {
     DASH, routes, h, td, headRow, emptyRow, escapeHtml, isNumber, isMissing, pad2, plain, count, score, duration, ago,
     dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS,
+    downloadCsv, tableCsv, downloadTableCsv,
   };
 })();
-
-/* ---------- table CSV download ---------- */
-// Any rendered table as CSV (RFC 4180: every field quoted, quotes doubled, CRLF line ends): one line per row of its
-// head and body, each cell's text as shown; a cell's data-csv attribute, when set, is taken instead (a full id
-// behind a shortened one). downloadTableCsv saves it under `filename`.
-Sprout.tableCsv = function tableCsv(table) {
-  const quote = text => '"' + String(text).replace(/\s+/g, ' ').trim().replace(/"/g, '""') + '"';
-  const lines = [];
-  for (const row of table.querySelectorAll('tr')) {
-    if (row.classList.contains('empty')) continue;  // "nothing yet"
-    lines.push([...row.cells].map(cell => quote(cell.dataset.csv ?? cell.textContent)).join(','));
-  }
-  return lines.map(line => line + '\r\n').join('');
-};
-
-Sprout.downloadTableCsv = function downloadTableCsv(table, filename) {
-  const url = URL.createObjectURL(new Blob([Sprout.tableCsv(table)], {type: 'text/csv'}));
-  const link = Sprout.h('a', {href: url, download: filename, hidden: true});
-  document.body.append(link);
-  link.click();
-  link.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 1000);
-};

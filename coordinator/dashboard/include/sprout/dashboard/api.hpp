@@ -51,7 +51,8 @@ class Api {
   nlohmann::json status();
   nlohmann::json sweeps();
   nlohmann::json workers();
-  nlohmann::json configurations(const Params& params);
+  nlohmann::json configurations(const Params& params);  // api_runs.cpp
+  nlohmann::json configuration(const Params& params);   // api_runs.cpp: one configuration and its runs
   nlohmann::json figure(const Params& params);
   // GET /api/figure.csv|svg|png (api_figure.cpp): one figure of /api/figure as the file `sprout figure` writes.
   Download figure_file(const std::string& format, const Params& params);
