@@ -30,8 +30,12 @@
 //                       max latency, and the attempts charged (an expired lease)
 //   amplification_peak_rss_mb  20 workers with the largest info READY admits and a client sending 100 STATUS it
 //                       never reads: the coordinator's peak resident set
+//   live_*              `live_jobs` running jobs (20 workers of 500 slots) each in 300 HEARTBEATs of growing
+//                       episode: the coordinator's resident set growth over them and its CPU per heartbeat entry,
+//                       with a LiveBoard (the dashboard's: every lease keeps its live curve, at most 257 points)
+//                       and without one (live_no_board_*: none kept)
 // Prints one JSON object. Usage: bench_coordinator [jobs (20000)] [hold_workers (1000)] [sim_workers (4)]
-//                                                  [submit_jobs (200000)] [status_jobs (1000000)]
+//                                                  [submit_jobs (200000)] [status_jobs (1000000)] [live_jobs (10000)]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -239,10 +243,13 @@ struct BrokerProcess {
     return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
   }
   // The process's peak resident set (VmHWM), in MiB.
-  double peak_rss_mb() const {
+  double peak_rss_mb() const { return status_mb("VmHWM:"); }
+  // Its resident set now (VmRSS), in MiB.
+  double rss_mb() const { return status_mb("VmRSS:"); }
+  double status_mb(const std::string& key) const {
     std::ifstream status("/proc/" + std::to_string(pid) + "/status");
     for (std::string line; std::getline(status, line);)
-      if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+      if (line.rfind(key, 0) == 0) return std::stod(line.substr(key.size())) / 1024.0;
     return -1;
   }
 };
@@ -749,6 +756,62 @@ double amplification_rss_mb(const std::string& db) {
   return coordinator.peak_rss_mb();
 }
 
+// `live_jobs` running jobs (workers of 500 slots), each listed in `live_rounds` HEARTBEATs whose episode grows:
+// the coordinator's resident set growth and CPU per heartbeat entry, with the LiveBoard (a dashboard: the live
+// curves are kept, at most 257 points a job) and without (none kept).
+struct LiveCurves {
+  std::int64_t entries = 0;
+  double rss_growth_mb = 0, cpu_us_per_entry = 0;
+};
+
+LiveCurves live_curves(const std::string& db, int jobs, int rounds, bool board) {
+  make_db(db, jobs);
+  broker::BrokerOptions options;
+  options.endpoint = "tcp://127.0.0.1:*";
+  
+  BrokerProcess coordinator(db, options, board);
+  zmq::context_t context(1);
+  struct W {
+    std::unique_ptr<channel::Dealer> dealer;
+    std::string id;
+    std::vector<std::pair<std::string, std::string>> leases;  // (job id, lease id)
+  };
+  constexpr int kSlots = 500;  // a ROUTER drops what exceeds a peer's 1,000-message queue: leases come in bursts
+  std::vector<W> workers((jobs + kSlots - 1) / kSlots);
+  for (std::size_t i = 0; i < workers.size(); ++i) {
+    workers[i].dealer = std::make_unique<channel::Dealer>(context, coordinator.endpoint);
+    workers[i].id = "live-" + std::to_string(i);
+    workers[i].dealer->send(ready(workers[i].id, kSlots));
+  }
+  const auto deadline = Clock::now() + std::chrono::seconds(120);
+  for (W& w : workers) {
+    const std::size_t want = std::min<std::size_t>(kSlots, static_cast<std::size_t>(jobs) - (&w - workers.data()) * kSlots);
+    while (w.leases.size() < want) {
+      if (Clock::now() > deadline) die("live: not every job was leased");
+      if (auto m = w.dealer->receive(std::chrono::milliseconds(100)); m && m->type == msg::kLease)
+        w.leases.emplace_back(m->string_field("job_id"), m->string_field("lease_id"));
+    }
+  }
+  const double rss0 = coordinator.rss_mb(), cpu0 = coordinator.cpu_s();
+  LiveCurves out;
+  for (int round = 1; round <= rounds; ++round) {
+    for (W& w : workers) {
+      nlohmann::json entries = nlohmann::json::array();
+      for (const auto& [job, lease] : w.leases)
+        entries.push_back({{"job_id", job}, {"lease_id", lease}, {"episode", round}, {"total", rounds}, {"stage", 0},
+                           {"train_return", 0.5 * round}, {"test_return", -0.25 * round}});
+      w.dealer->send(protocol::make_message(msg::kHeartbeat, {{"worker_id", w.id}, {"jobs", std::move(entries)}}));
+      out.entries += static_cast<std::int64_t>(w.leases.size());
+    }
+    for (W& w : workers)  // one round at a time: every heartbeat answered
+      if (!wait_for(*w.dealer, msg::kHeartbeat, std::chrono::milliseconds(30000))) die("live: a heartbeat went unanswered");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // a publish of the board with every curve
+  out.rss_growth_mb = coordinator.rss_mb() - rss0;
+  out.cpu_us_per_entry = 1e6 * (coordinator.cpu_s() - cpu0) / static_cast<double>(std::max<std::int64_t>(1, out.entries));
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -763,7 +826,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
-  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit|status|amplification runs one part (for profiling; the others print 0).
+  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit|status|amplification|live runs one part (for profiling; the others print 0).
   const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   const auto part = [&](const char* name) { return only.empty() || only == name; };
@@ -779,6 +842,9 @@ int main(int argc, char** argv) {
   const int status_jobs = argc > 5 ? std::atoi(argv[5]) : 1000000;
   const StatusFlood flood = part("status") ? status_flood((dir / "status.db").string(), status_jobs) : StatusFlood{};
   const double amplified_mb = part("amplification") ? amplification_rss_mb((dir / "amplification.db").string()) : 0.0;
+  const int live_jobs = argc > 6 ? std::atoi(argv[6]) : 10000, live_rounds = 300;
+  const LiveCurves live = part("live") ? live_curves((dir / "live.db").string(), live_jobs, live_rounds, true) : LiveCurves{};
+  const LiveCurves unlive = part("live") ? live_curves((dir / "unlive.db").string(), live_jobs, live_rounds, false) : LiveCurves{};
   std::filesystem::remove_all(dir);
 
   nlohmann::json out = {{"bench", "coordinator"},
@@ -823,7 +889,13 @@ int main(int argc, char** argv) {
                         {"status_flood_heartbeats", flood.heartbeats},
                         {"status_flood_replies", flood.status_replies},
                         {"status_flood_attempts_charged", flood.attempts_charged},
-                        {"amplification_peak_rss_mb", amplified_mb}};
+                        {"amplification_peak_rss_mb", amplified_mb},
+                        {"live_jobs", live_jobs},
+                        {"live_heartbeat_entries", live.entries},
+                        {"live_curves_rss_growth_mb", live.rss_growth_mb},
+                        {"live_curves_cpu_us_per_entry", live.cpu_us_per_entry},
+                        {"live_no_board_rss_growth_mb", unlive.rss_growth_mb},
+                        {"live_no_board_cpu_us_per_entry", unlive.cpu_us_per_entry}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }

@@ -13,7 +13,7 @@ add_custom_command(
   DEPENDS ${SPROUT_WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
   COMMENT "Embedding the dashboard's web files"
   VERBATIM)
-add_library(sprout_dashboard src/api.cpp src/server.cpp ${SPROUT_WEB_CPP})
+add_library(sprout_dashboard src/api.cpp src/api_gait.cpp src/server.cpp ${SPROUT_WEB_CPP})
 target_include_directories(sprout_dashboard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sprout_dashboard PUBLIC sprout_status sprout_search sprout_report sprout_store sprout_util
                                        PRIVATE PkgConfig::HTTPLIB spdlog::spdlog)

@@ -1,25 +1,52 @@
 // `sprout env ...` and `sprout eval ...` run `sprout-worker env ...` / `sprout-worker eval ...`, the way git runs
-// its subcommands: `sprout` itself links no ODE, Eigen, nn, agents or envs.
+// its subcommands: `sprout` itself links no ODE, Eigen, nn, agents or envs. `sprout env render --db DB --job ID`
+// is the one exception it reads first: the job's stored result goes to the worker as a temp file (report/gait.hpp).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <vector>
 
 #include "commands.hpp"
+#include "query_common.hpp"
+#include "sprout/report/gait.hpp"
 #include "sprout/util/error.hpp"
 
 namespace sprout::cli {
 
-std::string find_worker_executable() {
-  if (const char* env = std::getenv("SPROUT_WORKER")) return env;
-  namespace fs = std::filesystem;
-  const fs::path self = fs::read_symlink("/proc/self/exe").parent_path();
-  for (const fs::path& candidate : {self / "sprout-worker", self.parent_path() / "worker" / "sprout-worker"})
-    if (fs::exists(candidate)) return candidate.string();
-  return "sprout-worker";  // from PATH
+std::string find_worker_executable() { return report::worker_executable(); }
+
+namespace {
+
+bool names_db(const std::vector<std::string>& args) {
+  return std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--db" || a.rfind("--db=", 0) == 0; });
 }
+
+// `env render --db DB --job ID [--policy best|final|last] [the worker's other render flags]`.
+int render_stored_job(const std::vector<std::string>& args) {
+  CLI::App app{"sprout env render --db DB --job ID: draw a stored job's gait"};
+  app.allow_extras();
+  std::string db, job, policy = "best";
+  app.add_option("--db", db)->required();
+  app.add_option("--job", job)->required();
+  app.add_option("--policy", policy);
+  std::vector<std::string> reversed(args.rbegin(), args.rend() - 1);  // without "render"; CLI11 parses from the back
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    throw util::InputError("bad env render --db command line", {"", "", e.what(), "--db DB --job ID [--policy best|final]"});
+  }
+  for (const std::string& extra : app.remaining())
+    for (const char* owned : {"--result", "--env", "--actions", "--param", "-p"})
+      if (extra == owned || extra.rfind(std::string(owned) + "=", 0) == 0)
+        throw util::InputError("render --db draws the stored job's actor", {"", owned, extra, "no " + std::string(owned) + " with --db"});
+  auto store = open_for_query(db);
+  const report::StoredGait gait(store, job, policy);
+  return report::run_worker(report::worker_executable(), gait.render_args(app.remaining())).exit_code;
+}
+
+}  // namespace
 
 void register_forward_commands(CLI::App& app, Action& action) {
   for (const char* name : {"env", "eval"}) {
@@ -30,6 +57,8 @@ void register_forward_commands(CLI::App& app, Action& action) {
     cmd->callback([&action, cmd, sub] {
       auto args = std::make_shared<std::vector<std::string>>(cmd->remaining());
       action = [args, sub]() -> int {
+        if (sub == "env" && !args->empty() && args->front() == "render" && names_db(*args))
+          return render_stored_job(*args);
         const std::string exe = find_worker_executable();
         std::vector<std::string> all = {exe, sub};
         all.insert(all.end(), args->begin(), args->end());

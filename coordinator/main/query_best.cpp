@@ -153,6 +153,7 @@ int query_best(const QueryOptions& qo, const BestOptions& o) {
   t.columns = {"group", "rank", "block", "label", "method", "plan", "runs", "diverged", "left_out",
                "final_median", "max_median", "max_episode", "area", "final_policy_median",
                "final_policy_undiscounted_median", "gaits_end", "tied_with", "rung", "configuration"};
+  t.defaults = {"group", "rank", "block", "label", "runs", "final_median", "final_policy_median", "gaits_end"};
   std::vector<std::pair<std::string, const report::Series*>> winners;
   int left_out = 0;
   for (const report::Figure& g : groups) {

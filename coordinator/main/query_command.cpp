@@ -52,7 +52,7 @@ int query_progress(const QueryOptions& o, const std::string& sweep) {
   if (!sweep.empty()) require_sweep(store, o.db, sweep, "SWEEP");
   // "running" as `sprout status` says it (the store's state is "leased"), and the state as users read it.
   Table t{{"sweep", "state", "priority", "total", "pending", "running", "done", "failed", "diverged", "cancelled",
-           "created_utc"}, {}};
+           "created_utc"}, {}, {"sweep", "state", "total", "pending", "running", "done", "failed", "diverged", "cancelled"}};
   for (const auto& r : store::sweep_progress_rows(store, sweep.empty() ? std::nullopt : std::optional(sweep))) {
     const std::string state = status::shown_sweep_state(r.state, r.total, r.jobs.pending + r.jobs.leased);
     t.rows.push_back({cell(r.sweep), cell(state), cell(r.priority),
@@ -97,7 +97,8 @@ int query_configs(const QueryOptions& o, std::string sweep) {
   require_sweep(store, o.db, sweep, "--sweep");
   Table t{{"block", "label", "seeds", "done", "diverged", "remaining", "failed", "cancelled", "results",
            "mean_final_test_return", "min_final_test_return", "max_final_test_return", "mean_best_test_return",
-           "min_best_test_return", "max_best_test_return", "builds", "configuration"}, {}};
+           "min_best_test_return", "max_best_test_return", "builds", "configuration"}, {},
+          {"block", "label", "seeds", "done", "diverged", "median_final_policy", "mean_best_test_return"}};
   for (const auto& c : store::configuration_summaries(store, sweep))
     t.rows.push_back({cell(c.block), cell(c.label), cell(c.seeds), cell(c.done), cell(c.diverged), cell(c.remaining),
                       cell(c.failed), cell(c.cancelled), cell(c.results), cell(c.mean_final), cell(c.min_final),
@@ -115,7 +116,8 @@ int query_seeds(const QueryOptions& o, const std::string& sweep, const std::stri
                             "configuration of the sweep", "--configuration");
   Table t{{"block", "label", "seed", "status", "final_episode", "final_test_return", "best_test_return",
            "best_episode", "final_test_discounted_return", "best_test_discounted_return", "episodes", "transfers",
-           "wall_time_s", "resumed_from", "build_id", "job_id", "configuration"}, {}};
+           "wall_time_s", "resumed_from", "build_id", "job_id", "configuration"}, {},
+          {"block", "label", "seed", "status", "final_test_return", "best_test_return", "job_id"}};
   for (const auto& r : store::seed_returns(store, sweep, config))
     t.rows.push_back({cell(r.block), cell(r.label), cell(r.seed), cell(r.status), cell(r.final_episode),
                       cell(r.final_test_return), cell(r.best_test_return), cell(r.best_episode),
@@ -139,12 +141,14 @@ int query_failures(const QueryOptions& o, const std::string& sweep) {
   if (!sweep.empty()) {
     require_sweep(store, o.db, sweep, "--sweep");
     t.columns = {"block", "label"};
+    t.defaults = {"block", "label", "seed", "state", "error_class", "message", "job_id"};
     for (const auto& f : store::sweep_failures(store, sweep)) {
       t.rows.push_back({cell(f.block), cell(f.label)});
       for (Cell& c : failure_cells(f)) t.rows.back().push_back(std::move(c));
     }
   } else {
     t.columns = {"sweeps"};
+    t.defaults = {"sweeps", "seed", "state", "error_class", "message", "job_id"};
     for (const auto& f : store::all_failures(store)) {
       t.rows.push_back({cell(f.sweeps)});
       for (Cell& c : failure_cells(f)) t.rows.back().push_back(std::move(c));
@@ -159,7 +163,9 @@ int query_curve(const QueryOptions& o, const std::string& job) {
   const std::string id = resolve_prefix(o.db, store::job_ids_with_prefix(store, job), job, "job", "--job");
   const store::JobRow who = store.job(id).value();
   Table t{{"episode", "stage", "steps", "train_return", "train_discounted_return", "test_return",
-           "test_discounted_return", "test_steps", "test_distance_m", "tests"}, {}};
+           "test_discounted_return", "test_steps", "test_distance_m", "tests"}, {},
+          {"episode", "stage", "steps", "train_return", "test_return", "test_discounted_return", "test_steps",
+           "test_distance_m", "tests"}};
   for (const auto& e : store::curve_of(store, id))
     t.rows.push_back({cell(e.episode), cell(e.stage), cell(e.steps), cell(e.train_return),
                       cell(e.train_discounted_return), cell(e.test_return), cell(e.test_discounted_return),
@@ -233,7 +239,8 @@ void register_query_command(CLI::App& app, Action& action) {
   auto* json = query->add_flag("--json", o->json, "JSON: an array of objects, one per row");
   csv->excludes(json);
   query->add_option("--columns", o->columns,
-                    "only these columns of the table, in this order, comma-separated (not for `sql`: select there)")
+                    "only these columns of the table, in this order, comma-separated, or `all` (default: the text "
+                    "table's columns that fit 120 characters, CSV and JSON all; not for `sql`: select there)")
       ->delimiter(',');
   query->add_flag("--strict", o->strict,
                   "exit 1 when a printed configuration mixes results of different builds (default: a warning)");

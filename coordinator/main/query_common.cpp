@@ -124,10 +124,44 @@ std::string csv_field(const std::string& s) {
 
 void write_out(const std::string& text) { std::fwrite(text.data(), 1, text.size(), stdout); }
 
+// A label with each axis named by its last part: "algorithm.params.noise_sigma=0.2 plan=[]" -> "noise_sigma=0.2 plan=[]".
+std::string axis_values(const std::string& label) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < label.size()) {
+    std::size_t end = label.find(' ', start);
+    if (end == std::string::npos) end = label.size();
+    std::string item = label.substr(start, end - start);
+    const std::size_t eq = item.find('='), dot = item.rfind('.', eq);
+    if (eq != std::string::npos && dot != std::string::npos) item.erase(0, dot + 1);
+    out += (out.empty() ? "" : " ") + item;
+    start = end + 1;
+  }
+  return out;
+}
+
+// `text` cut to `width` code points, its end an ellipsis.
+std::string cut(const std::string& text, std::size_t width) {
+  if (width_of(text) <= width) return text;
+  std::string out;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    if ((ch & 0xC0) != 0x80 && ++n > width - 1) break;
+    out += text[i];
+  }
+  return out + "\u2026";
+}
+
+// Columns a fitted table never cuts: ids are there to be copied.
+bool is_id_column(const std::string& name) {
+  return name == "configuration" || name == "job_id" || name == "build_id";
+}
+
 }  // namespace
 
-RowPrinter::RowPrinter(const QueryOptions& o, std::vector<std::string> columns)
-    : format_(o.json ? Format::json : o.csv ? Format::csv : Format::text), columns_(std::move(columns)) {
+RowPrinter::RowPrinter(const QueryOptions& o, std::vector<std::string> columns, bool fit)
+    : format_(o.json ? Format::json : o.csv ? Format::csv : Format::text), columns_(std::move(columns)), fit_(fit) {
   if (format_ == Format::csv) write_csv(columns_);
   if (format_ == Format::json) {
     std::map<std::string, int> seen;  // a repeated column name gets a suffix _2, _3, ...
@@ -195,11 +229,37 @@ void RowPrinter::align() {
   aligned_ = true;
   for (const auto& c : columns_) width_.push_back(width_of(c));
   numeric_.assign(columns_.size(), true);
+  if (fit_)
+    for (auto& row : buffered_) fit_labels(row);
   for (const auto& row : buffered_)
     for (std::size_t c = 0; c < row.size(); ++c) {
       width_[c] = std::max(width_[c], width_of(cell_text(row[c], true)));
       if (row[c].kind == Cell::Kind::text || row[c].kind == Cell::Kind::blob) numeric_[c] = false;
     }
+  if (fit_) {
+    // The label gives way first, down to kLabelKept; then the widest text column, a character at a time (ids never,
+    // none below its header or 8).
+    constexpr std::size_t kLabelKept = 24;
+    std::size_t total = 2 * (width_.size() - 1);
+    for (const auto w : width_) total += w;
+    const auto floor_of = [&](std::size_t c) { return std::max<std::size_t>(width_of(columns_[c]), 8); };
+    const auto cuttable = [&](std::size_t c) { return !numeric_[c] && !is_id_column(columns_[c]) && width_[c] > floor_of(c); };
+    for (std::size_t c = 0; c < columns_.size() && total > kTextWidth; ++c)
+      if (columns_[c] == "label" && cuttable(c)) {
+        const std::size_t to = std::max({floor_of(c), kLabelKept, width_[c] - std::min(width_[c], total - kTextWidth)});
+        if (to < width_[c]) total -= width_[c] - to, width_[c] = to;
+      }
+    while (total > kTextWidth) {
+      std::size_t widest = columns_.size();
+      for (std::size_t c = 0; c < columns_.size(); ++c)
+        if (cuttable(c) && (widest == columns_.size() || width_[c] > width_[widest] ||
+                            (width_[c] == width_[widest] && columns_[c] == "label")))
+          widest = c;
+      if (widest == columns_.size()) break;  // nothing left to cut
+      --width_[widest];
+      --total;
+    }
+  }
   std::vector<std::string> dashes;
   for (const auto w : width_) dashes.emplace_back(w, '-');
   std::vector<bool> header_right = numeric_;
@@ -210,9 +270,18 @@ void RowPrinter::align() {
   buffered_.clear();
 }
 
-void RowPrinter::write_text_line(const std::vector<Cell>& row) {
+void RowPrinter::fit_labels(std::vector<Cell>& row) const {
+  for (std::size_t c = 0; c < row.size(); ++c)
+    if (columns_[c] == "label" && row[c].kind == Cell::Kind::text) row[c].text = axis_values(row[c].text);
+}
+
+void RowPrinter::write_text_line(std::vector<Cell> row) {
+  if (fit_ && aligned_ && buffered_.empty()) fit_labels(row);  // a row after the buffered ones
   std::vector<std::string> cells;
-  for (const auto& c : row) cells.push_back(cell_text(c, true));
+  for (std::size_t c = 0; c < row.size(); ++c) {
+    cells.push_back(cell_text(row[c], true));
+    if (fit_ && !numeric_[c]) cells.back() = cut(cells.back(), width_[c]);
+  }
   write_text_cells(cells, numeric_);
 }
 
@@ -287,31 +356,42 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
   const auto more = configurations_of(t);
   configurations.insert(more.begin(), more.end());
   check_builds(store, o, configurations);
-  if (o.columns.empty()) {
+  const bool text = !o.csv && !o.json;
+  const bool all = o.columns == std::vector<std::string>{"all"};
+  const bool defaults = o.columns.empty() && text && !t.defaults.empty();
+  if (all || (o.columns.empty() && !defaults)) {
     RowPrinter printer(o, t.columns);
     for (const auto& row : t.rows) printer.add(row);
     printer.finish();
     return kExitOk;
   }
+  const std::vector<std::string>& wanted = defaults ? t.defaults : o.columns;
   std::vector<std::size_t> picked;
-  for (const std::string& name : o.columns) {
+  for (const std::string& name : wanted) {
     const auto it = std::find(t.columns.begin(), t.columns.end(), name);
     if (it == t.columns.end()) {
       std::string known;
       for (const auto& c : t.columns) known += (known.empty() ? "" : ", ") + c;
-      throw util::InputError("unknown column (--columns)", {o.db, "--columns", "\"" + name + "\"", "one of " + known});
+      throw util::InputError("unknown column (--columns)", {o.db, "--columns", "\"" + name + "\"", "all, or one of " + known});
     }
     picked.push_back(static_cast<std::size_t>(it - t.columns.begin()));
   }
   std::vector<std::string> names;
   for (std::size_t c : picked) names.push_back(t.columns[c]);
-  RowPrinter printer(o, names);
+  RowPrinter printer(o, names, /*fit=*/defaults);
   for (const auto& row : t.rows) {
     std::vector<Cell> cells;
     for (std::size_t c : picked) cells.push_back(row[c]);
     printer.add(std::move(cells));
   }
   printer.finish();
+  if (defaults) {  // on stderr: the table stays the only output
+    std::string hidden;
+    for (const auto& c : t.columns)
+      if (std::find(names.begin(), names.end(), c) == names.end()) hidden += (hidden.empty() ? "" : ",") + c;
+    if (!hidden.empty())
+      std::fprintf(stderr, "sprout: not shown: %s (--columns all for every column, --columns A,B for these)\n", hidden.c_str());
+  }
   return kExitOk;
 }
 

@@ -28,7 +28,13 @@ struct Cell {
 struct Table {
   std::vector<std::string> columns;
   std::vector<std::vector<Cell>> rows;
+  // The aligned text table's columns without --columns, chosen to fit kTextWidth on the committed databases
+  // (docs/results); empty: all. CSV and JSON always give every column.
+  std::vector<std::string> defaults = {};
 };
+
+// The width the default text tables fit in: a long label (then other text) is shortened to fit, with an ellipsis.
+inline constexpr std::size_t kTextWidth = 120;
 
 // A typed value as a cell (nullopt: NULL), for the tables built from the store's typed rows.
 Cell cell(std::int64_t v);
@@ -43,7 +49,7 @@ std::vector<Cell> read_row(sqlite3_stmt* stmt);  // the row `stmt` is on
 struct QueryOptions {
   std::string db;
   bool csv = false, json = false, strict = false;
-  std::vector<std::string> columns;  // --columns: these of a table, in this order (empty: all)
+  std::vector<std::string> columns;  // --columns: these of a table, in this order (empty: its defaults; "all")
 };
 
 // Prints a table row by row as chosen (aligned text, CSV or JSON), so that a large result is never held whole:
@@ -52,7 +58,9 @@ struct QueryOptions {
 class RowPrinter {
  public:
   static constexpr std::size_t kAlignRows = 1000;
-  RowPrinter(const QueryOptions& o, std::vector<std::string> columns);
+  // With `fit`, the text table is made to fit kTextWidth: labels show their axes' last names, and the widest text
+  // columns (label first; never an id) are cut with an ellipsis.
+  RowPrinter(const QueryOptions& o, std::vector<std::string> columns, bool fit = false);
   void add(std::vector<Cell> row);
   void finish();  // the buffered rows, then "(no rows)" or the closing bracket
 
@@ -61,7 +69,8 @@ class RowPrinter {
   void write_csv(const std::vector<std::string>& fields);
   void write_json(const std::vector<Cell>& row);
   void align();
-  void write_text_line(const std::vector<Cell>& row);
+  void write_text_line(std::vector<Cell> row);
+  void fit_labels(std::vector<Cell>& row) const;
   void write_text_cells(const std::vector<std::string>& cells, const std::vector<bool>& right);
 
   Format format_;
@@ -69,7 +78,7 @@ class RowPrinter {
   std::vector<std::vector<Cell>> buffered_;
   std::vector<std::size_t> width_;
   std::vector<bool> numeric_;
-  bool aligned_ = false;
+  bool aligned_ = false, fit_ = false;
   std::size_t rows_ = 0;
 };
 

@@ -106,6 +106,7 @@ int query_compare(const QueryOptions& qo, const CompareOptions& o) {
                "p_before_t1", "holm_before_t1",
                m + "_end_median", m + "_end_q1", m + "_end_q3", "baseline_end_median", "p_end", "holm_end",
                "episodes_to_reach", "gaits_end", "gaits_end_return_300", "configuration"};
+  t.defaults = {"block", "label", "seeds", m + "_end_median", "baseline_end_median", "p_end", "holm_end", "gaits_end"};
   auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };

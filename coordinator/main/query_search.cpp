@@ -41,6 +41,7 @@ int query_search(const QueryOptions& qo, const std::string& sweep) {
   const bool races = std::any_of(standings.begin(), standings.end(), [](const auto& s) { return s.race >= 0; });
   t.columns = {"rank", "tied_with", "block", "label", "state", "rung", "episodes", "seeds", "scores", "configuration"};
   if (races) t.columns.insert(t.columns.begin() + 3, {"race", "fixed"});
+  t.defaults = {"rank", "block", "label", "state", "rung", "episodes", "seeds", "scores"};
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
   for (std::size_t i = 0; i < standings.size(); ++i) {

@@ -25,6 +25,7 @@ int query_shocks(const QueryOptions& qo, const ShockOptions& o) {
   Table t;
   t.columns = {"block", "label", "method", "plan", "transfer", "reached", "median_test_before", "median_test_after",
                "median_drop", "gaits_before", "gaits_kept", "walking_before", "walking_kept", "configuration"};
+  t.defaults = {"block", "label", "plan", "reached", "median_drop", "gaits_kept"};
   auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };

@@ -74,6 +74,7 @@ class Rig {
   }
 
   store::Store& store() { return store_; }
+  std::string path() const { return dir_.file("rig.db"); }
   broker::Broker& broker() { return *broker_; }
   const protocol::JobSpec& spec(std::size_t i) const { return specs_.at(i); }
   std::string job(std::size_t i) const { return protocol::job_id(specs_.at(i)); }

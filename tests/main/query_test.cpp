@@ -3,7 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <map>
 #include <set>
 
@@ -14,6 +17,7 @@
 
 using namespace sprout::cluster_test;
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -106,7 +110,7 @@ TEST_CASE("query --csv gives a header and one record per row - the text table is
   REQUIRE(seeds.code == 0);
   CHECK(parse_csv(seeds.out).size() == 61);
 
-  const Output text = cli(d.dir, {"query", "--db", d.db, "configs", "--sweep", "dummy-50"});
+  const Output text = cli(d.dir, {"query", "--db", d.db, "configs", "--sweep", "dummy-50", "--columns", "all"});
   REQUIRE(text.code == 0);
   std::vector<std::string> lines;
   std::istringstream in(text.out);
@@ -447,4 +451,73 @@ TEST_CASE("db info shows an older database's schema version, and db merge of it 
   CHECK(sprout::store::file_schema_version(old) == 7);  // FROM itself is only read
   for (const auto& entry : fs::directory_iterator(fs::path(into).parent_path()))  // the copy is gone
     CHECK(entry.path().filename().string().find(".migrated-") == std::string::npos);
+}
+
+namespace {
+// The text lines of `out`, and the widest one's width in code points.
+std::size_t widest_line(const std::string& out) {
+  std::size_t widest = 0;
+  std::istringstream in(out);
+  for (std::string line; std::getline(in, line);) {
+    std::size_t n = 0;
+    for (unsigned char ch : line) n += (ch & 0xC0) != 0x80;
+    widest = std::max(widest, n);
+  }
+  return widest;
+}
+std::vector<std::string> header_of(const std::string& out) {
+  std::istringstream in(out);
+  std::string line;
+  std::getline(in, line);
+  std::istringstream words(line);
+  std::vector<std::string> names;
+  for (std::string w; words >> w;) names.push_back(w);
+  return names;
+}
+}  // namespace
+
+TEST_CASE("query text tables fit 120 characters by default - columns all gives every column", "[query]") {
+  auto& d = dummy();
+  // A committed database with long labels (axes of four algorithm parameters), blocks, a search and transfers.
+  const std::string shock = d.dir.file("shock.db");
+  if (!fs::exists(shock))
+    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) + "/docs/results/shock.db.xz > " + shock).c_str()) == 0);
+  const std::string job = cli_json(d.dir, {"query", "--db", d.db, "--json", "seeds", "--sweep", "dummy-50"})[0]["job_id"];
+  const std::vector<std::vector<std::string>> tables = {
+      {d.db, "progress"}, {d.db, "configs"}, {d.db, "seeds", "--sweep", "dummy-50"}, {d.db, "failures"},
+      {d.db, "curve", "--job", job}, {d.db, "best", "--sweep", "dummy-50"},
+      {shock, "progress"}, {shock, "configs", "--sweep", "repro2-search-nodl-hc"},
+      {shock, "seeds", "--sweep", "repro2-search-nodl-hc"}, {shock, "best", "--sweep", "repro2-search-nodl-hc"},
+      {shock, "search", "--sweep", "repro2-search-plans-hc"}, {shock, "shocks", "--sweep", "shock-hc-nfac"},
+      {shock, "failures", "--sweep", "shock-hc-nfac"}};
+  for (const auto& t : tables) {
+    std::vector<std::string> args = {"query", "--db"};
+    args.insert(args.end(), t.begin(), t.end());
+    INFO(t[1] << " on " << t[0]);
+    const Output text = cli(d.dir, args);
+    REQUIRE(text.code == 0);
+    CHECK(widest_line(text.out) <= 120);
+    args.insert(args.end(), {"--columns", "all"});
+    const Output all = cli(d.dir, args);
+    REQUIRE(all.code == 0);
+    args.resize(args.size() - 2);
+    args.push_back("--csv");
+    const Output csv = cli(d.dir, args);  // CSV and JSON always give every column
+    REQUIRE(csv.code == 0);
+    const auto records = parse_csv(csv.out);
+    REQUIRE_FALSE(records.empty());
+    CHECK(header_of(all.out) == records[0]);
+    // The columns left out are named on stderr, never in the table.
+    const auto shown = header_of(text.out);
+    if (shown.size() < records[0].size()) {
+      CHECK_THAT(text.err, Catch::Contains("not shown: ") && Catch::Contains("--columns all"));
+      for (const auto& name : records[0])
+        if (std::find(shown.begin(), shown.end(), name) == shown.end()) CHECK_THAT(text.err, Catch::Contains(name));
+    }
+  }
+  // A long label shows its axes' last names, cut with an ellipsis to fit; CSV keeps it whole.
+  const Output configs = cli(d.dir, {"query", "--db", shock, "configs", "--sweep", "repro2-search-nodl-hc"});
+  CHECK_THAT(configs.out, Catch::Contains("alpha_actor=") && !Catch::Contains("algorithm.params.alpha_actor="));
+  CHECK_THAT(cli(d.dir, {"query", "--db", shock, "--csv", "configs", "--sweep", "repro2-search-nodl-hc"}).out,
+             Catch::Contains("algorithm.params.alpha_actor=0.0001 algorithm.params.alpha_critic=0.001"));
 }

@@ -85,8 +85,12 @@ LoadedResult load_result(const std::string& result_path, const std::optional<std
 
 runner::Policy parse_policy(const std::string& text) {
   if (text == "best") return runner::Policy::best;
-  if (text == "final") return runner::Policy::final;
-  throw util::InputError("unknown policy", {"", "--policy", text, "best or final"});
+  if (text == "final" || text == "last") return runner::Policy::final;  // "last": final's other name
+  throw util::InputError("unknown policy", {"", "--policy", text, "best, or final (also called last)"});
+}
+
+CLI::CheckedTransformer policy_names() {
+  return CLI::CheckedTransformer(std::map<std::string, std::string>{{"best", "best"}, {"final", "final"}, {"last", "final"}});
 }
 
 const protocol::ActorSnapshot& policy_actor(const protocol::JobResult& result, runner::Policy policy) {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "sprout/envs/env.hpp"
@@ -40,8 +41,11 @@ struct LoadedResult {
 // file is given, or when the job file is not the result's job.
 LoadedResult load_result(const std::string& result_path, const std::optional<std::string>& job_path);
 
-// "best" or "final" as a runner::Policy. Throws InputError otherwise.
+// "best" or "final" ("last" is final's other name, as in `sprout env render --db`) as a runner::Policy. Throws
+// InputError otherwise.
 runner::Policy parse_policy(const std::string& text);
+// The --policy flag's check: best, final or last, the value becoming best or final.
+CLI::CheckedTransformer policy_names();
 // The snapshot of `result` that `policy` names.
 const protocol::ActorSnapshot& policy_actor(const protocol::JobResult& result, runner::Policy policy);
 

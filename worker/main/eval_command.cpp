@@ -127,7 +127,8 @@ void add_eval_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<EvalOptions>();
   auto* eval = app.add_subcommand("eval", "play test episodes (no noise) of an actor saved in a result");
   eval->add_option("RESULT", o->result_path, "the result (JSON) written by run")->required();
-  eval->add_option("--policy", o->policy, "which saved actor: best or final")->check(CLI::IsMember({"best", "final"}));
+  eval->add_option("--policy", o->policy, "which saved actor: best or final (also called last)")
+      ->transform(policy_names());
   eval->add_option("--episodes,-n", o->episodes, "test episodes to play")->check(CLI::Range(1, 1000000));
   eval->add_option("--job", o->job, "the job spec, for results that carry none");
   eval->add_flag("--json", o->json, "one JSON object instead of text");

@@ -115,7 +115,7 @@ void add_render_command(CLI::App& env_app, Action& action) {
   r->add_option("--param,-p", o->params, "an env parameter KEY=VALUE (with --actions; repeatable)");
   r->add_option("--actions", o->actions, "zero | const:V | const:V1,...,Vn | random:SEED | FILE");
   r->add_option("--result", o->result, "a result (JSON) whose saved actor plays instead");
-  r->add_option("--policy", o->policy, "with --result: best or final")->check(CLI::IsMember({"best", "final"}));
+  r->add_option("--policy", o->policy, "with --result: best or final (also called last)")->transform(policy_names());
   r->add_option("--job", o->job, "with --result: the job spec, for results that carry none");
   r->add_option("--steps", o->steps, "at most N steps")->check(CLI::Range(1, 100000000));
   r->add_option("--every", o->every, "a frame every K steps (default: about 10 frames)")->check(CLI::Range(1, 100000000));

@@ -4,7 +4,9 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -410,6 +412,25 @@ void check_heartbeat_entry(const nlohmann::json& job) {
 }
 }  // namespace
 
+namespace {
+// A heartbeat entry's progress as a point of its job's live curve (nothing before the job's first episode).
+void add_live_point(std::shared_ptr<status::LiveCurve>& curve, const nlohmann::json& job) {
+  const auto episode = job.find("episode");
+  if (episode == job.end()) return;
+  const auto number = [&](const char* key) {
+    const auto it = job.find(key);
+    return it != job.end() && it->is_number() ? it->get<float>() : std::numeric_limits<float>::quiet_NaN();
+  };
+  const auto stage = job.find("stage");
+  const std::int64_t stage_value = stage != job.end() ? stage->get<std::int64_t>() : 0;
+  const status::LivePoint point{episode->get<std::int64_t>(), number("train_return"), number("test_return"),
+                                static_cast<std::int32_t>(std::clamp<std::int64_t>(stage_value, 0, INT32_MAX))};
+  if (!curve) curve = std::make_shared<status::LiveCurve>();
+  else if (curve.use_count() > 1) curve = std::make_shared<status::LiveCurve>(*curve);  // the board's
+  curve->add(point);
+}
+}  // namespace
+
 void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
   Worker* w = sender(peer, m);
   if (!w) return reply_error(peer, "unknown worker: send READY first");
@@ -433,6 +454,7 @@ void Broker::on_heartbeat(const std::string& peer, const protocol::Message& m) {
     if (held != leases_.end() && held->second.worker_id == lease.worker_id && held->second.lease_id == lease.lease_id) {
       held->second.expiry = expiry;
       w->progress[lease.job_id] = m.body["jobs"][i];
+      if (options_.board) add_live_point(held->second.curve, m.body["jobs"][i]);
       if (const auto& checkpoint = checkpoints[i]; checkpoint && checkpoint->episode != held->second.checkpoint_episode) {
         store_.record_checkpoint(lease.job_id, *checkpoint, util::unix_now());
         held->second.checkpoint_episode = checkpoint->episode;
@@ -709,7 +731,7 @@ void Broker::periodic() {
   if (last_periodic_ - rejection_second_ >= std::chrono::seconds(1)) log_suppressed();
   if (options_.board && last_periodic_ - last_publish_ >= std::chrono::seconds(1)) {
     last_publish_ = last_periodic_;
-    options_.board->publish(live_snapshot());
+    options_.board->publish(live_snapshot(/*curves=*/true));
   }
   for (auto it = workers_.begin(); it != workers_.end();) {
     const auto next = std::next(it);
@@ -857,8 +879,11 @@ void Broker::advance_submission() {
   submissions_.pop_front();
 }
 
-status::LiveSnapshot Broker::live_snapshot() const {
-  status::LiveSnapshot live{nlohmann::json::array(), completed_since_start_, started_unix_};
+status::LiveSnapshot Broker::live_snapshot(bool curves) const {
+  status::LiveSnapshot live{nlohmann::json::array(), completed_since_start_, started_unix_, {}};
+  if (curves)
+    for (const auto& [job_id, held] : leases_)
+      if (held.curve) live.curves.emplace(job_id, held.curve);
   const auto now = Clock::now();
   const double now_unix = util::unix_now();
   for (const auto& [id, w] : workers_) {

@@ -143,7 +143,7 @@ class Api::Connection {
 };
 
 Api::Api(std::string db_path, std::shared_ptr<const status::LiveBoard> board)
-    : db_path_(std::move(db_path)), board_(std::move(board)) {
+    : db_path_(std::move(db_path)), board_(std::move(board)), gaits_(make_gaits()) {
   (void)connect();  // a missing or foreign file fails here, not at the first request
 }
 
@@ -198,7 +198,7 @@ json Api::sweeps() {
   auto store = connect();
   // The status without its workers: throughput and ETA are all this page needs of them.
   const auto snapshot = live(*store);
-  const status::LiveSnapshot counts{json::array(), snapshot->completed, snapshot->started_unix};
+  const status::LiveSnapshot counts{json::array(), snapshot->completed, snapshot->started_unix, {}};
   json body = status::status_body(status::sweeps_status(*store), counts, util::unix_now());
   json out = {{"live", board_ != nullptr}, {"throughput_per_h", body["throughput_per_h"]}, {"eta_s", body["eta_s"]},
               {"sweeps", json::array()}};
@@ -380,7 +380,7 @@ json Api::job(const Params& params) {
   json out = {{"job_id", j.id}, {"configuration", j.configuration}, {"seed", j.seed},
               {"state", j.state}, {"attempts", j.attempts}, {"priority", j.priority},
               {"spec", json::parse(j.spec, nullptr, false)}, {"failure", json()}, {"result", json()},
-              {"lease", json()}, {"sweeps", json::array()}, {"block", ""}, {"label", ""}};
+              {"lease", json()}, {"sweeps", json::array()}, {"block", ""}, {"label", ""}, {"live", json()}};
   if (j.state == "failed" || (j.last_error_class && j.state != "done"))
     out["failure"] = {{"error_class", j.last_error_class.value_or("")}, {"message", j.last_error.value_or("")},
                       {"diverged_episode", json()}};
@@ -394,6 +394,20 @@ json Api::job(const Params& params) {
           out["lease"]["episode"] = w["progress"][ids[0]].value("episode", json());
           out["lease"]["total"] = w["progress"][ids[0]].value("total", json());
         }
+    // Its curve so far, from its heartbeats (the stored one comes with its result).
+    if (board_) {
+      const auto snapshot = board_->read();
+      if (const auto c = snapshot->curves.find(ids[0]); c != snapshot->curves.end()) {
+        json episode = json::array(), train = json::array(), test = json::array(), stage = json::array();
+        for (const status::LivePoint& p : c->second->points()) {
+          episode.push_back(p.episode);
+          train.push_back(score(p.train));
+          test.push_back(score(p.test));
+          stage.push_back(p.stage);
+        }
+        out["live"] = {{"episode", episode}, {"train", train}, {"test", test}, {"stage", stage}};
+      }
+    }
   }
   for (const store::Membership& m : store::memberships_of(*store, j.id)) {
     if (out["sweeps"].empty()) {

@@ -299,6 +299,22 @@ void Server::route() {
     res.set_header("Cache-Control", "max-age=3600");
     res.set_content(body, name.ends_with(".js") ? "text/javascript" : "text/css");
   });
+  http_->Get("/api/job/gait\\.svg", [this](const httplib::Request& req, httplib::Response& res) {
+    Params params;
+    for (const auto& [key, value] : req.params)
+      if (key != "token") params.emplace(key, value);
+    lower_priority();  // the worker it runs inherits it
+    try {
+      const std::string svg = api_->gait_svg(params);
+      res.set_header("Cache-Control", "no-cache");
+      res.set_content(svg, "image/svg+xml");
+    } catch (const ApiError& e) {
+      send_json(res, e.status(), {{"error", e.what()}});
+    } catch (const std::exception& e) {
+      spdlog::warn("dashboard: {}: {}", req.path, e.what());
+      send_json(res, 500, {{"error", e.what()}});
+    }
+  });
   http_->Get("/api/([a-z]+)", [this](const httplib::Request& req, httplib::Response& res) {
     Params params;
     for (const auto& [key, value] : req.params)

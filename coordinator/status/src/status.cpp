@@ -25,6 +25,20 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
   return sweeps;
 }
 
+void LiveCurve::add(const LivePoint& point) {
+  if (!points_.empty() && point.episode <= points_.back().episode) return;
+  if (provisional_) points_.pop_back();
+  provisional_ = offered_++ % stride_ != 0;
+  if (points_.size() == points_.capacity()) points_.reserve(std::min(std::max<std::size_t>(8, 2 * points_.size()), kMaxPoints + 1));
+  points_.push_back(point);
+  if (!provisional_ && points_.size() > kMaxPoints) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < points_.size(); i += 2) points_[kept++] = points_[i];
+    points_.resize(kept);
+    stride_ *= 2;
+  }
+}
+
 void LiveBoard::publish(LiveSnapshot snapshot) {
   auto shared = std::make_shared<const LiveSnapshot>(std::move(snapshot));
   std::lock_guard lock(mutex_);
@@ -40,8 +54,8 @@ LiveSnapshot stored_snapshot(store::Store& store, double now) {
   // The results since the first of the last hour, that one excluded: 12 results in 7 s are a rate over 7 s, not
   // 12 an hour, and a sweep that stopped long ago has no rate.
   const store::RecentResults recent = store::results_since(store, now - 3600.0);
-  if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0};
-  return {nlohmann::json::array(), recent.count - 1, recent.first};
+  if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0, {}};
+  return {nlohmann::json::array(), recent.count - 1, recent.first, {}};
 }
 
 nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {

@@ -33,7 +33,8 @@ void write_all(int fd, const std::string& text) {
   }
 }
 
-double finite_or_null(double v) { return std::isfinite(v) ? v : 0.0; }
+// PROTOCOL.md 3.3: a return is a number or null (no test this episode, or not finite); 0 would draw as a point.
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 std::int64_t file_size(const std::string& path) {
   std::error_code error;

@@ -20,6 +20,8 @@
       this.failure = h('div');
       this.readout = h('span', {className: 'readout muted'});
       this.curveMessage = h('p', {className: 'muted', hidden: true}, 'No learning episode recorded yet.');
+      this.liveNote = h('p', {id: 'live-note', className: 'hint muted', hidden: true});
+      this.gait = h('div', {id: 'gait'});
       this.container = h('div', {id: 'job-chart', className: 'chart chart-small'});
       this.spec = h('pre', {id: 'spec', className: 'spec'});
       this.root = h('section', {className: 'page'},
@@ -29,8 +31,9 @@
         h('ul', {className: 'legend legend-inline'}, this.legendEntry('train', 'train return'),
           this.legendEntry('test', 'test return (discounted, mean of its test episodes)'),
           this.legendEntry('transfer', 'transfer', true)),
-        this.curveMessage, this.container,
+        this.curveMessage, this.liveNote, this.container,
         h('p', {className: 'hint muted'}, 'Drag to zoom, double-click to reset. ', this.readout),
+        this.gait,
         h('h2', {}, 'Spec'), this.spec);
     }
 
@@ -51,6 +54,7 @@
       this.failure.replaceChildren(job.failure ? failureBox(job.failure) : '');
       const spec = JSON.stringify(job.spec ?? null, null, 2);
       if (this.spec.textContent !== spec) this.spec.textContent = spec;
+      this.drawGait(job);
       requireDygraph();
       this.drawCurves(job);
     }
@@ -59,8 +63,21 @@
       const curve = job.curve || {};
       const train = curve.train || [], test = curve.test || [];
       const length = Math.max(train.length, test.length);
-      this.rows = Array.from({length}, (_, e) => [e, isNumber(train[e]) ? train[e] : null, isNumber(test[e]) ? test[e] : null]);
+      const value = v => (isNumber(v) ? v : null);
+      this.rows = Array.from({length}, (_, e) => [e, value(train[e]), value(test[e])]);
+      this.stages = curve.stage || [];
       this.transfers = (job.transfers || []).filter(isNumber);
+      // A running job has no stored curve yet: its heartbeats' points (undiscounted) until its result comes.
+      const live = !length && job.live && (job.live.episode || []).length ? job.live : null;
+      if (live) {
+        this.rows = live.episode.map((e, i) => [e, value(live.train[i]), value(live.test[i])]);
+        this.stages = [];
+        live.episode.forEach((e, i) => { this.stages[e] = live.stage[i]; });
+      }
+      this.liveNote.hidden = !live;
+      this.liveNote.textContent = live ? `Live, from the worker's heartbeats: ${count(live.episode.length)} points ` +
+        '(undiscounted returns of the last learning and test episode before each); the stored curve replaces them ' +
+        'when the job\'s result arrives.' : '';
       const empty = !this.rows.some(r => r[1] !== null || r[2] !== null);
       this.curveMessage.hidden = !empty;
       this.container.classList.toggle('is-empty', empty);
@@ -87,9 +104,36 @@
         this.readout.textContent = '';
         return;
       }
-      const stage = ((this.job && this.job.curve && this.job.curve.stage) || [])[values[0]];
+      const stage = (this.stages || [])[values[0]];
       this.readout.textContent = `episode ${values[0]}${isMissing(stage) ? '' : ` (stage ${plain(stage)})`}: ` +
         `train ${score(values[1])}, test ${score(values[2])}`;
+    }
+
+    // The saved actor's rollout, drawn by sprout-worker on the server (GET api/job/gait.svg), for a job with a result.
+    drawGait(job) {
+      if (!job.result) {
+        this.gait.replaceChildren();
+        return;
+      }
+      if (this.gait.dataset.job === job.job_id) return;
+      this.gait.dataset.job = job.job_id;
+      const image = h('img', {id: 'gait-image', className: 'gait', alt: 'gait strip of the saved actor'});
+      const status = h('span', {className: 'muted'});
+      const show = policy => {
+        for (const b of buttons) b.classList.toggle('active', b.dataset.policy === policy);
+        status.textContent = ' drawing…';
+        image.src = 'api/job/gait.svg?' + new URLSearchParams({id: job.job_id, policy}).toString();
+      };
+      image.addEventListener('load', () => { status.textContent = ''; });
+      image.addEventListener('error', () => { status.textContent = ' the strip could not be drawn (see the server log)'; });
+      const buttons = [['best', 'best policy'], ['final', 'final policy']].map(([policy, text]) =>
+        h('button', {type: 'button', dataset: {policy}, on: {click: () => show(policy)}}, text));
+      this.gait.replaceChildren(h('h2', {}, 'Gait'),
+        h('p', {className: 'hint muted'}, 'One rollout of the saved actor, side view, as ',
+          h('span', {className: 'mono'}, 'sprout env render --db DB --job ID'), ' draws it.'),
+        h('p', {}, h('span', {className: 'toggle gait-toggle', role: 'group', 'aria-label': 'policy'}, buttons), status),
+        image);
+      show('best');
     }
 
     destroy() {
@@ -114,7 +158,7 @@
       factList([
         ['state', badge(job.state), 'state'],
         ['seed', count(job.seed), 'seed'],
-        ['attempts', count(job.attempts), 'attempts'],
+        ['attempts charged', attemptsText(job.attempts), 'attempts'],
         ['priority', count(job.priority), 'priority'],
         ['sweeps', sweeps.length ? sweeps.map((name, i) => [i ? ', ' : '', h('a', {href: links.sweep(name)}, name)]) : DASH, 'sweeps'],
         ['block', plain(job.block), 'block'],
@@ -135,6 +179,13 @@
         ['episode', `${count(lease.episode)}/${count(lease.total)}`, 'lease_episode'],
         ['expires in', duration(lease.expires_in_s), 'lease_expires'],
       ] : [['lease', 'none', 'lease']])));
+  }
+
+  // jobs.attempts counts what was charged (expired leases and failures), not the runs: 0 is a clean record.
+  function attemptsText(attempts) {
+    if (!isNumber(attempts)) return DASH;
+    if (attempts === 0) return 'none (no lease expired, no failure)';
+    return `${count(attempts)} (expired leases and failures)`;
   }
 
   function failureBox(failure) {

@@ -102,6 +102,9 @@ class Broker {
     // Its job's result came from another (a former holder past its lease): the holder was told to stop (CANCEL),
     // and keeps its slot until its own message (a HEARTBEAT without the job, its RESULT or FAILED) or the lapse.
     bool superseded = false;
+    // What its holder's heartbeats said of its progress (bounded: status::LiveCurve), published for the dashboard;
+    // copied before a change while the board still shares it. Gone with the lease.
+    std::shared_ptr<status::LiveCurve> curve;
   };
 
   // A SUBMIT in progress: checked, then expanded a chunk at a time on a thread of its own (SweepStream) and stored a
@@ -133,7 +136,8 @@ class Broker {
   // STATUS waits for a count of the StatusReader made after it arrived; one per client at a time.
   void queue_status(const std::string& peer, const protocol::Message& m);
   void answer_status();
-  status::LiveSnapshot live_snapshot() const;
+  // The workers and throughput; with `curves`, every leased job's live curve too (the board's, not STATUS's).
+  status::LiveSnapshot live_snapshot(bool curves = false) const;
   void periodic();
   void dispatch();
   // Replies wait in the outbox until the step's transaction commits.

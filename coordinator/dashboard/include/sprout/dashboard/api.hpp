@@ -51,11 +51,16 @@ class Api {
   nlohmann::json job(const Params& params);
   nlohmann::json search(const Params& params);
 
+  // GET /api/job/gait.svg?id=ID&policy=best|final (api_gait.cpp): the job's saved actor's rollout as SVG, drawn by
+  // `sprout-worker env render` in a subprocess (report/gait.hpp), one at a time, cached per job and policy.
+  std::string gait_svg(const Params& params);
+
   // Aggregations run so far (each one loads a sweep's curves): for the tests of the cache.
   std::int64_t aggregations() const;
 
  private:
   class Connection;  // a pooled read-only store
+  struct Gaits;      // the gait strips drawn so far (api_gait.cpp)
   struct Cached;     // a sweep's aggregated configurations under both views
   Connection connect();
   std::shared_ptr<const Cached> aggregated(store::Store& store, const std::string& sweep);
@@ -71,6 +76,8 @@ class Api {
   std::int64_t aggregations_ = 0;
   std::mutex search_mutex_;             // guards search_cache_
   search::SearchCache search_cache_;    // the searches' curves and scores read so far: a page reads only new results
+  static std::shared_ptr<Gaits> make_gaits();  // shared_ptr: its deleter is made where Gaits is complete
+  std::shared_ptr<Gaits> gaits_;
 };
 
 }  // namespace sprout::dashboard

@@ -6,12 +6,37 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "sprout/store/store.hpp"
 
 namespace sprout::status {
+
+// One point of a running job's curve, from a HEARTBEAT's progress (PROTOCOL.md 3.3): the learning episodes done,
+// the stage, the last learning episode's return and the last test episode's (undiscounted; NaN: none).
+struct LivePoint {
+  std::int64_t episode = 0;
+  float train = 0, test = 0;  // a chart shows 5 digits: floats halve what 10,000 jobs' curves take
+  std::int32_t stage = 0;
+};
+
+// A running job's curve as its heartbeats tell it, in bounded memory whatever the worker sends: at most kMaxPoints
+// points sampled uniformly over its heartbeats (when full, every other point goes and the sampling halves), plus the
+// newest one. A heartbeat whose episode is not past the last one's changes nothing.
+class LiveCurve {
+ public:
+  static constexpr std::size_t kMaxPoints = 256;
+  void add(const LivePoint& point);
+  const std::vector<LivePoint>& points() const { return points_; }
+
+ private:
+  std::vector<LivePoint> points_;
+  std::int64_t offered_ = 0, stride_ = 1;  // heartbeats' points offered; one in stride_ is kept
+  bool provisional_ = false;               // the last point is the newest, off the sampling: the next replaces it
+};
 
 // What only the running broker knows, its workers and its throughput, published about once a second for readers on
 // other threads: the dashboard answers from it without a round trip through the broker's loop.
@@ -20,6 +45,8 @@ struct LiveSnapshot {
   nlohmann::json workers = nlohmann::json::array();
   std::int64_t completed = 0;  // results recorded since the broker started
   double started_unix = 0;
+  // Per leased job with a heartbeat's progress, its live curve (shared: the broker copies one only to change it).
+  std::unordered_map<std::string, std::shared_ptr<const LiveCurve>> curves;
 };
 
 class LiveBoard {
