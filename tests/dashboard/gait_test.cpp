@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <fstream>
 
+// Eigen (through the runner) before httplib: <resolv.h> defines _res, a name in Eigen's headers.
+#include "sprout/runner/runner.hpp"
+
 #include <httplib.h>
 #include <sqlite3.h>
 
@@ -14,7 +17,6 @@
 #include "sprout/ingest/sweep_store.hpp"
 #include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
-#include "sprout/runner/runner.hpp"
 #include "sprout/store/store.hpp"
 #include "sprout/sweep/sweep.hpp"
 

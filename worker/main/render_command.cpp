@@ -110,7 +110,8 @@ int render_command(const RenderOptions& o) {
 
 void add_render_command(CLI::App& env_app, Action& action) {
   auto o = std::make_shared<RenderOptions>();
-  auto* r = env_app.add_subcommand("render", "draw a rollout as a side-view SVG strip (and a PNG beside it)");
+  auto* r = env_app.add_subcommand("render", "draw a rollout as a side-view SVG strip (and a PNG beside it); "
+                                             "`sprout env render --db DB --job ID` draws a stored job's actor");
   r->add_option("--env", o->env, "the env name (with --actions)");
   r->add_option("--param,-p", o->params, "an env parameter KEY=VALUE (with --actions; repeatable)");
   r->add_option("--actions", o->actions, "zero | const:V | const:V1,...,Vn | random:SEED | FILE");

@@ -65,14 +65,15 @@
       const length = Math.max(train.length, test.length);
       const value = v => (isNumber(v) ? v : null);
       this.rows = Array.from({length}, (_, e) => [e, value(train[e]), value(test[e])]);
-      this.stages = curve.stage || [];
+      const stages = curve.stage || [];
+      this.stageOf = e => stages[e];
       this.transfers = (job.transfers || []).filter(isNumber);
       // A running job has no stored curve yet: its heartbeats' points (undiscounted) until its result comes.
       const live = !length && job.live && (job.live.episode || []).length ? job.live : null;
       if (live) {
         this.rows = live.episode.map((e, i) => [e, value(live.train[i]), value(live.test[i])]);
-        this.stages = [];
-        live.episode.forEach((e, i) => { this.stages[e] = live.stage[i]; });
+        const at = new Map(live.episode.map((e, i) => [e, live.stage[i]]));
+        this.stageOf = e => at.get(e);
       }
       this.liveNote.hidden = !live;
       this.liveNote.textContent = live ? `Live, from the worker's heartbeats: ${count(live.episode.length)} points ` +
@@ -104,7 +105,7 @@
         this.readout.textContent = '';
         return;
       }
-      const stage = (this.stages || [])[values[0]];
+      const stage = this.stageOf ? this.stageOf(values[0]) : undefined;
       this.readout.textContent = `episode ${values[0]}${isMissing(stage) ? '' : ` (stage ${plain(stage)})`}: ` +
         `train ${score(values[1])}, test ${score(values[2])}`;
     }
