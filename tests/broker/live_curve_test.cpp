@@ -21,7 +21,7 @@ nlohmann::json progress_beat(const std::string& worker_id, const std::string& jo
 }
 }  // namespace
 
-TEST_CASE("a live curve keeps at most 257 points sampled uniformly, whatever the heartbeats", "[status]") {
+TEST_CASE("a live curve keeps at most 257 points sampled uniformly whatever the heartbeats", "[status]") {
   status::LiveCurve curve;
   for (std::int64_t e = 1; e <= 100000; ++e) {
     curve.add({e * 1000000000LL, static_cast<float>(e), NAN, 0});
@@ -41,7 +41,7 @@ TEST_CASE("a live curve keeps at most 257 points sampled uniformly, whatever the
   CHECK(curve.points().size() == before);
 }
 
-TEST_CASE("a running job's heartbeats give a bounded live curve in api job, gone with the lease", "[broker][dashboard]") {
+TEST_CASE("a running job's heartbeats give a bounded live curve in api job that goes with the lease", "[broker][dashboard]") {
   auto board = std::make_shared<status::LiveBoard>();
   broker::BrokerOptions options;
   options.board = board;
