@@ -129,7 +129,7 @@ TEST_CASE("sprout env render --db draws a stored job's actor as the worker draws
   ::unsetenv("TMPDIR");
 }
 
-TEST_CASE("GET /api/job/gait.svg serves the stored actor's strip as SVG, with 400 and 404 naming the parameter", "[dashboard][gait]") {
+TEST_CASE("GET /api/job/gait.svg serves the stored actor's strip as SVG with 400 and 404 naming the parameter", "[dashboard][gait]") {
   auto& d = gait_db();
   const Output reference = cli(d.dir, {"env", "render", "--result", d.result_file, "--policy", "final",
                                        "--out", d.dir.file("reference-final.svg")});

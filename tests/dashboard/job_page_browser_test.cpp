@@ -1,6 +1,7 @@
 // The job page in a real browser against a real coordinator (`sprout serve --http`) and worker: a running job's
 // curve from its heartbeats before its result, then the stored one; a finished Half-Cheetah job's gait strip drawn
-// by sprout-worker; and the attempts in words. SPROUT_SCREENSHOTS=DIR saves the page (docs/dashboard/job.png).
+// by sprout-worker; and the attempts in words. SPROUT_SCREENSHOTS=DIR saves the page (docs/dashboard/job.png, and
+// job-live.png while the job runs).
 #include <cstdlib>
 #include <regex>
 
@@ -23,7 +24,7 @@ std::string one_job(const Cluster& c, const std::string& where) {
 }
 }  // namespace
 
-TEST_CASE("in a real browser a running job's page draws its live curve, and a finished one its gait strip", "[browser]") {
+TEST_CASE("in a real browser a running job's page draws its live curve and a finished one its gait strip", "[browser]") {
   if (!browser_test::browser_available()) {
     WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
     return;
@@ -46,7 +47,7 @@ TEST_CASE("in a real browser a running job's page draws its live curve, and a fi
   REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased' AND env = 'dummy'") == 1; }, 30s));
   const std::string slow = one_job(c, "env = 'dummy'");
 
-  Browser b;
+  Browser b(1280, 2000);  // the whole page, the gait strip too
   b.go(url + "#/job/" + slow);
   REQUIRE(b.wait_for("document.body.dataset.ready === '1'"));
   // Before the result: the heartbeats' points, said to be live, drawn on the chart.
@@ -55,6 +56,7 @@ TEST_CASE("in a real browser a running job's page draws its live curve, and a fi
         std::string::npos);
   CHECK(b.wait_for("document.querySelector('#job-chart canvas') !== null"));
   CHECK(b.run("return document.body.innerText.includes('No learning episode recorded yet');") == false);
+  if (const char* dir = std::getenv("SPROUT_SCREENSHOTS")) b.screenshot(std::string(dir) + "/job-live.png");
   CHECK_FALSE(c.finished("slow"));
   CHECK(b.run("return document.querySelector('[data-field=attempts]').textContent;") ==
         "none (no lease expired, no failure)");
