@@ -1,5 +1,6 @@
 // GET /api/job/gait.svg: a stored job's gait strip, drawn as `sprout env render --db DB --job ID` draws it
 // (report/gait.hpp): sprout-worker runs as a subprocess on the stored result, so the dashboard links no physics.
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <filesystem>
@@ -15,6 +16,7 @@ namespace sprout::dashboard {
 namespace {
 constexpr std::size_t kCached = 64;              // strips kept (a few hundred kB each at most)
 constexpr std::chrono::seconds kRenderTimeout{60};  // a Humanoid's 1,000 steps take a few seconds
+constexpr int kMaxWaiting = 4;  // requests queued behind a render: more get 503 and keep the server's threads free
 
 // The last line of the worker's output: its error, for the answer.
 std::string last_line(const std::string& text) {
@@ -27,6 +29,7 @@ std::string last_line(const std::string& text) {
 
 struct Api::Gaits {
   std::mutex render;  // at most one render at a time: each is a core for a second or more
+  std::atomic<int> waiting{0};
   std::mutex cache_mutex;
   std::deque<std::pair<std::string, std::shared_ptr<const std::string>>> cache;  // (job id + policy, SVG), oldest first
 
@@ -71,6 +74,14 @@ std::string Api::gait_svg(const Params& params) {
   }
   const std::string key = gait->job_id() + " " + policy;
   if (const auto svg = gaits_->find(key)) return *svg;
+  if (gaits_->waiting.fetch_add(1) >= kMaxWaiting) {
+    gaits_->waiting.fetch_sub(1);
+    throw ApiError(503, "parameter id: other gait strips are being drawn: try again in a few seconds");
+  }
+  struct Leave {
+    std::atomic<int>& n;
+    ~Leave() { n.fetch_sub(1); }
+  } leave{gaits_->waiting};
   std::lock_guard lock(gaits_->render);
   if (const auto svg = gaits_->find(key)) return *svg;  // drawn while this one waited
   const std::string out = gait->dir() + "/gait.svg";
