@@ -2,6 +2,8 @@
 // publishes it on the LiveBoard, where /api/job finds it before the job's result arrives.
 #include <catch2/catch.hpp>
 
+#include <climits>
+
 #include "broker_fixture.hpp"
 #include "sprout/dashboard/api.hpp"
 #include "sprout/status/status.hpp"
@@ -23,16 +25,16 @@ nlohmann::json progress_beat(const std::string& worker_id, const std::string& jo
 
 TEST_CASE("a live curve keeps at most 257 points sampled uniformly whatever the heartbeats", "[status]") {
   status::LiveCurve curve;
-  for (std::int64_t e = 1; e <= 100000; ++e) {
-    curve.add({e * 1000000000LL, static_cast<float>(e), NAN, 0});
+  for (std::int32_t e = 1; e <= 100000; ++e) {
+    curve.add({e * 20000, static_cast<float>(e), NAN, 0});
     REQUIRE(curve.points().size() <= status::LiveCurve::kMaxPoints + 1);
     REQUIRE(curve.points().capacity() <= status::LiveCurve::kMaxPoints + 1);
   }
   const auto& p = curve.points();
   CHECK(p.size() > status::LiveCurve::kMaxPoints / 2);
-  CHECK(p.front().episode == 1000000000LL);
-  CHECK(p.back().episode == 100000LL * 1000000000LL);  // the newest is always there
-  const std::int64_t step = p[1].episode - p[0].episode;
+  CHECK(p.front().episode == 20000);
+  CHECK(p.back().episode == 100000 * 20000);  // the newest is always there
+  const std::int32_t step = p[1].episode - p[0].episode;
   for (std::size_t i = 1; i + 1 < p.size(); ++i) CHECK(p[i].episode - p[i - 1].episode == step);  // uniform
   // A repeated or older episode changes nothing.
   const auto before = p.size();
@@ -67,10 +69,10 @@ TEST_CASE("a running job's heartbeats give a bounded live curve in api job that 
   CHECK(page["live"]["train"] == nlohmann::json::array({100.0, 200.0, 300.0}));
   CHECK(page["live"]["test"] == nlohmann::json::array({nullptr, nullptr, nullptr}));
 
-  // A flood of heartbeats with huge episode numbers: the curve stays bounded.
-  const std::int64_t huge = 1LL << 50;
+  // A flood of heartbeats with large episode numbers: the curve stays bounded.
+  const std::int64_t large = 1000000;
   for (int i = 1; i <= 3000; ++i) {
-    w->send(progress_beat("w1", job, lease_id, huge + i, i));
+    w->send(progress_beat("w1", job, lease_id, large + 100000LL * i, i));
     if (i % 200 == 0) rig.pump(*w, 20ms);
   }
   rig.pump(*w, 1500ms);
@@ -80,10 +82,16 @@ TEST_CASE("a running job's heartbeats give a bounded live curve in api job that 
   CHECK(points.size() <= status::LiveCurve::kMaxPoints + 1);
   CHECK(points.size() > status::LiveCurve::kMaxPoints / 2);
   CHECK(points.front().episode == 10);
-  CHECK(points.back().episode == huge + 3000);
+  CHECK(points.back().episode == large + 100000LL * 3000);
   CHECK(points.back().stage == 1);
   page = api.job({{"id", job}});
   CHECK(page["live"]["episode"].size() == points.size());
+  // An episode beyond 32 bits is clamped, and then nothing is past it: the worker only stops its own job's curve.
+  w->send(progress_beat("w1", job, lease_id, 1LL << 50, 1));
+  w->send(progress_beat("w1", job, lease_id, (1LL << 50) + 1, 1));
+  rig.pump(*w, 1200ms);
+  CHECK(board->read()->curves.at(job)->points().back().episode == INT32_MAX);
+  CHECK(board->read()->curves.at(job)->points().size() <= status::LiveCurve::kMaxPoints + 1);
 
   // Its result ends the lease: the stored curve replaces the live one.
   w->send(result("w1", job, result_of(rig.spec(0)), lease_id));

@@ -18,8 +18,8 @@ namespace sprout::status {
 // One point of a running job's curve, from a HEARTBEAT's progress (PROTOCOL.md 3.3): the learning episodes done,
 // the stage, the last learning episode's return and the last test episode's (undiscounted; NaN: none).
 struct LivePoint {
-  std::int64_t episode = 0;
-  float train = 0, test = 0;  // a chart shows 5 digits: floats halve what 10,000 jobs' curves take
+  std::int32_t episode = 0;   // clamped to 0 .. INT32_MAX
+  float train = 0, test = 0;  // a chart shows 5 digits: 16 bytes a point, 4 kB a full curve
   std::int32_t stage = 0;
 };
 
