@@ -785,7 +785,8 @@ LiveCurves live_curves(const std::string& db, int jobs, int rounds, bool board) 
   }
   const auto deadline = Clock::now() + std::chrono::seconds(120);
   for (W& w : workers) {
-    const std::size_t want = std::min<std::size_t>(kSlots, static_cast<std::size_t>(jobs) - (&w - workers.data()) * kSlots);
+    const std::size_t first = static_cast<std::size_t>(&w - workers.data()) * kSlots;
+    const std::size_t want = std::min<std::size_t>(kSlots, static_cast<std::size_t>(jobs) - first);
     while (w.leases.size() < want) {
       if (Clock::now() > deadline) die("live: not every job was leased");
       if (auto m = w.dealer->receive(std::chrono::milliseconds(100)); m && m->type == msg::kLease)
@@ -804,11 +805,13 @@ LiveCurves live_curves(const std::string& db, int jobs, int rounds, bool board) 
       out.entries += static_cast<std::int64_t>(w.leases.size());
     }
     for (W& w : workers)  // one round at a time: every heartbeat answered
-      if (!wait_for(*w.dealer, msg::kHeartbeat, std::chrono::milliseconds(30000))) die("live: a heartbeat went unanswered");
+      if (!wait_for(*w.dealer, msg::kHeartbeat, std::chrono::milliseconds(30000)))
+        die("live: a heartbeat went unanswered");
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // a publish of the board with every curve
   out.rss_growth_mb = coordinator.rss_mb() - rss0;
-  out.cpu_us_per_entry = 1e6 * (coordinator.cpu_s() - cpu0) / static_cast<double>(std::max<std::int64_t>(1, out.entries));
+  const double entries = static_cast<double>(std::max<std::int64_t>(1, out.entries));
+  out.cpu_us_per_entry = 1e6 * (coordinator.cpu_s() - cpu0) / entries;
   return out;
 }
 
@@ -826,7 +829,8 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
-  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit|status|amplification|live runs one part (for profiling; the others print 0).
+  // SPROUT_BENCH_ONLY=throughput|hold|dashboard|requeue|restart|submit|status|amplification|live runs one part
+  // (for profiling; the others print 0).
   const char* only_env = std::getenv("SPROUT_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   const auto part = [&](const char* name) { return only.empty() || only == name; };
@@ -843,8 +847,10 @@ int main(int argc, char** argv) {
   const StatusFlood flood = part("status") ? status_flood((dir / "status.db").string(), status_jobs) : StatusFlood{};
   const double amplified_mb = part("amplification") ? amplification_rss_mb((dir / "amplification.db").string()) : 0.0;
   const int live_jobs = argc > 6 ? std::atoi(argv[6]) : 10000, live_rounds = 300;
-  const LiveCurves live = part("live") ? live_curves((dir / "live.db").string(), live_jobs, live_rounds, true) : LiveCurves{};
-  const LiveCurves unlive = part("live") ? live_curves((dir / "unlive.db").string(), live_jobs, live_rounds, false) : LiveCurves{};
+  const auto live_part = [&](const char* db, bool board) {
+    return part("live") ? live_curves((dir / db).string(), live_jobs, live_rounds, board) : LiveCurves{};
+  };
+  const LiveCurves live = live_part("live.db", true), unlive = live_part("unlive.db", false);
   std::filesystem::remove_all(dir);
 
   nlohmann::json out = {{"bench", "coordinator"},

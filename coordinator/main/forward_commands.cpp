@@ -20,7 +20,8 @@ std::string find_worker_executable() { return report::worker_executable(); }
 namespace {
 
 bool names_db(const std::vector<std::string>& args) {
-  return std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--db" || a.rfind("--db=", 0) == 0; });
+  return std::any_of(args.begin(), args.end(),
+                     [](const std::string& a) { return a == "--db" || a.rfind("--db=", 0) == 0; });
 }
 
 // `env render --db DB --job ID [--policy best|final|last] [the worker's other render flags]`.
@@ -35,12 +36,14 @@ int render_stored_job(const std::vector<std::string>& args) {
   try {
     app.parse(reversed);
   } catch (const CLI::ParseError& e) {
-    throw util::InputError("bad env render --db command line", {"", "", e.what(), "--db DB --job ID [--policy best|final]"});
+    throw util::InputError("bad env render --db command line",
+                           {"", "", e.what(), "--db DB --job ID [--policy best|final]"});
   }
   for (const std::string& extra : app.remaining())
     for (const char* owned : {"--result", "--env", "--actions", "--param", "-p"})
       if (extra == owned || extra.rfind(std::string(owned) + "=", 0) == 0)
-        throw util::InputError("render --db draws the stored job's actor", {"", owned, extra, "no " + std::string(owned) + " with --db"});
+        throw util::InputError("render --db draws the stored job's actor",
+                               {"", owned, extra, "no " + std::string(owned) + " with --db"});
   auto store = open_for_query(db);
   const report::StoredGait gait(store, job, policy);
   return report::run_worker(report::worker_executable(), gait.render_args(app.remaining())).exit_code;

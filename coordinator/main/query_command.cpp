@@ -52,7 +52,8 @@ int query_progress(const QueryOptions& o, const std::string& sweep) {
   if (!sweep.empty()) require_sweep(store, o.db, sweep, "SWEEP");
   // "running" as `sprout status` says it (the store's state is "leased"), and the state as users read it.
   Table t{{"sweep", "state", "priority", "total", "pending", "running", "done", "failed", "diverged", "cancelled",
-           "created_utc"}, {}, {"sweep", "state", "total", "pending", "running", "done", "failed", "diverged", "cancelled"}};
+           "created_utc"}, {},
+          {"sweep", "state", "total", "pending", "running", "done", "failed", "diverged", "cancelled"}};
   for (const auto& r : store::sweep_progress_rows(store, sweep.empty() ? std::nullopt : std::optional(sweep))) {
     const std::string state = status::shown_sweep_state(r.state, r.total, r.jobs.pending + r.jobs.leased);
     t.rows.push_back({cell(r.sweep), cell(state), cell(r.priority),

@@ -124,7 +124,8 @@ std::string csv_field(const std::string& s) {
 
 void write_out(const std::string& text) { std::fwrite(text.data(), 1, text.size(), stdout); }
 
-// A label with each axis named by its last part: "algorithm.params.noise_sigma=0.2 plan=[]" -> "noise_sigma=0.2 plan=[]".
+// A label with each axis named by its last part: "algorithm.params.noise_sigma=0.2 plan=[]" becomes
+// "noise_sigma=0.2 plan=[]".
 std::string axis_values(const std::string& label) {
   std::string out;
   std::size_t start = 0;
@@ -243,7 +244,9 @@ void RowPrinter::align() {
     std::size_t total = 2 * (width_.size() - 1);
     for (const auto w : width_) total += w;
     const auto floor_of = [&](std::size_t c) { return std::max<std::size_t>(width_of(columns_[c]), 8); };
-    const auto cuttable = [&](std::size_t c) { return !numeric_[c] && !is_id_column(columns_[c]) && width_[c] > floor_of(c); };
+    const auto cuttable = [&](std::size_t c) {
+      return !numeric_[c] && !is_id_column(columns_[c]) && width_[c] > floor_of(c);
+    };
     for (std::size_t c = 0; c < columns_.size() && total > kTextWidth; ++c)
       if (columns_[c] == "label" && cuttable(c)) {
         const std::size_t to = std::max({floor_of(c), kLabelKept, width_[c] - std::min(width_[c], total - kTextWidth)});
@@ -372,7 +375,8 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
     if (it == t.columns.end()) {
       std::string known;
       for (const auto& c : t.columns) known += (known.empty() ? "" : ", ") + c;
-      throw util::InputError("unknown column (--columns)", {o.db, "--columns", "\"" + name + "\"", "all, or one of " + known});
+      throw util::InputError("unknown column (--columns)",
+                             {o.db, "--columns", "\"" + name + "\"", "all, or one of " + known});
     }
     picked.push_back(static_cast<std::size_t>(it - t.columns.begin()));
   }
@@ -390,7 +394,8 @@ int emit(store::Store& store, const QueryOptions& o, const Table& t, std::set<st
     for (const auto& c : t.columns)
       if (std::find(names.begin(), names.end(), c) == names.end()) hidden += (hidden.empty() ? "" : ",") + c;
     if (!hidden.empty())
-      std::fprintf(stderr, "sprout: not shown: %s (--columns all for every column, --columns A,B for these)\n", hidden.c_str());
+      std::fprintf(stderr, "sprout: not shown: %s (--columns all for every column, --columns A,B for these)\n",
+                   hidden.c_str());
   }
   return kExitOk;
 }

@@ -14,12 +14,9 @@ using namespace sprout::broker_test;
 namespace {
 nlohmann::json progress_beat(const std::string& worker_id, const std::string& job_id, const std::string& lease_id,
                              std::int64_t episode, double train) {
-  return protocol::make_message(msg::kHeartbeat,
-                                {{"worker_id", worker_id},
-                                 {"jobs", nlohmann::json::array({{{"job_id", job_id}, {"lease_id", lease_id},
-                                                                  {"episode", episode}, {"total", 600},
-                                                                  {"stage", episode > 1000 ? 1 : 0},
-                                                                  {"train_return", train}, {"test_return", nullptr}}})}});
+  const nlohmann::json entry = {{"job_id", job_id}, {"lease_id", lease_id}, {"episode", episode}, {"total", 600},
+                                {"stage", episode > 1000 ? 1 : 0}, {"train_return", train}, {"test_return", nullptr}};
+  return protocol::make_message(msg::kHeartbeat, {{"worker_id", worker_id}, {"jobs", nlohmann::json::array({entry})}});
 }
 }  // namespace
 
@@ -43,7 +40,8 @@ TEST_CASE("a live curve keeps at most 257 points sampled uniformly whatever the 
   CHECK(curve.points().size() == before);
 }
 
-TEST_CASE("a running job's heartbeats give a bounded live curve in api job that goes with the lease", "[broker][dashboard]") {
+TEST_CASE("a running job's heartbeats give a bounded live curve in api job that goes with the lease",
+          "[broker][dashboard]") {
   auto board = std::make_shared<status::LiveBoard>();
   broker::BrokerOptions options;
   options.board = board;

@@ -231,7 +231,8 @@ TEST_CASE("in a real browser markup in a sweep, a block and an error message is 
     std::this_thread::sleep_for(300ms);  // an injected handler would have run by now
     CHECK(b.run("return window.pwned === undefined;") == true);
     // The job page's own gait strip is the one image (its source is our endpoint, never the data).
-    CHECK(b.run("return document.querySelectorAll('img:not(#gait-image), iframe, b, #figure script, main script').length;") == 0);
+    CHECK(b.run("return document.querySelectorAll('img:not(#gait-image), iframe, b, #figure script, main script')"
+                ".length;") == 0);
   }
   b.go(url + "#/");
   REQUIRE(ready(b));

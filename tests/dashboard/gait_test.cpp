@@ -47,8 +47,11 @@ struct GaitDb {
     protocol::JobSpec other = spec;
     other.seed = 7;
     auto store = store::Store::open(db);
-    (void)store.add_sweep("gait", "", 0, "", {ingest::to_new_job(sweep::expanded_job(spec, {"nfac", "steps=20"}))}, 1000.0);
-    (void)store.add_sweep("later", "", 0, "", {ingest::to_new_job(sweep::expanded_job(other, {"nfac", "seed=7"}))}, 1000.0);
+    const auto job_of = [](const protocol::JobSpec& s, const char* label) {
+      return std::vector<store::NewJob>{ingest::to_new_job(sweep::expanded_job(s, {"nfac", label}))};
+    };
+    (void)store.add_sweep("gait", "", 0, "", job_of(spec, "steps=20"), 1000.0);
+    (void)store.add_sweep("later", "", 0, "", job_of(other, "seed=7"), 1000.0);
     protocol::JobResult result = runner::run_job(spec);
     result.spec = spec;
     job = result.job_id;
@@ -95,7 +98,8 @@ TEST_CASE("sprout env render --db draws a stored job's actor as the worker draws
                                   d.dir.file("last.svg")});
   REQUIRE(last.code == 0);
   CHECK_THAT(slurp(d.dir.file("last.svg")), Catch::Contains("final actor"));
-  CHECK(cli(d.dir, {"env", "render", "--result", d.result_file, "--policy", "last", "--out", d.dir.file("w.svg")}).code == 0);
+  CHECK(cli(d.dir, {"env", "render", "--result", d.result_file, "--policy", "last", "--out", d.dir.file("w.svg")})
+            .code == 0);
 
   // Errors name the flag.
   const Output unknown = cli(d.dir, {"env", "render", "--db", d.db, "--job", "abcdef12", "--out", d.dir.file("x.svg")});
@@ -104,14 +108,17 @@ TEST_CASE("sprout env render --db draws a stored job's actor as the worker draws
   const Output none = cli(d.dir, {"env", "render", "--db", d.db, "--job", d.pending, "--out", d.dir.file("x.svg")});
   CHECK(none.code == 2);
   CHECK_THAT(none.err, Catch::Contains("--job") && Catch::Contains("no result yet (it is pending)"));
-  const Output policy = cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--policy", "worst", "--out", d.dir.file("x.svg")});
+  const Output policy =
+      cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--policy", "worst", "--out", d.dir.file("x.svg")});
   CHECK(policy.code == 2);
   CHECK_THAT(policy.err, Catch::Contains("--policy"));
-  const Output both = cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--env", "dummy", "--out", d.dir.file("x.svg")});
+  const Output both =
+      cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--env", "dummy", "--out", d.dir.file("x.svg")});
   CHECK(both.code == 2);
   CHECK_THAT(both.err, Catch::Contains("--env"));
   // The worker's own failure (a bad --steps) is its exit code; the temp result is gone whatever happened.
-  CHECK(cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--steps", "0", "--out", d.dir.file("x.svg")}).code == 2);
+  CHECK(cli(d.dir, {"env", "render", "--db", d.db, "--job", d.job, "--steps", "0", "--out", d.dir.file("x.svg")})
+            .code == 2);
   CHECK_FALSE(fs::exists(d.dir.file("x.svg")));
   CHECK(gait_dirs(tmp) == 0);
 
@@ -125,11 +132,13 @@ TEST_CASE("sprout env render --db draws a stored job's actor as the worker draws
   const Output no_actor = cli(d.dir, {"env", "render", "--db", copy, "--job", d.job, "--out", d.dir.file("x.svg")});
   CHECK(no_actor.code == 2);
   CHECK_THAT(no_actor.err, Catch::Contains("--policy") && Catch::Contains("no best actor"));
-  CHECK(cli(d.dir, {"env", "render", "--db", copy, "--job", d.job, "--policy", "final", "--out", d.dir.file("f.svg")}).code == 0);
+  CHECK(cli(d.dir, {"env", "render", "--db", copy, "--job", d.job, "--policy", "final", "--out", d.dir.file("f.svg")})
+            .code == 0);
   ::unsetenv("TMPDIR");
 }
 
-TEST_CASE("GET /api/job/gait.svg serves the stored actor's strip as SVG with 400 and 404 naming the parameter", "[dashboard][gait]") {
+TEST_CASE("GET /api/job/gait.svg serves the stored actor's strip as SVG with 400 and 404 naming the parameter",
+          "[dashboard][gait]") {
   auto& d = gait_db();
   const Output reference = cli(d.dir, {"env", "render", "--result", d.result_file, "--policy", "final",
                                        "--out", d.dir.file("reference-final.svg")});

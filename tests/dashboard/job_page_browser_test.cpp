@@ -24,7 +24,8 @@ std::string one_job(const Cluster& c, const std::string& where) {
 }
 }  // namespace
 
-TEST_CASE("in a real browser a running job's page draws its live curve and a finished one its gait strip", "[browser]") {
+TEST_CASE("in a real browser a running job's page draws its live curve and a finished one its gait strip",
+          "[browser]") {
   if (!browser_test::browser_available()) {
     WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
     return;
@@ -44,7 +45,10 @@ TEST_CASE("in a real browser a running job's page draws its live curve and a fin
             {"seeds", 1},
             {"grid", json::array({{{"name", "nfac"}}})}});
   c.start_worker("w1", 2);
-  REQUIRE(eventually([&] { return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased' AND env = 'dummy'") == 1; }, 30s));
+  const auto leased = [&] {
+    return c.count("SELECT COUNT(*) FROM jobs WHERE state = 'leased' AND env = 'dummy'") == 1;
+  };
+  REQUIRE(eventually(leased, 30s));
   const std::string slow = one_job(c, "env = 'dummy'");
 
   Browser b(1280, 2000);  // the whole page, the gait strip too
@@ -70,10 +74,11 @@ TEST_CASE("in a real browser a running job's page draws its live curve and a fin
   const std::string cheetah = one_job(c, "env = 'half_cheetah'");
   b.go(url + "#/job/" + cheetah);
   REQUIRE(b.wait_for("document.body.dataset.ready === '1'"));
-  REQUIRE(b.wait_for("(() => { const i = document.querySelector('#gait-image'); return i && i.complete && i.naturalWidth > 0; })()", 60s));
-  CHECK(b.run("return document.querySelector('#gait-image').src;").get<std::string>().find("policy=best") != std::string::npos);
+  const std::string drawn = "(() => { const i = document.querySelector('#gait-image');"
+                            " return i && i.complete && i.naturalWidth > 0 && i.src.includes('policy=";
+  REQUIRE(b.wait_for(drawn + "best'); })()", 60s));
   CHECK(b.run("return document.querySelector('.gait-toggle button.active').dataset.policy;") == "best");
   if (const char* dir = std::getenv("SPROUT_SCREENSHOTS")) b.screenshot(std::string(dir) + "/job.png");
   b.run("document.querySelector('.gait-toggle button[data-policy=final]').click(); return 0;");
-  CHECK(b.wait_for("(() => { const i = document.querySelector('#gait-image'); return i.src.includes('policy=final') && i.complete && i.naturalWidth > 0; })()", 60s));
+  CHECK(b.wait_for(drawn + "final'); })()", 60s));
 }

@@ -479,19 +479,21 @@ std::vector<std::string> header_of(const std::string& out) {
 TEST_CASE("query text tables fit 120 characters by default - columns all gives every column", "[query]") {
   auto& d = dummy();
   // A committed database with long labels (axes of four algorithm parameters), blocks, a search and transfers.
-  const std::string shock = d.dir.file("shock.db");
+  const std::string results = std::string(SPROUT_SOURCE_DIR) + "/docs/results", shock = d.dir.file("shock.db");
   if (!fs::exists(shock))
-    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) + "/docs/results/shock.db.xz > " + shock).c_str()) == 0);
+    REQUIRE(std::system(("xz -dc " + results + "/shock.db.xz > " + shock).c_str()) == 0);
   const std::string stagewise = d.dir.file("stagewise-hc.db");  // a stage-wise search's
   if (!fs::exists(stagewise))
-    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) + "/docs/results/stagewise-hc.db.xz > " + stagewise).c_str()) == 0);
-  const std::string job = cli_json(d.dir, {"query", "--db", d.db, "--json", "seeds", "--sweep", "dummy-50"})[0]["job_id"];
+    REQUIRE(std::system(("xz -dc " + results + "/stagewise-hc.db.xz > " + stagewise).c_str()) == 0);
+  const std::string job =
+      cli_json(d.dir, {"query", "--db", d.db, "--json", "seeds", "--sweep", "dummy-50"})[0]["job_id"];
   const std::vector<std::vector<std::string>> tables = {
       {d.db, "progress"}, {d.db, "configs"}, {d.db, "seeds", "--sweep", "dummy-50"}, {d.db, "failures"},
       {d.db, "curve", "--job", job}, {d.db, "best", "--sweep", "dummy-50"},
       {shock, "progress"}, {shock, "configs", "--sweep", "repro2-search-nodl-hc"},
       {shock, "seeds", "--sweep", "repro2-search-nodl-hc"}, {shock, "best", "--sweep", "repro2-search-plans-hc"},
-      {stagewise, "search", "--sweep", "repro2-search-plans-hc-split-stagewise"}, {shock, "shocks", "--sweep", "shock-hc-nfac"},
+      {stagewise, "search", "--sweep",
+       "repro2-search-plans-hc-split-stagewise"}, {shock, "shocks", "--sweep", "shock-hc-nfac"},
       {shock, "failures", "--sweep", "shock-hc-nfac"}};
   for (const auto& t : tables) {
     std::vector<std::string> args = {"query", "--db"};

@@ -90,7 +90,8 @@ runner::Policy parse_policy(const std::string& text) {
 }
 
 CLI::CheckedTransformer policy_names() {
-  return CLI::CheckedTransformer(std::map<std::string, std::string>{{"best", "best"}, {"final", "final"}, {"last", "final"}});
+  return CLI::CheckedTransformer(
+      std::map<std::string, std::string>{{"best", "best"}, {"final", "final"}, {"last", "final"}});
 }
 
 const protocol::ActorSnapshot& policy_actor(const protocol::JobResult& result, runner::Policy policy) {

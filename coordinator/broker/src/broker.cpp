@@ -423,7 +423,9 @@ void add_live_point(std::shared_ptr<status::LiveCurve>& curve, const nlohmann::j
   };
   const auto stage = job.find("stage");
   const std::int64_t stage_value = stage != job.end() ? stage->get<std::int64_t>() : 0;
-  const auto int32 = [](std::int64_t v) { return static_cast<std::int32_t>(std::clamp<std::int64_t>(v, 0, INT32_MAX)); };
+  const auto int32 = [](std::int64_t v) {
+    return static_cast<std::int32_t>(std::clamp<std::int64_t>(v, 0, INT32_MAX));
+  };
   const status::LivePoint point{int32(episode->get<std::int64_t>()), number("train_return"), number("test_return"),
                                 int32(stage_value)};
   if (!curve) curve = std::make_shared<status::LiveCurve>();

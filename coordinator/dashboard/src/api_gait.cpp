@@ -90,7 +90,8 @@ std::string Api::gait_svg(const Params& params) {
   if (run.timed_out) throw ApiError(500, "sprout-worker env render took longer than 60 s: stopped");
   if (run.exit_code != 0) {
     spdlog::warn("dashboard: env render of job {} failed: {}", gait->job_id(), run.output);
-    throw ApiError(500, "sprout-worker env render failed (exit " + std::to_string(run.exit_code) + "): " + last_line(run.output));
+    throw ApiError(500, "sprout-worker env render failed (exit " + std::to_string(run.exit_code) + "): " +
+                            last_line(run.output));
   }
   std::ifstream in(out, std::ios::binary);
   std::ostringstream text;

@@ -33,18 +33,22 @@ std::string gait_policy(const std::string& text, const std::string& flag) {
 
 StoredGait::StoredGait(store::Store& store, const std::string& job, const std::string& policy, const GaitFlags& flags)
     : policy_(gait_policy(policy, flags.policy)) {
-  const bool hex = job.size() >= 6 && job.size() <= 32 &&
-                   std::all_of(job.begin(), job.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+  const auto hex_digit = [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); };
+  const bool hex = job.size() >= 6 && job.size() <= 32 && std::all_of(job.begin(), job.end(), hex_digit);
   if (!hex) throw GaitError(GaitProblem::bad_parameter, "not a job id", {"", flags.job, job, "6 to 32 hex digits"});
   const std::vector<std::string> ids = store::job_ids_with_prefix(store, job);
-  if (ids.empty()) throw GaitError(GaitProblem::unknown_job, "no such job in the database", {"", flags.job, job, "a job id of the database"});
+  if (ids.empty())
+    throw GaitError(GaitProblem::unknown_job, "no such job in the database",
+                    {"", flags.job, job, "a job id of the database"});
   if (ids.size() > 1)
-    throw GaitError(GaitProblem::bad_parameter, "more than one job has this prefix", {"", flags.job, job, "a longer prefix"});
+    throw GaitError(GaitProblem::bad_parameter, "more than one job has this prefix",
+                    {"", flags.job, job, "a longer prefix"});
   job_id_ = ids[0];
   const auto stored = store::stored_result(store, job_id_);
   if (!stored) {
     const auto detail = store::job_detail(store, job_id_);
-    throw GaitError(GaitProblem::no_result, "the job has no result yet (it is " + (detail ? detail->state : "unknown") + ")",
+    const std::string state = detail ? detail->state : "unknown";
+    throw GaitError(GaitProblem::no_result, "the job has no result yet (it is " + state + ")",
                     {"", flags.job, job_id_, "a job with a stored result (done or diverged)"});
   }
   const protocol::ActorSnapshot& actor = policy_ == "best" ? stored->result.best_actor : stored->result.final_actor;

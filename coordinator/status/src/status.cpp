@@ -29,7 +29,8 @@ void LiveCurve::add(const LivePoint& point) {
   if (!points_.empty() && point.episode <= points_.back().episode) return;
   if (provisional_) points_.pop_back();
   provisional_ = offered_++ % stride_ != 0;
-  if (points_.size() == points_.capacity()) points_.reserve(std::min(std::max<std::size_t>(8, 2 * points_.size()), kMaxPoints + 1));
+  if (points_.size() == points_.capacity())  // grown by doubling up to the bound, never beyond it
+    points_.reserve(std::min(std::max<std::size_t>(8, 2 * points_.size()), kMaxPoints + 1));
   points_.push_back(point);
   if (!provisional_ && points_.size() > kMaxPoints) {
     std::size_t kept = 0;

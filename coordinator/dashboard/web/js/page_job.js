@@ -126,13 +126,16 @@
         image.src = 'api/job/gait.svg?' + new URLSearchParams({id: job.job_id, policy}).toString();
       };
       image.addEventListener('load', () => { status.textContent = ''; });
-      image.addEventListener('error', () => { status.textContent = ' the strip could not be drawn (see the server log)'; });
+      image.addEventListener('error', () => {
+        status.textContent = ' the strip could not be drawn (see the server log)';
+      });
       const buttons = [['best', 'best policy'], ['final', 'final policy']].map(([policy, text]) =>
         h('button', {type: 'button', dataset: {policy}, on: {click: () => show(policy)}}, text));
       this.gait.replaceChildren(h('h2', {}, 'Gait'),
         h('p', {className: 'hint muted'}, 'One rollout of the saved actor, side view, as ',
           h('span', {className: 'mono'}, 'sprout env render --db DB --job ID'), ' draws it.'),
-        h('p', {}, h('span', {className: 'toggle gait-toggle', role: 'group', 'aria-label': 'policy'}, buttons), status),
+        h('p', {}, h('span', {className: 'toggle gait-toggle', role: 'group', 'aria-label': 'policy'}, buttons),
+          status),
         image);
       show('best');
     }
