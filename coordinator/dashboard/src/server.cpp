@@ -154,6 +154,26 @@ void send_json(httplib::Response& res, int status, const nlohmann::json& body) {
   res.set_content(body.dump(), "application/json");
 }
 
+using ApiHandler = std::function<void(const httplib::Request&, const Params&, httplib::Response&)>;
+
+// An API route: its parameters (the token left out), answered at a lowered priority, its errors as JSON.
+void api_route(httplib::Server& http, const std::string& pattern, ApiHandler handler) {
+  http.Get(pattern, [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+    Params params;
+    for (const auto& [key, value] : req.params)
+      if (key != "token") params.emplace(key, value);
+    lower_priority();
+    try {
+      handler(req, params, res);
+    } catch (const ApiError& e) {
+      send_json(res, e.status(), {{"error", e.what()}});
+    } catch (const std::exception& e) {
+      spdlog::warn("dashboard: {}: {}", req.path, e.what());
+      send_json(res, 500, {{"error", e.what()}});
+    }
+  });
+}
+
 }  // namespace
 
 std::pair<std::string, int> parse_address(const std::string& address, const std::string& option) {
@@ -307,37 +327,20 @@ void Server::route() {
     res.set_content(body, name.ends_with(".js") ? "text/javascript" : "text/css");
   });
   // A figure's CSV, SVG or PNG (API.md): saved under the name `sprout figure` gives the file.
-  http_->Get("/api/figure\\.([a-z]+)", [this](const httplib::Request& req, httplib::Response& res) {
-    Params params;
-    for (const auto& [key, value] : req.params)
-      if (key != "token") params.emplace(key, value);
-    lower_priority();
-    try {
-      const Download file = api_->figure_file(req.matches[1], params);
-      res.set_header("Cache-Control", "no-store");
-      res.set_header("Content-Disposition", "attachment; filename=\"" + file.filename + "\"");
-      res.set_content(file.body, file.type);
-    } catch (const ApiError& e) {
-      send_json(res, e.status(), {{"error", e.what()}});
-    } catch (const std::exception& e) {
-      spdlog::warn("dashboard: {}: {}", req.path, e.what());
-      send_json(res, 500, {{"error", e.what()}});
-    }
+  api_route(*http_, "/api/figure\\.([a-z]+)", [this](const auto& req, const Params& params, auto& res) {
+    const Download file = api_->figure_file(req.matches[1], params);
+    res.set_header("Cache-Control", "no-store");
+    res.set_header("Content-Disposition", "attachment; filename=\"" + file.filename + "\"");
+    res.set_content(file.body, file.type);
   });
-  http_->Get("/api/([a-z]+)", [this](const httplib::Request& req, httplib::Response& res) {
-    Params params;
-    for (const auto& [key, value] : req.params)
-      if (key != "token") params.emplace(key, value);
-    lower_priority();
-    try {
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(api_->answer(req.matches[1], params), "application/json");
-    } catch (const ApiError& e) {
-      send_json(res, e.status(), {{"error", e.what()}});
-    } catch (const std::exception& e) {
-      spdlog::warn("dashboard: {}: {}", req.path, e.what());
-      send_json(res, 500, {{"error", e.what()}});
-    }
+  // The worker the gait strip runs inherits the lowered priority.
+  api_route(*http_, "/api/job/gait\\.svg", [this](const auto&, const Params& params, auto& res) {
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(api_->gait_svg(params), "image/svg+xml");
+  });
+  api_route(*http_, "/api/([a-z]+)", [this](const auto& req, const Params& params, auto& res) {
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(api_->answer(req.matches[1], params), "application/json");
   });
   http_->set_error_handler([](const httplib::Request&, httplib::Response& res) {
     if (res.body.empty()) res.set_content("not found\n", "text/plain");

@@ -25,6 +25,21 @@ nlohmann::json sweeps_status(store::Store& store, const std::string& only) {
   return sweeps;
 }
 
+void LiveCurve::add(const LivePoint& point) {
+  if (!points_.empty() && point.episode <= points_.back().episode) return;
+  if (provisional_) points_.pop_back();
+  provisional_ = offered_++ % stride_ != 0;
+  if (points_.size() == points_.capacity())  // grown by doubling up to the bound, never beyond it
+    points_.reserve(std::min(std::max<std::size_t>(8, 2 * points_.size()), kMaxPoints + 1));
+  points_.push_back(point);
+  if (!provisional_ && points_.size() > kMaxPoints) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < points_.size(); i += 2) points_[kept++] = points_[i];
+    points_.resize(kept);
+    stride_ *= 2;
+  }
+}
+
 void LiveBoard::publish(LiveSnapshot snapshot) {
   auto shared = std::make_shared<const LiveSnapshot>(std::move(snapshot));
   std::lock_guard lock(mutex_);
@@ -41,8 +56,8 @@ LiveSnapshot stored_snapshot(store::Store& store, double now, const std::string&
   // 12 an hour, and a sweep that stopped long ago has no rate.
   const store::RecentResults recent = sweep.empty() ? store::results_since(store, now - 3600.0)
                                                     : store::sweep_results_since(store, sweep, now - 3600.0);
-  if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0};
-  return {nlohmann::json::array(), recent.count - 1, recent.first};
+  if (recent.count < 2) return {nlohmann::json::array(), 0, now - 3600.0, {}};
+  return {nlohmann::json::array(), recent.count - 1, recent.first, {}};
 }
 
 nlohmann::json status_body(nlohmann::json sweeps, const LiveSnapshot& live, double now) {
