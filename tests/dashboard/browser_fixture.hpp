@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <optional>
 #include <stdexcept>
@@ -19,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include <catch2/catch.hpp>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
@@ -174,4 +176,22 @@ class Browser {
   std::string session_;
 };
 
+// The page has drawn its data: index.html's scripts set the body's data-ready.
+inline bool page_ready(Browser& b) { return b.wait_for("document.body.dataset.ready === '1'"); }
+
+// NAME.png into the folder $SPROUT_SCREENSHOTS names, when it is set (docs/dashboard's screenshots).
+inline void maybe_screenshot(Browser& b, const std::string& name) {
+  if (const char* dir = std::getenv("SPROUT_SCREENSHOTS")) b.screenshot(std::string(dir) + "/" + name + ".png");
+}
+
 }  // namespace sprout::browser_test
+
+// Returns from the test case, with a warning, on a machine without Debian's chromium and chromium-driver.
+#define SPROUT_SKIP_WITHOUT_BROWSER()                                                                     \
+  do {                                                                                                    \
+    if (!::sprout::browser_test::browser_available()) {                                                   \
+      WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)"); \
+      return;                                                                                             \
+    }                                                                                                     \
+  } while (false)
+

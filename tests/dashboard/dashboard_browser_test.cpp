@@ -15,13 +15,11 @@
 using namespace sprout;
 using namespace sprout::cluster_test;
 using browser_test::Browser;
+using browser_test::maybe_screenshot;
+using browser_test::page_ready;
 using nlohmann::json;
 
 namespace {
-
-void maybe_screenshot(Browser& browser, const std::string& name) {
-  if (const char* dir = std::getenv("SPROUT_SCREENSHOTS")) browser.screenshot(std::string(dir) + "/" + name + ".png");
-}
 
 // `sprout status --json` from the coordinator, as a user would run it.
 json cli_status(Cluster& c) {
@@ -64,15 +62,10 @@ json series_pixels(Browser& b) {
     return out;)");
 }
 
-bool ready(Browser& b) { return b.wait_for("document.body.dataset.ready === '1'"); }
-
 }  // namespace
 
 TEST_CASE("in a real browser the dashboard of a running sweep shows sprout status's numbers, live", "[browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Cluster c;
   c.start_coordinator({"--http", "127.0.0.1:0", "--max-attempts", "1"});
   std::smatch m;
@@ -96,7 +89,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   // and they grow without a reload.
   Browser b;
   b.go(url + "#/");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   b.run("window.sproutMarker = 42; return 0;");  // gone if the page reloads
   std::int64_t first_done = -1, first_generation = -1;
   json shown;
@@ -126,7 +119,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
 
   // Workers: one row per worker of the coordinator, and the jobs they run.
   b.go(url + "#/workers");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   const json workers = cli_status(c)["workers"];
   REQUIRE(workers.size() == 2);
   CHECK(b.wait_for("document.querySelectorAll('#workers tr[data-worker]').length === 2"));
@@ -137,7 +130,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
 
   // Configurations: four.
   b.go(url + "#/sweep/live");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.querySelectorAll('#configurations tr[data-configuration]').length === 4"));
   CHECK(b.wait_for("document.querySelector('#configurations').innerText.includes('/8')"));
   maybe_screenshot(b, "configurations");
@@ -152,7 +145,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   }
   REQUIRE(configurations.size() == 2);
   b.go(url + "#/figure/live?view=paper&configs=" + configurations[0] + "," + configurations[1]);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.series.length === 2"));
   const json pixels = series_pixels(b);
   INFO(pixels.dump());
@@ -162,7 +155,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   }
   // (figure.png is of real data: docs/dashboard/README.md)
   b.go(url + "#/figure/live?view=episode&configs=" + configurations[0] + "," + configurations[1]);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("window.sproutFigure && window.sproutFigure.series.length === 2"));
   CHECK_FALSE(c.finished("live"));  // every page so far was opened while the sweep ran
 
@@ -175,7 +168,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
     failed = q->column_text(0);
   }
   b.go(url + "#/job/" + failed);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.body.innerText.includes('fail_at reached at learning episode 3')"));
   CHECK(b.wait_for("document.querySelector('#spec') && document.querySelector('#spec').textContent.includes('fail_at')"));
   maybe_screenshot(b, "job");
@@ -184,7 +177,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   // job as running.
   REQUIRE(eventually([&] { return c.finished("live"); }, 90s));
   b.go(url + "#/");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   const json final_status = cli_status(c)["sweeps"][0];
   CHECK(final_status["done"] == 17);
   CHECK(final_status["failed"] == 1);
@@ -195,15 +188,12 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   same += "return true; })()";
   CHECK(b.wait_for(same, 10s));
   b.go(url + "#/workers");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("[...document.querySelectorAll('#workers [data-field=running]')].every(td => !td.querySelector('[data-job]'))", 5s));
 }
 
 TEST_CASE("in a real browser markup in a sweep, a block and an error message is shown as text and never runs", "[browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Cluster c;
   dashboard_test::Names names;
   names.sweep = "<script>window.pwned=1</script>";
@@ -227,7 +217,7 @@ TEST_CASE("in a real browser markup in a sweep, a block and an error message is 
                                  "#/job/" + made.jobs[0]}) {
     INFO(page);
     b.go(url + page);
-    REQUIRE(ready(b));
+    REQUIRE(page_ready(b));
     std::this_thread::sleep_for(300ms);  // an injected handler would have run by now
     CHECK(b.run("return window.pwned === undefined;") == true);
     // The job page's own gait strip is the one image (its source is our endpoint, never the data).
@@ -235,15 +225,15 @@ TEST_CASE("in a real browser markup in a sweep, a block and an error message is 
                 ".length;") == 0);
   }
   b.go(url + "#/");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.sweep).dump() + ")"));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.failure).dump() + ")"));
   b.go(url + "#/sweep/" + encoded);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.block).dump() + ")"));
   // The label on the configuration's page (the runs table has a column per axis instead).
   b.go(url + "#/configuration/" + made.configurations[0] + "?sweep=" + encoded);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.body.innerText.includes(" + json(names.label + "=10").dump() + ")"));
   CHECK(b.run("return window.pwned === undefined && document.querySelectorAll('img, iframe, b').length === 0;") == true);
   dash.kill(SIGTERM);

@@ -14,6 +14,8 @@
 using namespace sprout;
 using namespace sprout::cluster_test;
 using browser_test::Browser;
+using browser_test::maybe_screenshot;
+using browser_test::page_ready;
 using nlohmann::json;
 
 namespace {
@@ -32,8 +34,6 @@ struct Dashboard {
   }
 };
 
-bool ready(Browser& b) { return b.wait_for("document.body.dataset.ready === '1'"); }
-
 // Each chart as the page shows it: its name, and per legend entry its configuration, text and tooltip.
 json shown_charts(Browser& b) {
   return b.run(R"(
@@ -46,15 +46,12 @@ json shown_charts(Browser& b) {
 }  // namespace
 
 TEST_CASE("in a real browser the figure page draws one chart per env and algorithm with legends that name each series", "[dashboard][browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Dashboard dash;
   auto& d = dash.d;
   Browser b(1280, 1500);
   b.go(dash.url + "#/figure/multi?view=paper");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 2"));
   const json charts = shown_charts(b);
   INFO(charts.dump(1));
@@ -108,7 +105,7 @@ TEST_CASE("in a real browser the figure page draws one chart per env and algorit
 
   // Two picked configurations of two algorithms: two charts of one series each.
   b.go(dash.url + "#/figure/multi?view=paper&configs=" + d.config("dl-early") + "," + d.config("steps", 30));
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 2 && "
                      "window.sproutFigure.charts.every(c => c.series.length === 1)"));
   const json two = shown_charts(b);
@@ -117,17 +114,14 @@ TEST_CASE("in a real browser the figure page draws one chart per env and algorit
 }
 
 TEST_CASE("in a real browser the figure page keeps smoothing and the y clip in its URL and downloads sprout figure's CSV", "[dashboard][browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Dashboard dash;
   auto& d = dash.d;
   Browser b;
   const std::string configs = d.config("dl-early") + "," + d.config("no-dl") + "," + d.config("dl-late");
   const std::string page = dash.url + "#/figure/multi?view=episode&configs=" + configs;
   b.go(page);
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 1"));
   const json raw = b.run("const c = window.sproutFigure.chart; return [c.getValue(6, 1), c.yAxisRange()];");
   // Set smoothing and the clip as a user does; the URL follows.
@@ -138,7 +132,7 @@ TEST_CASE("in a real browser the figure page keeps smoothing and the y clip in i
   CHECK(hash.find("clip=0.05") != std::string::npos);
   // A reload from that URL shows the same view: the controls set, the medians smoothed, the y range clipped.
   b.run("location.reload(); return 0;");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 1"));
   CHECK(b.run("return document.querySelector('#smooth').value;") == "0.8");
   CHECK(b.run("return document.querySelector('#clip').value;") == "0.05");
@@ -150,7 +144,7 @@ TEST_CASE("in a real browser the figure page keeps smoothing and the y clip in i
   CHECK(b.run("return location.hash;") == hash);
   // Bands off, from the URL too.
   b.go(page + "&bands=none");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("window.sproutFigure && window.sproutFigure.charts.length === 1"));
   CHECK(b.run("return window.sproutFigure.charts[0].bands;") == json::array({0, 0, 0}));
   CHECK(b.run("return document.querySelector('#bands').value;") == "none");

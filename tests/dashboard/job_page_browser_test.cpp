@@ -13,6 +13,8 @@
 using namespace sprout;
 using namespace sprout::cluster_test;
 using browser_test::Browser;
+using browser_test::maybe_screenshot;
+using browser_test::page_ready;
 using nlohmann::json;
 
 namespace {
@@ -26,10 +28,7 @@ std::string one_job(const Cluster& c, const std::string& where) {
 
 TEST_CASE("in a real browser a running job's page draws its live curve and a finished one its gait strip",
           "[browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Cluster c;
   c.start_coordinator({"--http", "127.0.0.1:0"});
   std::smatch m;

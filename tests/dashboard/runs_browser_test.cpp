@@ -17,15 +17,11 @@
 using namespace sprout;
 using namespace sprout::cluster_test;
 using browser_test::Browser;
+using browser_test::maybe_screenshot;
+using browser_test::page_ready;
 using nlohmann::json;
 
 namespace {
-
-void maybe_screenshot(Browser& browser, const std::string& name) {
-  if (const char* dir = std::getenv("SPROUT_SCREENSHOTS")) browser.screenshot(std::string(dir) + "/" + name + ".png");
-}
-
-bool ready(Browser& b) { return b.wait_for("document.body.dataset.ready === '1'"); }
 
 // `sprout ARGS...` to completion; its output from the first '{' or '[' on, as JSON.
 json cli_json(Cluster& c, std::vector<std::string> args) {
@@ -61,10 +57,7 @@ std::string click(const std::string& selector) {
 
 TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's standings, plots and a click path to a job",
           "[dashboard][browser]") {
-  if (!browser_test::browser_available()) {
-    WARN("skipped: no /usr/bin/chromium and /usr/bin/chromedriver (Debian's chromium, chromium-driver)");
-    return;
-  }
+  SPROUT_SKIP_WITHOUT_BROWSER();
   Cluster c;
   // A grid over two axes: steps changes the returns (10 or 40 steps an episode), sleep_ms does not.
   json grid = dummy_sweep("grid", 3, 0, 12);
@@ -81,7 +74,7 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   // rate only falls while nothing new arrives), and its ETA says finished.
   const double before = cli_json(c, {"status", "--db", c.db(), "--json"})["throughput_per_h"];
   b.go(url + "#/");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("document.querySelector('#sweeps tr[data-sweep=\"grid\"] [data-field=throughput]')"));
   const double shown_rate = std::stod(
       b.run("return document.querySelector('#sweeps tr[data-sweep=\"grid\"] [data-field=throughput]').textContent;")
@@ -214,7 +207,7 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   const json query = cli_json(c, {"query", "--db", c.db(), "--json", "search", "--sweep", "race"});
   REQUIRE(query.size() == 3);
   b.go(url + "#/sweep/race");
-  REQUIRE(ready(b));
+  REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("document.querySelectorAll('#search tbody tr[data-configuration]').length === 3"));
   CHECK(b.wait_for("document.querySelectorAll('#configurations tbody tr[data-configuration]').length === 3"));
   const json standings = b.run("return [...document.querySelectorAll('#search tbody tr')].map(tr => ({id: tr.dataset.configuration,"
