@@ -14,9 +14,7 @@
 
 using namespace sprout;
 using namespace sprout::cluster_test;
-using browser_test::Browser;
-using browser_test::maybe_screenshot;
-using browser_test::page_ready;
+using namespace sprout::browser_test;
 using nlohmann::json;
 
 namespace {
