@@ -130,8 +130,9 @@ void write_spec_file(const std::string& path, const std::string& sweep, const Be
   util::write_file_atomically(path, text);
 }
 
-int query_best(const QueryOptions& qo, const BestOptions& o) {
+int query_best(const QueryOptions& qo, BestOptions o) {
   auto store = open_for_query(qo.db);
+  o.sweep = sweep_or_only(store, qo.db, o.sweep);
   report::Selection sel;
   sel.sweeps = {o.sweep};
   sel.returns = o.report.returns;
@@ -208,7 +209,7 @@ void add_query_best(CLI::App& query, Action& action, std::shared_ptr<QueryOption
   auto o = std::make_shared<BestOptions>();
   auto* best = query.add_subcommand(
       "best", "rank a sweep's configurations by their median curve (per group); --emit-spec writes the winners");
-  best->add_option("--sweep", o->sweep, "the sweep")->required();
+  best->add_option("--sweep", o->sweep, "the sweep (default: the database's only one)");
   best->add_option("--top", o->top, "winners per group")->check(CLI::Range(1, 1000000));
   best->add_option("--by", o->by, "final: the median curve's mean over the last 10 % of episodes (default); max: "
                                   "its maximum; area: the area under it; final-policy: the median over runs of "

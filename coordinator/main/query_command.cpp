@@ -37,16 +37,6 @@ namespace fs = std::filesystem;
 
 // --- the subcommands ------------------------------------------------------------------------------------------
 
-// The database's one sweep, for a subcommand whose --sweep was left out.
-std::string only_sweep(store::Store& store, const std::string& db) {
-  const std::vector<std::string> names = store::sweep_names(store);
-  if (names.size() == 1) return names.front();
-  std::string list;
-  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-  throw util::InputError("--sweep is needed: the database has " + std::to_string(names.size()) + " sweeps",
-                         {db, "--sweep", "", names.empty() ? "a database with a sweep" : "one of " + list});
-}
-
 int query_progress(const QueryOptions& o, const std::string& sweep) {
   auto store = open_for_query(o.db);
   if (!sweep.empty()) require_sweep(store, o.db, sweep, "SWEEP");
@@ -94,8 +84,7 @@ Table with_final_policies(store::Store& store, const std::string& sweep, Table t
 
 int query_configs(const QueryOptions& o, std::string sweep) {
   auto store = open_for_query(o.db);
-  if (sweep.empty()) sweep = only_sweep(store, o.db);
-  require_sweep(store, o.db, sweep, "--sweep");
+  sweep = sweep_or_only(store, o.db, sweep);
   Table t{{"block", "label", "seeds", "done", "diverged", "remaining", "failed", "cancelled", "results",
            "mean_final_test_return", "min_final_test_return", "max_final_test_return", "mean_best_test_return",
            "min_best_test_return", "max_best_test_return", "builds", "configuration"}, {},
@@ -108,9 +97,9 @@ int query_configs(const QueryOptions& o, std::string sweep) {
   return emit(store, o, with_final_policies(store, sweep, std::move(t)));
 }
 
-int query_seeds(const QueryOptions& o, const std::string& sweep, const std::string& configuration) {
+int query_seeds(const QueryOptions& o, std::string sweep, const std::string& configuration) {
   auto store = open_for_query(o.db);
-  require_sweep(store, o.db, sweep, "--sweep");
+  sweep = sweep_or_only(store, o.db, sweep);
   std::optional<std::string> config;
   if (!configuration.empty())
     config = resolve_prefix(o.db, store::sweep_configurations_with_prefix(store, sweep, configuration), configuration,
@@ -261,7 +250,7 @@ void register_query_command(CLI::App& app, Action& action) {
   configs->callback([&action, o, sweep] { action = [o, sweep] { return query_configs(*o, *sweep); }; });
 
   auto* seeds = query->add_subcommand("seeds", "per seed with a result: final and best test returns (seed_returns)");
-  seeds->add_option("--sweep", *sweep, "the sweep")->required();
+  seeds->add_option("--sweep", *sweep, "the sweep (default: the database's only one)");
   seeds->add_option("--configuration", *config, "only this configuration (its id or a unique prefix)");
   seeds->callback([&action, o, sweep, config] {
     action = [o, sweep, config] { return query_seeds(*o, *sweep, *config); };

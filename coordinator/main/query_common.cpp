@@ -325,6 +325,19 @@ void require_sweep(store::Store& store, const std::string& db, const std::string
                            {db, "", "\"" + sweep + "\"", "a sweep of the database: see `sprout query progress`"});
 }
 
+std::string sweep_or_only(store::Store& store, const std::string& db, const std::string& sweep) {
+  if (!sweep.empty()) {
+    require_sweep(store, db, sweep, "--sweep");
+    return sweep;
+  }
+  const std::vector<std::string> names = store::sweep_names(store);
+  if (names.size() == 1) return names.front();
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw util::InputError("--sweep is needed: the database has " + std::to_string(names.size()) + " sweeps",
+                         {db, "--sweep", "", names.empty() ? "a database with a sweep" : "one of " + list});
+}
+
 // The distinct values of the column named "configuration", if the table has one.
 std::set<std::string> configurations_of(const Table& t) {
   std::set<std::string> out;

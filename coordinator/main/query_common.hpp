@@ -86,6 +86,9 @@ class RowPrinter {
 store::Store open_for_query(const std::string& path);
 // InputError unless the database has the sweep; `argument` names the option in the message.
 void require_sweep(store::Store& store, const std::string& db, const std::string& sweep, const char* argument);
+// The sweep --sweep names (InputError if the database has none of that name), or the database's only sweep when
+// --sweep was left out (InputError listing them when it has several).
+std::string sweep_or_only(store::Store& store, const std::string& db, const std::string& sweep);
 // Warns on stderr about printed configurations that mix builds; with --strict that is an error (exit 1).
 void check_builds(store::Store& store, const QueryOptions& o, const std::set<std::string>& configurations);
 // Checks builds (the table's "configuration" column and `configurations`), then prints the table as chosen.

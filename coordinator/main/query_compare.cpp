@@ -57,7 +57,7 @@ int query_compare(const QueryOptions& qo, const CompareOptions& o) {
   auto store = open_for_query(qo.db);
   for (const auto& sweep : o.sweeps) require_sweep(store, qo.db, sweep, "--sweep");
   report::Selection sel;
-  sel.sweeps = o.sweeps;
+  sel.sweeps = o.sweeps.empty() ? std::vector<std::string>{sweep_or_only(store, qo.db, "")} : o.sweeps;
   sel.returns = o.undiscounted ? report::Returns::undiscounted : report::Returns::discounted;
   sel.gaits = true;
   const std::vector<report::Configuration> configs = report::load_configurations(store, sel);
@@ -149,8 +149,8 @@ void add_query_compare(CLI::App& query, Action& action, std::shared_ptr<QueryOpt
   auto* compare = query.add_subcommand(
       "compare", "the claims table: each configuration against a baseline block (per env and algorithm) before its "
                  "first transfer and at the end, with exact rank-sum and Holm-adjusted p-values and the gaits held");
-  compare->add_option("--sweep", o->sweeps, "the sweep (repeat it to pool the configurations of several)")
-      ->required();
+  compare->add_option("--sweep", o->sweeps,
+                      "the sweep (repeat it to pool the configurations of several; default: the database's only one)");
   compare->add_option("--baseline", o->baseline,
                       "the baseline's block (e.g. no-dl), or one block per env and algorithm, comma-separated "
                       "(ddpg-no-dl,nfac-no-dl)")

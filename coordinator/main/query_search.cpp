@@ -12,9 +12,9 @@
 namespace sprout::cli {
 namespace {
 
-int query_search(const QueryOptions& qo, const std::string& sweep) {
+int query_search(const QueryOptions& qo, std::string sweep) {
   auto store = open_for_query(qo.db);
-  require_sweep(store, qo.db, sweep, "--sweep");
+  sweep = sweep_or_only(store, qo.db, sweep);
   if (search::search_plans(store, sweep).empty())
     throw util::InputError("the sweep is not a search: none of its blocks has \"halving\"",
                            {qo.db, "--sweep", "\"" + sweep + "\"",
@@ -49,7 +49,7 @@ void add_query_search(CLI::App& query, Action& action, std::shared_ptr<QueryOpti
   auto* search = query.add_subcommand(
       "search", "per configuration of a successive-halving search: the rung it reached, its score at each rung, and "
                 "whether it finished, runs, waits, was promoted or stopped");
-  search->add_option("--sweep", *sweep, "the sweep")->required();
+  search->add_option("--sweep", *sweep, "the sweep (default: the database's only one)");
   search->callback([&action, options, sweep] { action = [options, sweep] { return query_search(*options, *sweep); }; });
 }
 

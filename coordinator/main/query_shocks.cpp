@@ -17,8 +17,9 @@ struct ShockOptions {
   double gait_return = report::kGaitReturn;
 };
 
-int query_shocks(const QueryOptions& qo, const ShockOptions& o) {
+int query_shocks(const QueryOptions& qo, ShockOptions o) {
   auto store = open_for_query(qo.db);
+  o.sweep = sweep_or_only(store, qo.db, o.sweep);
   report::Selection sel;
   sel.sweeps = {o.sweep};
   sel.gaits = true;
@@ -53,7 +54,7 @@ void add_query_shocks(CLI::App& query, Action& action, std::shared_ptr<QueryOpti
   auto* shocks = query.add_subcommand(
       "shocks", "per configuration and transfer: median undiscounted test return before and after it, the median "
                 "drop, and the gaits kept");
-  shocks->add_option("--sweep", o->sweep, "the sweep")->required();
+  shocks->add_option("--sweep", o->sweep, "the sweep (default: the database's only one)");
   shocks->add_option("--gait-return", o->gait_return,
                      "the undiscounted test return that counts as a gait (default 300, Half-Cheetah)")
       ->check(CLI::Range(-1e12, 1e12));

@@ -207,6 +207,22 @@ TEST_CASE("query rejects a missing database, an unknown sweep, job or configurat
   const Output not_search = cli(d.dir, {"query", "--db", d.db, "search", "--sweep", "dummy-50"});
   CHECK(not_search.code == 2);
   CHECK(not_search.err.find("not a search") != std::string::npos);
+  // Every query of one sweep takes the database's only sweep when --sweep is left out.
+  for (const std::string what : {"seeds", "best", "shocks", "configs"})
+    CHECK(cli(d.dir, {"query", "--db", d.db, "--json", what}).out ==
+          cli(d.dir, {"query", "--db", d.db, "--json", what, "--sweep", "dummy-50"}).out);
+  CHECK(cli(d.dir, {"query", "--db", d.db, "search"}).err.find("not a search") != std::string::npos);
+  // With two sweeps it names them instead of guessing.
+  const std::string two = d.dir.file("two.db");
+  REQUIRE(cli(d.dir, {"db", "--db", d.db, "snapshot", two}).code == 0);
+  json other = json::parse(std::ifstream(std::string(SPROUT_SOURCE_DIR) + "/sweeps/dummy-50.json"), nullptr, true, true);
+  other["name"] = "dummy-other";
+  std::ofstream(d.dir.file("other.json")) << other.dump();
+  REQUIRE(cli(d.dir, {"submit", d.dir.file("other.json"), "--db", two}).code == 0);
+  const Output ambiguous = cli(d.dir, {"query", "--db", two, "seeds"});
+  CHECK(ambiguous.code == 2);
+  CHECK(ambiguous.err.find("--sweep") != std::string::npos);
+  CHECK(ambiguous.err.find("dummy-other") != std::string::npos);
 
   std::ofstream(d.dir.file("junk.db")) << "not a database at all, just text that is long enough to be a header....";
   const Output junk = cli(d.dir, {"query", "--db", d.dir.file("junk.db"), "progress"});
