@@ -83,6 +83,12 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   CHECK(shown_rate >= after - 0.05);
   CHECK(b.run("return document.querySelector('#sweeps tr[data-sweep=\"grid\"] [data-field=eta]').textContent;") == "finished");
   CHECK(b.run("return document.querySelector('#sweeps tr[data-sweep=\"grid\"] .badge').textContent;") == "finished");
+  // Each table has its CSV button, and its CSV has a header and a line per sweep shown.
+  CHECK(b.run("return document.querySelector('#sweeps').parentElement.querySelector('.csv-button') !== null;") == true);
+  const std::string sweeps_csv = b.run("return Sprout.tableCsv(document.querySelector('#sweeps'));");
+  CHECK(sweeps_csv.rfind("Sweep,State,", 0) == 0);
+  CHECK(std::count(sweeps_csv.begin(), sweeps_csv.end(), '\n') == 1 + 1);  // the grid sweep alone so far
+  CHECK(sweeps_csv.find("\ngrid,finished,") != std::string::npos);
 
   // Sweeps page -> the sweep's configurations -> a configuration -> its seed's job page, by clicks alone.
   REQUIRE(b.run(click("#sweeps tr[data-sweep=\"grid\"] a")) == true);
@@ -207,6 +213,9 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
   b.go(url + "#/sweep/race");
   REQUIRE(page_ready(b));
   REQUIRE(b.wait_for("document.querySelectorAll('#search tbody tr[data-configuration]').length === 3"));
+  CHECK(b.run("return document.querySelector('#search').parentElement.querySelector('.csv-button') !== null;") == true);
+  const std::string standings_csv = b.run("return Sprout.tableCsv(document.querySelector('#search'));");
+  CHECK(std::count(standings_csv.begin(), standings_csv.end(), '\n') == 1 + 3);
   CHECK(b.wait_for("document.querySelectorAll('#configurations tbody tr[data-configuration]').length === 3"));
   const json standings = b.run("return [...document.querySelectorAll('#search tbody tr')].map(tr => ({id: tr.dataset.configuration,"
                                "rank: tr.querySelector('[data-field=rank]').textContent, tie: !!tr.querySelector('.tie'),"

@@ -33,9 +33,12 @@ const Sprout = (() => {
     }
   }
 
-  function td(content, {num = false, field, title, className} = {}) {
+  // `csv`: the cell's value in a CSV of its table, when its text says more (tableCsv).
+  function td(content, {num = false, field, title, className, csv} = {}) {
     const classes = [num ? 'num' : '', className || ''].join(' ').trim();
-    return h('td', {className: classes || undefined, dataset: field ? {field} : undefined, title}, content);
+    const dataset = {...(field ? {field} : {}), ...(csv !== undefined ? {csv} : {})};
+    return h('td', {className: classes || undefined, dataset: Object.keys(dataset).length ? dataset : undefined, title},
+      content);
   }
 
   function headRow(titles, numeric = []) {
@@ -358,6 +361,13 @@ const Sprout = (() => {
 
   function downloadTableCsv(table, filename) { return saveText(filename, tableCsv(table)); }
 
+  // The table with a CSV button above it that saves the table as shown.
+  function withCsv(table, filename) {
+    const button = h('button', {type: 'button', className: 'button csv-button', title: 'download this table as CSV',
+      on: {click: () => downloadTableCsv(table, filename)}}, 'CSV');
+    return h('div', {className: 'csv-table'}, button, table);
+  }
+
   /* ---------- start ---------- */
 
   // Deferred scripts run in order before DOMContentLoaded: by then every page file has added its route.
@@ -370,6 +380,6 @@ const Sprout = (() => {
   return {
     DASH, routes, h, td, headRow, emptyRow, escapeHtml, isNumber, isMissing, pad2, plain, count, score, duration, ago,
     dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS,
-    downloadCsv, tableCsv, downloadTableCsv,
+    downloadCsv, tableCsv, downloadTableCsv, withCsv,
   };
 })();

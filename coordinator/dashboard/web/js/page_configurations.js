@@ -5,7 +5,7 @@
 // #/configuration/ID?sweep=NAME page: one configuration, its axes and its runs (seeds) with their jobs (on common.js).
 (() => {
   const {DASH, h, td, headRow, emptyRow, isNumber, isMissing, plain, count, score, shortId, badge, links, jobLink,
-    api, routes, downloadCsv} = Sprout;
+    api, routes, downloadCsv, withCsv} = Sprout;
 
   const MAX_FIGURE_CONFIGS = 100;  // /api/figure's limit on configs
   const SVG = 'http://www.w3.org/2000/svg';
@@ -285,11 +285,11 @@
       this.groupRows = entries;
       const numeric = ['Configurations', 'Scored', 'Median', 'Q1', 'Q3'];
       this.groups.replaceChildren(h('h2', {}, `By ${col.title}: ${scoreCol.title.toLowerCase()} per group`),
-        h('table', {id: 'groups', className: 'grid'}, headRow([col.title, ...numeric], numeric),
+        withCsv(h('table', {id: 'groups', className: 'grid'}, headRow([col.title, ...numeric], numeric),
           h('tbody', {}, entries.map(g => h('tr', {dataset: {group: g.key}},
             td(g.key, {field: 'group'}), td(count(g.n), {num: true, field: 'n'}), td(count(g.q.n), {num: true, field: 'scored'}),
             td(score(g.q.median), {num: true, field: 'median'}), td(score(g.q.q1), {num: true, field: 'q1'}),
-            td(score(g.q.q3), {num: true, field: 'q3'}))))));
+            td(score(g.q.q3), {num: true, field: 'q3'}))))), `${this.sweep}-by-${col.key}.csv`));
     }
 
     // The axes of the parallel coordinates: the sweep's varied axes, then the chosen score.
@@ -471,7 +471,7 @@
       h('p', {className: 'muted'}, `successive halving over rungs of ${rungs.join(', ')} episodes · keeps ${plain(search.keep)} per rung · score: ${plain(search.score)}` +
         seedsPerRung(search.blocks) + ` · ranked as \`sprout query search\` ranks: the higher rung completed first, then its score` +
         (ties ? ` · ${ties} configurations tie exactly with another ("tie a–b": the ranks that share the score)` : '')),
-      h('div', {className: 'scroll'}, table),
+      h('div', {className: 'scroll'}, withCsv(table, 'standings.csv')),
       h('h2', {}, 'Rung plot'),
       h('p', {className: 'hint muted'}, 'Each configuration\'s score at each rung it completed; the stopped ones dimmed, the finished ones bold.'),
       rungPlot(search));
@@ -590,10 +590,11 @@
       h('h2', {}, isSearch ? `Rung ${r.rung}: ${count(r.episodes)} episodes` : `Runs: ${count(r.episodes)} episodes`,
         h('span', {className: 'muted'}, ` · configuration `, h('span', {className: 'mono', title: r.configuration}, shortId(r.configuration)),
           ` · ${count(r.done)}/${count(r.seeds)} done · final ${score(r.final)} · final policy ${score(r.final_policy)}`)),
-      h('table', {className: 'grid runs'}, headRow(titles, ['Seed', 'Final policy']),
+      withCsv(h('table', {className: 'grid runs'}, headRow(titles, ['Seed', 'Final policy']),
         h('tbody', {}, (r.runs || []).map(run => h('tr', {dataset: {job: run.job_id}},
           td(jobLink(run.job_id), {field: 'job'}), td(count(run.seed), {num: true, field: 'seed'}),
-          td(badge(run.state), {field: 'state'}), td(score(run.final_policy), {num: true, field: 'final_policy'}))))));
+          td(badge(run.state), {field: 'state'}), td(score(run.final_policy), {num: true, field: 'final_policy'}))))),
+        `${r.configuration}-runs.csv`));
   }
 
   routes.sweep = name => (name ? new ConfigurationsPage(name) : null);

@@ -2,7 +2,7 @@
 // The dashboard's #/ page: the sweeps, their progress and their newest failures (on common.js).
 (() => {
   const {DASH, h, td, headRow, emptyRow, isNumber, plain, count, duration, dateTime, badge, links, jobLink,
-    api, routes} = Sprout;
+    api, routes, withCsv} = Sprout;
 
   const COUNT_FIELDS = ['total', 'pending', 'running', 'done', 'failed', 'diverged', 'cancelled'];
   // Progress bar segments, in drawing order.
@@ -49,7 +49,8 @@
       h('th', {className: 'num', title: 'jobs per hour, from its results stored in the last hour'}, 'Jobs/h'),
       h('th', {className: 'num'}, 'ETA'));
     const rows = sweeps.length ? sweeps.map(sweepRow) : emptyRow(13, 'No sweeps in the database yet.');
-    return [h('table', {id: 'sweeps', className: 'grid'}, h('thead', {}, head), h('tbody', {}, rows)), progressKey()];
+    return [withCsv(h('table', {id: 'sweeps', className: 'grid'}, h('thead', {}, head), h('tbody', {}, rows)), 'sweeps.csv'),
+      progressKey()];
   }
 
   function progressKey() {
@@ -61,7 +62,7 @@
     const about = [s.description, isNumber(s.created) ? `created ${dateTime(s.created)}` : ''].filter(Boolean).join(' · ');
     return h('tr', {dataset: {sweep: s.name}},
       td([h('a', {href: links.sweep(s.name), className: 'strong'}, s.name), about ? h('div', {className: 'muted small'}, about) : null],
-        {className: 'name'}),
+        {className: 'name', csv: s.name}),
       td(badge(s.state)),
       td(count(s.priority), {num: true}),
       td(progressBar(s)),
@@ -106,9 +107,9 @@
     return h('section', {className: 'failures', dataset: {sweep: s.name}},
       h('h2', {}, 'Failures of ', h('a', {href: links.sweep(s.name)}, s.name),
         h('span', {className: 'muted'}, total > shown ? ` (the newest ${shown} of ${total})` : ` (${total})`)),
-      h('div', {className: 'scroll'}, h('table', {className: 'grid failures-table'},
+      h('div', {className: 'scroll'}, withCsv(h('table', {className: 'grid failures-table'},
         headRow(['Job', 'Seed', 'Block', 'Label', 'State', 'Attempts', 'Error class', 'Message'], ['Seed', 'Attempts']),
-        h('tbody', {}, s.failures.map(failureRow)))));
+        h('tbody', {}, s.failures.map(failureRow))), `${s.name}-failures.csv`)));
   }
 
   function failureRow(f) {

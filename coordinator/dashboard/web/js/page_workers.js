@@ -1,7 +1,7 @@
 'use strict';
 // The dashboard's #/workers page: the workers and the jobs they run (on common.js).
 (() => {
-  const {DASH, h, td, headRow, emptyRow, isNumber, plain, count, ago, badge, jobLink, api, routes} = Sprout;
+  const {DASH, h, td, headRow, emptyRow, isNumber, plain, count, ago, badge, jobLink, api, routes, withCsv} = Sprout;
 
   class WorkersPage {
     constructor() {
@@ -27,7 +27,8 @@
     if (!live) titles.push('State');
     const rows = workers.length ? workers.map(w => workerRow(w, live))
       : emptyRow(titles.length, live ? 'No worker is connected.' : 'The database knows no workers.');
-    return h('table', {id: 'workers', className: 'grid'}, headRow(titles, ['PID', 'Slots', 'Last seen']), h('tbody', {}, rows));
+    return withCsv(h('table', {id: 'workers', className: 'grid'}, headRow(titles, ['PID', 'Slots', 'Last seen']),
+      h('tbody', {}, rows)), 'workers.csv');
   }
 
   function workerRow(w, live) {
