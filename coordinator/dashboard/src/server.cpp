@@ -166,6 +166,8 @@ void api_route(httplib::Server& http, const std::string& pattern, ApiHandler han
     try {
       handler(req, params, res);
     } catch (const ApiError& e) {
+      // A bad request is the client's to read; a failure of the server's own (a render that failed) is also logged.
+      if (e.status() >= 500) spdlog::warn("dashboard: {}: {}", req.path, e.what());
       send_json(res, e.status(), {{"error", e.what()}});
     } catch (const std::exception& e) {
       spdlog::warn("dashboard: {}: {}", req.path, e.what());
