@@ -38,8 +38,6 @@ void register_dashboard_command(CLI::App& app, Action& action);
 
 // env and eval, forwarded to sprout-worker.
 void register_forward_commands(CLI::App& app, Action& action);
-// sprout-worker next to this executable (install), in the build tree's worker/, or $SPROUT_WORKER.
-std::string find_worker_executable();
 
 // SIGTERM/SIGINT set the stop flag (serve, run, status --watch).
 void install_stop_handlers();

@@ -206,7 +206,7 @@ std::vector<report::Configuration> one_per_search_configuration(std::vector<repo
   }
   if (standings.empty()) return configs;
   std::map<std::string, const search::SearchStanding*> top;  // highest rung's configuration id -> its standing
-  for (const auto& s : standings) top[s.at_rung] = &s;
+  for (const auto& s : standings) top[s.at_rung()] = &s;
   std::set<std::string> blocks;
   for (const auto& s : standings) blocks.insert(s.block);
   std::erase_if(configs, [&](const report::Configuration& c) { return blocks.count(c.block) && !top.count(c.id); });

@@ -15,8 +15,6 @@
 
 namespace sprout::cli {
 
-std::string find_worker_executable() { return report::worker_executable(); }
-
 namespace {
 
 bool names_db(const std::vector<std::string>& args) {
@@ -62,7 +60,7 @@ void register_forward_commands(CLI::App& app, Action& action) {
       action = [args, sub]() -> int {
         if (sub == "env" && !args->empty() && args->front() == "render" && names_db(*args))
           return render_stored_job(*args);
-        const std::string exe = find_worker_executable();
+        const std::string exe = report::worker_executable();
         std::vector<std::string> all = {exe, sub};
         all.insert(all.end(), args->begin(), args->end());
         std::vector<char*> argv;

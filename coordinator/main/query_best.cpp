@@ -145,7 +145,7 @@ int query_best(const QueryOptions& qo, BestOptions o) {
   std::map<std::string, int> rung_of;  // highest rung's configuration id -> that rung
   for (const search::SearchStanding& st : search::search_standings(store, o.sweep)) {
     search_blocks.insert(st.block);
-    rung_of[st.at_rung] = st.rung;
+    rung_of[st.at_rung()] = st.rung;
   }
   const auto shown = [&](const report::Series& s) {
     return !search_blocks.count(s.config.block) || rung_of.count(s.config.id);

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sprout/report/figure.hpp"
 #include "sprout/store/store_read.hpp"
 #include "sprout/util/error.hpp"
 
@@ -126,18 +127,10 @@ void write_out(const std::string& text) { std::fwrite(text.data(), 1, text.size(
 
 // A label with each axis named by its last part: "algorithm.params.noise_sigma=0.2 plan=[]" becomes
 // "noise_sigma=0.2 plan=[]".
-std::string axis_values(const std::string& label) {
+std::string short_label(const std::string& label) {
   std::string out;
-  std::size_t start = 0;
-  while (start < label.size()) {
-    std::size_t end = label.find(' ', start);
-    if (end == std::string::npos) end = label.size();
-    std::string item = label.substr(start, end - start);
-    const std::size_t eq = item.find('='), dot = item.rfind('.', eq);
-    if (eq != std::string::npos && dot != std::string::npos) item.erase(0, dot + 1);
-    out += (out.empty() ? "" : " ") + item;
-    start = end + 1;
-  }
+  for (const auto& [key, value] : report::axis_values(label))
+    out += (out.empty() ? "" : " ") + (key.empty() ? value : report::short_key(key) + "=" + value);
   return out;
 }
 
@@ -275,7 +268,7 @@ void RowPrinter::align() {
 
 void RowPrinter::fit_labels(std::vector<Cell>& row) const {
   for (std::size_t c = 0; c < row.size(); ++c)
-    if (columns_[c] == "label" && row[c].kind == Cell::Kind::text) row[c].text = axis_values(row[c].text);
+    if (columns_[c] == "label" && row[c].kind == Cell::Kind::text) row[c].text = short_label(row[c].text);
 }
 
 void RowPrinter::write_text_line(std::vector<Cell> row) {

@@ -18,6 +18,7 @@
 #include "sprout/broker/broker.hpp"
 #include "sprout/ingest/sweep_store.hpp"
 #include "sprout/report/claims.hpp"
+#include "sprout/report/gait.hpp"
 #include "sprout/search/search.hpp"
 #include "sprout/status/status.hpp"
 #include "sprout/store/store_read.hpp"
@@ -145,7 +146,7 @@ void register_run_command(CLI::App& app, Action& action) {
       if (!http->address.empty()) options.board = std::make_shared<status::LiveBoard>();
       broker::Broker broker(store, options);
       const auto dashboard = start_dashboard(path, options.board, *http, /*insecure=*/false);
-      const std::string exe = find_worker_executable();
+      const std::string exe = report::worker_executable();
       std::vector<pid_t> pids;
       for (int i = 0; i < *workers; ++i) pids.push_back(spawn_worker(exe, broker.endpoint(), i, *checkpoints));
       const auto start = std::chrono::steady_clock::now();

@@ -4,7 +4,6 @@
 #include <sys/resource.h>
 
 #include <algorithm>
-#include <climits>
 #include <cmath>
 #include <limits>
 #include <cstdio>
@@ -410,9 +409,7 @@ void check_heartbeat_entry(const nlohmann::json& job) {
   for (const char* f : {"train_return", "test_return"})
     if (job.contains(f) && !(job[f].is_number() || job[f].is_null())) bad(f, "a number or null");
 }
-}  // namespace
 
-namespace {
 // A heartbeat entry's progress as a point of its job's live curve (nothing before the job's first episode).
 void add_live_point(std::shared_ptr<status::LiveCurve>& curve, const nlohmann::json& job) {
   const auto episode = job.find("episode");
@@ -424,7 +421,7 @@ void add_live_point(std::shared_ptr<status::LiveCurve>& curve, const nlohmann::j
   const auto stage = job.find("stage");
   const std::int64_t stage_value = stage != job.end() ? stage->get<std::int64_t>() : 0;
   const auto int32 = [](std::int64_t v) {
-    return static_cast<std::int32_t>(std::clamp<std::int64_t>(v, 0, INT32_MAX));
+    return static_cast<std::int32_t>(std::clamp<std::int64_t>(v, 0, std::numeric_limits<std::int32_t>::max()));
   };
   const status::LivePoint point{int32(episode->get<std::int64_t>()), number("train_return"), number("test_return"),
                                 int32(stage_value)};

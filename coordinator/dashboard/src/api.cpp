@@ -215,7 +215,7 @@ std::vector<search::SearchStanding> Api::standings(store::Store& store, const st
 json Api::job(const Params& params) {
   auto store = connect();
   const std::string& given = required(params, "id");
-  if (!is_hex_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
+  if (!is_id_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
   const std::vector<std::string> ids = store::job_ids_with_prefix(*store, given);
   if (ids.empty()) throw ApiError(404, "no job " + given + " in the database");
   if (ids.size() > 1) throw ApiError(400, "parameter id: " + given + " names more than one job");
@@ -293,13 +293,11 @@ json Api::search(const Params& params) {
   const std::vector<search::Rank> ranks = search::rank_standings(ranked);
   for (std::size_t i = 0; i < ranked.size(); ++i) {
     const search::SearchStanding& s = ranked[i];
-    json scores = json::array();
-    for (double v : s.scores) scores.push_back(score(v));
     out["configurations"].push_back({{"rank", ranks[i].rank},
                                      {"tied_with", ranks[i].tied_with ? json(ranks[i].tied_with) : json()},
-                                     {"at_rung", s.at_rung}, {"rung_ids", s.rung_ids},
+                                     {"at_rung", s.at_rung()}, {"rung_ids", s.rung_ids},
                                      {"block", s.block}, {"configuration", s.configuration}, {"label", s.label},
-                                     {"rung", s.rung}, {"episodes", s.episodes}, {"seeds", s.seeds}, {"scores", scores},
+                                     {"rung", s.rung}, {"episodes", s.episodes}, {"seeds", s.seeds}, {"scores", numbers(s.scores)},
                                      {"state", search::standing_state_name(s.state)}, {"race", s.race < 0 ? json() : json(s.race)},
                                      {"fixed", s.race < 0 ? json() : json(s.fixed)}});
   }

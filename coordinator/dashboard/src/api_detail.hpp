@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/dashboard/api.hpp"
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/report/figure.hpp"
 #include "sprout/search/search.hpp"
 #include "sprout/util/error.hpp"
@@ -65,9 +66,20 @@ inline const std::string& sweep_param(store::Store& store, const Params& params)
   return sweep;
 }
 
-inline bool is_hex_prefix(const std::string& s, std::size_t min_size) {
-  return s.size() >= min_size && s.size() <= 32 &&
-         std::all_of(s.begin(), s.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+using protocol::is_id_prefix;
+
+// The series of `all` whose configuration id starts with `prefix`: ApiError 404 when there is none, 400 when there
+// are several, naming the parameter `param`.
+inline const report::Series& series_with_prefix(const std::vector<report::Series>& all, const std::string& prefix,
+                                                const std::string& sweep, const std::string& param) {
+  const report::Series* found = nullptr;
+  for (const auto& s : all)
+    if (s.config.id.compare(0, prefix.size(), prefix) == 0) {
+      if (found) throw ApiError(400, "parameter " + param + ": " + prefix + " names more than one configuration");
+      found = &s;
+    }
+  if (!found) throw ApiError(404, "parameter " + param + ": no configuration " + prefix + " in sweep " + sweep);
+  return *found;
 }
 
 // The sweep's halving blocks. A sweep stored by an older Sprout whose file no longer parses is no search: its

@@ -2,21 +2,16 @@
 // by report::group_series, as `sprout figure` groups them, each series labelled by what tells it apart in its
 // figure; and each figure as the CSV, SVG and PNG files that `sprout figure` writes (the same report functions).
 #include <algorithm>
-#include <cstdlib>
-#include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <unistd.h>
 
 #include "api_detail.hpp"
 #include "sprout/report/figure.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::dashboard {
 namespace {
 
 using json = nlohmann::json;
-namespace fs = std::filesystem;
 using namespace detail;
 
 constexpr std::size_t kMaxPicked = 100;
@@ -46,22 +41,11 @@ std::string group_value(const report::Figure& f, const std::string& key) {
 std::string png_of(const std::string& svg) {
   const std::string converter = report::png_converter();
   if (converter.empty()) throw ApiError(501, "no PNG here: rsvg-convert is not installed (Debian: librsvg2-bin)");
-  std::string dir = (fs::temp_directory_path() / "sprout-figure-XXXXXX").string();
-  if (!::mkdtemp(dir.data())) throw ApiError(500, "no PNG: cannot create a temporary directory");
-  struct Remove {
-    std::string dir;
-    ~Remove() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } remove{dir};
-  const std::string svg_path = dir + "/figure.svg", png_path = dir + "/figure.png";
+  const util::PrivateTempDir dir("sprout-figure");
+  const std::string svg_path = dir.path() + "/figure.svg", png_path = dir.path() + "/figure.png";
   std::ofstream(svg_path, std::ios::binary) << svg;
   if (!report::convert_png(converter, svg_path, png_path)) throw ApiError(500, "no PNG: rsvg-convert failed");
-  std::ifstream in(png_path, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
+  return util::read_text_file(png_path, "the PNG");
 }
 
 }  // namespace
@@ -84,19 +68,12 @@ Api::Figures Api::figures_of(store::Store& store, const Params& params) {
   if (const auto it = params.find("configs"); it != params.end()) picked = split(it->second, ',');
   if (picked.size() > kMaxPicked) throw ApiError(400, "parameter configs: more than 100 configurations");
   for (const auto& p : picked)
-    if (!is_hex_prefix(p, 1)) throw ApiError(400, "parameter configs: \"" + p + "\" is not a configuration id");
+    if (!is_id_prefix(p, 1)) throw ApiError(400, "parameter configs: \"" + p + "\" is not a configuration id");
   const auto cached = aggregated(store, out.sweep);
   const auto& all = out.view == "paper" ? cached->paper : cached->episode;
   std::vector<report::Series> series;
   if (picked.empty()) series = all;
-  for (const auto& p : picked) {
-    std::vector<const report::Series*> match;
-    for (const auto& s : all)
-      if (s.config.id.compare(0, p.size(), p) == 0) match.push_back(&s);
-    if (match.empty()) throw ApiError(404, "parameter configs: no configuration " + p + " in sweep " + out.sweep);
-    if (match.size() > 1) throw ApiError(400, "parameter configs: " + p + " names more than one configuration");
-    series.push_back(*match[0]);
-  }
+  for (const auto& p : picked) series.push_back(series_with_prefix(all, p, out.sweep, "configs"));
   report::FigureOptions options;  // per env and algorithm, as `sprout figure` draws them by default
   options.metric = out.metric;
   out.figures = report::group_series(std::move(series), options);

@@ -4,13 +4,12 @@
 #include <chrono>
 #include <deque>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include <spdlog/spdlog.h>
 
 #include "sprout/dashboard/api.hpp"
 #include "sprout/report/gait.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::dashboard {
 namespace {
@@ -93,10 +92,9 @@ std::string Api::gait_svg(const Params& params) {
     throw ApiError(500, "sprout-worker env render failed (exit " + std::to_string(run.exit_code) + "): " +
                             last_line(run.output));
   }
-  std::ifstream in(out, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  auto svg = std::make_shared<const std::string>(text.str());
+  std::error_code ec;
+  const bool wrote = std::filesystem::exists(out, ec);
+  auto svg = std::make_shared<const std::string>(wrote ? util::read_text_file(out, "the gait strip") : "");
   if (svg->empty()) throw ApiError(500, "sprout-worker env render wrote no SVG");
   gaits_->keep(key, svg);
   return *svg;

@@ -127,12 +127,10 @@ Searched searched(std::vector<search::SearchStanding> standings) {
 
 json search_fields(const Searched& s, std::size_t i) {
   const search::SearchStanding& st = s.standings[i];
-  json scores = json::array();
-  for (double v : st.scores) scores.push_back(score(v));
   return {{"rank", s.ranks[i].rank}, {"tied_with", s.ranks[i].tied_with ? json(s.ranks[i].tied_with) : json()},
           {"rung", st.rung}, {"rung_episodes", st.episodes}, {"search_state", search::standing_state_name(st.state)},
-          {"race", st.race < 0 ? json() : json(st.race)}, {"at_rung", st.at_rung}, {"rung_ids", st.rung_ids},
-          {"scores", scores}, {"score", st.scores.empty() ? json() : score(st.scores.back())}};
+          {"race", st.race < 0 ? json() : json(st.race)}, {"at_rung", st.at_rung()}, {"rung_ids", st.rung_ids},
+          {"scores", numbers(st.scores)}, {"score", st.scores.empty() ? json() : score(st.scores.back())}};
 }
 
 // The scores and run counts of a configuration's series.
@@ -162,6 +160,26 @@ std::vector<const report::Series*> rows_of(const std::vector<report::Series>& al
   return out;
 }
 
+// What both endpoints read of a sweep: its series by configuration id, the rows (a search's configurations folded),
+// their axes, and the search's ranked standings.
+struct SweepRows {
+  Searched search;
+  std::map<std::string, const report::Series*> by_id;
+  std::vector<const report::Series*> rows;
+  Axes axes;
+};
+
+SweepRows sweep_rows(store::Store& store, const std::string& sweep, const std::vector<report::Series>& all,
+                     std::vector<search::SearchStanding> standings) {
+  SweepRows out{searched(std::move(standings)), {}, {}, {}};
+  for (const auto& series : all) out.by_id[series.config.id] = &series;
+  out.rows = rows_of(all, out.search);
+  std::vector<const report::Configuration*> configs;
+  for (const auto* r : out.rows) configs.push_back(&r->config);
+  out.axes = axes_of(store, sweep, configs);
+  return out;
+}
+
 }  // namespace
 
 json Api::configurations(const Params& params) {
@@ -169,22 +187,17 @@ json Api::configurations(const Params& params) {
   const std::string& sweep = sweep_param(*store, params);
   const auto cached = aggregated(*store, sweep);
   const bool is_search = !plans_of(*store, sweep).empty();
-  const Searched s = searched(is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{});
-  std::map<std::string, const report::Series*> by_id;
-  for (const auto& series : cached->paper) by_id[series.config.id] = &series;
-  const std::vector<const report::Series*> rows = rows_of(cached->paper, s);
-  std::vector<const report::Configuration*> configs;
-  for (const auto* r : rows) configs.push_back(&r->config);
-  const Axes axes = axes_of(*store, sweep, configs);
-  json out = {{"sweep", sweep}, {"search", is_search}, {"axes", axes.keys}, {"configurations", json::array()}};
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& c = rows[i]->config;
-    const report::Series* row = rows[i];
+  const SweepRows v = sweep_rows(*store, sweep, cached->paper,
+                                 is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{});
+  const Searched& s = v.search;
+  json out = {{"sweep", sweep}, {"search", is_search}, {"axes", v.axes.keys}, {"configurations", json::array()}};
+  for (std::size_t i = 0; i < v.rows.size(); ++i) {
+    const auto& c = v.rows[i]->config;
     json e = {{"id", c.id}, {"block", c.block}, {"label", c.label}, {"env", c.env}, {"algorithm", c.algorithm},
-              {"method", c.method}, {"plan", c.plan}, {"axes", axes.values[i]}};
+              {"method", c.method}, {"plan", c.plan}, {"axes", v.axes.values[i]}};
     const auto it = s.by_rung_id.find(c.id);
     // A search's configuration scores at its highest rung: its longest curves.
-    const report::Series* shown = it == s.by_rung_id.end() ? row : by_id.at(s.standings[it->second].at_rung);
+    const report::Series* shown = it == s.by_rung_id.end() ? v.rows[i] : v.by_id.at(s.standings[it->second].at_rung());
     e.update(series_fields(*shown));
     e.update(it == s.by_rung_id.end() ? kNoSearch : search_fields(s, it->second));
     out["configurations"].push_back(std::move(e));
@@ -196,27 +209,21 @@ json Api::configuration(const Params& params) {
   auto store = connect();
   const std::string& sweep = sweep_param(*store, params);
   const std::string& given = required(params, "id");
-  if (!is_hex_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
+  if (!is_id_prefix(given, 6)) throw ApiError(400, "parameter id: \"" + given + "\" is not 6 to 32 hex digits");
   const auto cached = aggregated(*store, sweep);
-  std::vector<const report::Series*> match;
-  for (const auto& series : cached->paper)
-    if (series.config.id.compare(0, given.size(), given) == 0) match.push_back(&series);
-  if (match.empty()) throw ApiError(404, "no configuration " + given + " in sweep " + sweep);
-  if (match.size() > 1) throw ApiError(400, "parameter id: " + given + " names more than one configuration");
+  const report::Series& match = series_with_prefix(cached->paper, given, sweep, "id");
   const bool is_search = !plans_of(*store, sweep).empty();
-  const Searched s = searched(is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{});
-  std::map<std::string, const report::Series*> by_id;
-  for (const auto& series : cached->paper) by_id[series.config.id] = &series;
+  const SweepRows v = sweep_rows(*store, sweep, cached->paper,
+                                 is_search ? standings(*store, sweep) : std::vector<search::SearchStanding>{});
+  const Searched& s = v.search;
+  const auto& by_id = v.by_id;
   // A rung's continuation names its search configuration: the page is the same.
-  const auto it = s.by_rung_id.find(match[0]->config.id);
-  const report::Series& first = it == s.by_rung_id.end() ? *match[0] : *by_id.at(s.standings[it->second].configuration);
-  std::vector<const report::Configuration*> configs;
-  for (const auto* r : rows_of(cached->paper, s)) configs.push_back(&r->config);
-  const Axes axes = axes_of(*store, sweep, configs);
+  const auto it = s.by_rung_id.find(match.config.id);
+  const report::Series& first = it == s.by_rung_id.end() ? match : *by_id.at(s.standings[it->second].configuration);
   const auto& c = first.config;
   json row_axes = json::object();
-  for (std::size_t i = 0; i < configs.size(); ++i)
-    if (configs[i] == &c) row_axes = axes.values[i];
+  for (std::size_t i = 0; i < v.rows.size(); ++i)
+    if (&v.rows[i]->config == &c) row_axes = v.axes.values[i];
   json out = {{"sweep", sweep}, {"id", c.id}, {"block", c.block}, {"label", c.label}, {"env", c.env},
               {"algorithm", c.algorithm}, {"method", c.method}, {"plan", c.plan}, {"axes", row_axes},
               {"spec", c.spec}, {"search", it == s.by_rung_id.end() ? json() : search_fields(s, it->second)},

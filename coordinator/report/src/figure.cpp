@@ -70,11 +70,7 @@ void distinguish(std::vector<Series>& series, const std::vector<std::size_t>& me
     if (seen.size() > 1) differing.push_back(key);
   }
   std::map<std::string, int> short_uses;
-  auto short_name = [](const std::string& key) {
-    const auto dot = key.rfind('.');
-    return dot == std::string::npos ? key : key.substr(dot + 1);
-  };
-  for (const std::string& key : differing) ++short_uses[short_name(key)];
+  for (const std::string& key : differing) ++short_uses[short_key(key)];
   std::map<std::string, int> uses;
   for (std::size_t m = 0; m < members.size(); ++m) {
     const Configuration& c = series[members[m]].config;
@@ -83,7 +79,7 @@ void distinguish(std::vector<Series>& series, const std::vector<std::size_t>& me
     std::string axes;
     for (const std::string& key : differing)
       if (const auto it = values[m].find(key); it != values[m].end()) {
-        const std::string name = short_uses[short_name(key)] > 1 || key.empty() ? key : short_name(key);
+        const std::string name = short_uses[short_key(key)] > 1 || key.empty() ? key : short_key(key);
         axes += (axes.empty() ? "" : " ") + (name.empty() ? it->second : name + "=" + it->second);
       }
     if (!axes.empty()) parts.push_back(axes);
@@ -156,6 +152,11 @@ std::vector<std::pair<std::string, std::string>> axis_values(const std::string& 
     out.emplace_back(token.substr(0, eq), token.substr(eq + 1));
   }
   return out;
+}
+
+std::string short_key(const std::string& key) {
+  const auto dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
 }
 
 void label_series(std::vector<Series>& series) {

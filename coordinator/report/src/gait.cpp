@@ -6,15 +6,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
+#include "sprout/protocol/job_json.hpp"
 #include "sprout/protocol/result_json.hpp"
 #include "sprout/store/store_read_jobs.hpp"
 #include "sprout/store/store_read_result.hpp"
@@ -33,9 +31,7 @@ std::string gait_policy(const std::string& text, const std::string& flag) {
 
 StoredGait::StoredGait(store::Store& store, const std::string& job, const std::string& policy, const GaitFlags& flags)
     : policy_(gait_policy(policy, flags.policy)) {
-  const auto hex_digit = [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); };
-  const bool hex = job.size() >= 6 && job.size() <= 32 && std::all_of(job.begin(), job.end(), hex_digit);
-  if (!hex) throw GaitError(GaitProblem::bad_parameter, "not a job id", {"", flags.job, job, "6 to 32 hex digits"});
+  if (!protocol::is_id_prefix(job, 6)) throw GaitError(GaitProblem::bad_parameter, "not a job id", {"", flags.job, job, "6 to 32 hex digits"});
   const std::vector<std::string> ids = store::job_ids_with_prefix(store, job);
   if (ids.empty())
     throw GaitError(GaitProblem::unknown_job, "no such job in the database",
@@ -55,23 +51,11 @@ StoredGait::StoredGait(store::Store& store, const std::string& job, const std::s
   if (!(policy_ == "best" ? stored->has_best : stored->has_final) || actor.parameters.empty())
     throw GaitError(GaitProblem::no_actor, "the job's result has no " + policy_ + " actor stored",
                     {"", flags.policy, policy_, "a policy whose actor the result kept"});
-  std::string dir = (fs::temp_directory_path() / "sprout-gait-XXXXXX").string();
-  if (::mkdtemp(dir.data()) == nullptr)
-    throw util::Error(std::string("cannot create a temporary directory: ") + std::strerror(errno), {dir, "", "", ""});
-  dir_ = dir;
-  try {
-    util::write_file_atomically(result_path(), protocol::to_json(stored->result).dump(), /*owner_only=*/true);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-    throw;
-  }
+  dir_ = std::make_unique<util::PrivateTempDir>("sprout-gait");
+  util::write_file_atomically(result_path(), protocol::to_json(stored->result).dump(), /*owner_only=*/true);
 }
 
-StoredGait::~StoredGait() {
-  std::error_code ec;
-  fs::remove_all(dir_, ec);
-}
+StoredGait::~StoredGait() = default;
 
 std::vector<std::string> StoredGait::render_args(const std::vector<std::string>& extra) const {
   std::vector<std::string> args = {"env", "render", "--result", result_path(), "--policy", policy_};
@@ -130,10 +114,7 @@ WorkerRun run_worker(const std::string& worker, const std::vector<std::string>& 
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    std::ifstream in(output, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    run.output = text.str();
+    run.output = util::read_text_file(output, "sprout-worker's output");
   } else {
     // The worker gets the signals meant for the command, and this process lives on to remove its files.
     g_child = pid;

@@ -261,7 +261,7 @@ std::vector<SearchStanding> search_standings(store::Store& store, const std::str
       const report::Configuration& top = *search.families[i][rung];
       std::vector<std::string> rung_ids;
       for (int k = 0; k <= rung; ++k) rung_ids.push_back(search.families[i][k] ? search.families[i][k]->id : "");
-      out.push_back({search.block->name, c.id, top.id, std::move(rung_ids), top.label, rung, h.rungs[rung],
+      out.push_back({search.block->name, c.id, std::move(rung_ids), top.label, rung, h.rungs[rung],
                      static_cast<int>(top.runs.size()), c.scores,
                      state_of(c, h.rungs.size(), promotion_due, closed[rung]), search.race,
                      search.race < 0 ? "" : sweep::plan_label(search.fixed)});
@@ -291,9 +291,9 @@ bool same_rank(const SearchStanding& a, const SearchStanding& b) {
 std::vector<Rank> rank_standings(std::vector<SearchStanding>& standings) {
   std::stable_sort(standings.begin(), standings.end(), ranks_before);
   std::vector<Rank> out;
+  std::size_t first = 0;  // the first rank of the current score
   for (std::size_t i = 0; i < standings.size(); ++i) {
-    std::size_t first = i;
-    while (first > 0 && same_rank(standings[first - 1], standings[i])) --first;
+    if (i > 0 && !same_rank(standings[i - 1], standings[i])) first = i;
     const bool tied = first < i || (i + 1 < standings.size() && same_rank(standings[i + 1], standings[i]));
     out.push_back({static_cast<int>(i) + 1, tied ? static_cast<int>(first) + 1 : 0});
   }

@@ -1,6 +1,5 @@
 #include "sprout/store/store_read_result.hpp"
 
-#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -12,18 +11,6 @@
 
 namespace sprout::store {
 namespace {
-
-// A blob of little-endian doubles (store_results.cpp writes them so).
-std::vector<double> doubles(const Statement& q, int column) {
-  const std::vector<unsigned char> bytes = q.column_blob(column);
-  std::vector<double> out(bytes.size() / sizeof(double));
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    std::uint64_t u = 0;
-    for (int b = 0; b < 8; ++b) u |= static_cast<std::uint64_t>(bytes[i * 8 + b]) << (8 * b);
-    out[i] = std::bit_cast<double>(u);
-  }
-  return out;
-}
 
 int as_int(std::int64_t v) { return static_cast<int>(v); }
 
@@ -80,7 +67,8 @@ std::optional<StoredResult> stored_result(Store& store, const std::string& job_i
     while (q->step()) {
       const bool best = q->column_text(0) == "best";
       protocol::ActorSnapshot& a = best ? r.best_actor : r.final_actor;
-      a = {doubles(*q, 2), doubles(*q, 3), doubles(*q, 4), doubles(*q, 5), as_int(q->column_int(1))};
+      a = {detail::column_doubles(*q, 2), detail::column_doubles(*q, 3), detail::column_doubles(*q, 4),
+           detail::column_doubles(*q, 5), as_int(q->column_int(1))};
       (best ? out.has_best : out.has_final) = true;
     }
   }

@@ -1,6 +1,5 @@
 // Store: recording a job's result (results, curves, transfers, actors) in one transaction.
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -8,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sprout/store/store.hpp"
+#include "store_internal.hpp"
 
 namespace sprout::store {
 namespace {
@@ -15,20 +15,7 @@ namespace {
 using protocol::JobResult;
 using protocol::LearningEpisode;
 using protocol::TestEpisode;
-
-// Binds `xs` as an array of little-endian doubles.
-void bind_doubles(Statement& s, int index, const std::vector<double>& xs) {
-  if constexpr (std::endian::native == std::endian::little) {
-    s.bind_blob(index, xs.data(), xs.size() * sizeof(double));
-  } else {
-    std::vector<unsigned char> bytes(xs.size() * sizeof(double));
-    for (std::size_t i = 0; i < xs.size(); ++i) {
-      const auto u = std::bit_cast<std::uint64_t>(xs[i]);
-      for (int b = 0; b < 8; ++b) bytes[i * 8 + b] = static_cast<unsigned char>(u >> (8 * b));
-    }
-    s.bind_blob(index, bytes.data(), bytes.size());
-  }
-}
+using detail::bind_doubles;
 
 // Indexes of `v` in the order given by `less` (the identity when already sorted, the usual case).
 template <class T, class Less>

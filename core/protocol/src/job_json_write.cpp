@@ -1,4 +1,5 @@
 // The canonical JSON form of job specs and the job id (the writing half of job_json.hpp).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -114,6 +115,11 @@ json to_json(const JobSpec& spec) { return write_raw(canonicalize(spec)); }
 std::string canonical_text(const JobSpec& spec) { return canonical_dump(to_json(spec)); }
 
 std::string job_id(const JobSpec& spec) { return util::sha256_hex(canonical_text(spec)).substr(0, 32); }
+
+bool is_id_prefix(const std::string& text, std::size_t min_size) {
+  return text.size() >= min_size && text.size() <= 32 &&
+         std::all_of(text.begin(), text.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
 
 std::string run_id(const JobSpec& spec) {
   JobSpec any_length = spec;

@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -88,6 +90,18 @@ void write_file_atomically(const std::string& path, const std::string& text, boo
   fs::rename(tmp, path);
   const fs::path parent = fs::path(path).parent_path();
   sync_to_disk(parent.empty() ? "." : parent.string());  // the rename itself; best effort
+}
+
+PrivateTempDir::PrivateTempDir(const std::string& prefix) {
+  std::string dir = (fs::temp_directory_path() / (prefix + "-XXXXXX")).string();
+  if (::mkdtemp(dir.data()) == nullptr)
+    throw Error(std::string("cannot create a temporary directory: ") + std::strerror(errno), {dir, "", "", ""});
+  path_ = dir;
+}
+
+PrivateTempDir::~PrivateTempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
 }
 
 std::string find_program(const std::string& program) {

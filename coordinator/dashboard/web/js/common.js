@@ -62,6 +62,13 @@ const Sprout = (() => {
   const isMissing = v => v === null || v === undefined || (typeof v === 'number' && Number.isNaN(v));
   const pad2 = n => String(n).padStart(2, '0');
 
+  // The type-7 quantile of sorted numbers (linear between order statistics), as report::quantile7 computes the
+  // figures' bands.
+  function quantile7(sorted, p) {
+    const at = (sorted.length - 1) * p, lo = Math.floor(at), hi = Math.min(lo + 1, sorted.length - 1);
+    return sorted[lo] + (at - lo) * (sorted[hi] - sorted[lo]);
+  }
+
   function clock(date) {
     return `${pad2(date.getHours())}:${pad2(date.getMinutes())}:${pad2(date.getSeconds())}`;
   }
@@ -378,8 +385,8 @@ const Sprout = (() => {
   });
 
   return {
-    DASH, routes, h, td, headRow, emptyRow, escapeHtml, isNumber, isMissing, pad2, plain, count, score, duration, ago,
-    dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS,
-    downloadCsv, tableCsv, downloadTableCsv, withCsv,
+    DASH, routes, h, td, headRow, emptyRow, escapeHtml, isNumber, isMissing, pad2, quantile7, plain, count, score,
+    duration, ago, dateTime, shortId, badge, links, jobLink, api, requireDygraph, zoomState, drawEpisodeLines,
+    BASE_CHART_OPTIONS, downloadCsv, tableCsv, downloadTableCsv, withCsv,
   };
 })();

@@ -5,7 +5,7 @@
 // #/configuration/ID?sweep=NAME page: one configuration, its axes and its runs (seeds) with their jobs (on common.js).
 (() => {
   const {DASH, h, td, headRow, emptyRow, isNumber, isMissing, plain, count, score, shortId, badge, links, jobLink,
-    api, routes, downloadCsv, withCsv} = Sprout;
+    api, routes, downloadCsv, withCsv, quantile7} = Sprout;
 
   const MAX_FIGURE_CONFIGS = 100;  // /api/figure's limit on configs
   const SVG = 'http://www.w3.org/2000/svg';
@@ -65,12 +65,6 @@
         return direction * compare(x.value, y.value) || x.index - y.index;
       })
       .map(entry => entry.row);
-  }
-
-  // Type-7 quantiles (linear between order statistics), as report::quantile7 computes the figures' bands.
-  function quantile7(sorted, p) {
-    const at = (sorted.length - 1) * p, lo = Math.floor(at), hi = Math.min(lo + 1, sorted.length - 1);
-    return sorted[lo] + (at - lo) * (sorted[hi] - sorted[lo]);
   }
 
   function quartiles(values) {

@@ -6,7 +6,8 @@
 // own and live in the URL, so a link reproduces the view.
 (() => {
   const {h, td, headRow, escapeHtml, isNumber, isMissing, pad2, plain, count, score, shortId, links, api,
-    requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS, routes, tableCsv, downloadTableCsv} = Sprout;
+    requireDygraph, zoomState, drawEpisodeLines, BASE_CHART_OPTIONS, routes, downloadTableCsv,
+    quantile7} = Sprout;
 
   const FILL_ALPHA = 0.15;       // a band of a chart with at most BANDS_AT_ONCE series
   const LIGHT_FILL_ALPHA = 0.07; // with more, when every band is drawn
@@ -80,12 +81,6 @@
       n++;
       return last / (1 - Math.pow(weight, n));
     });
-  }
-
-  // The type-7 quantile of sorted values (report's quantile7).
-  function quantile(sorted, p) {
-    const at = (sorted.length - 1) * p, lo = Math.floor(at), hi = Math.ceil(at);
-    return sorted[lo] + (sorted[hi] - sorted[lo]) * (at - lo);
   }
 
   // One row per episode: [episode, [q1, median, q3] or null per series], as dygraphs' customBars wants.
@@ -208,7 +203,7 @@
       });
       if (values.length < 2) return null;
       values.sort((a, b) => a - b);
-      const lo = quantile(values, q), hi = quantile(values, 1 - q);
+      const lo = quantile7(values, q), hi = quantile7(values, 1 - q);
       const margin = (hi - lo) * 0.05 || Math.abs(hi) * 0.05 || 1;
       return [lo - margin, hi + margin];
     }
@@ -460,6 +455,4 @@
   }
 
   routes.figure = (name, query) => (name ? new FigurePage(name, query) : null);
-  // Exposed for tests of the arithmetic.
-  Sprout.figureMath = {smoothed, quantile};
 })();

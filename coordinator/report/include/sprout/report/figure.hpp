@@ -51,6 +51,8 @@ std::vector<Figure> group_series(std::vector<Series> series, const FigureOptions
 
 // The axis values of an assignment label ("algorithm.params.tau=0.01 plan=[][knees]"), in order.
 std::vector<std::pair<std::string, std::string>> axis_values(const std::string& label);
+// A dotted key's last part: "algorithm.params.tau" -> "tau".
+std::string short_key(const std::string& key);
 // Sets each series' distinction and legend among the series of one figure. A series alone with its method is
 // "DL + EWC (n = 60)"; series that share a method are told apart by their block when the blocks differ and by
 // the axis values that are not the same in all of them (the last part of the key when that is unique), then by

@@ -4,12 +4,14 @@
 // the result from the store (store_read_result.hpp), write it to a private temp directory removed however they end,
 // and run the worker on it.
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "sprout/store/store.hpp"
 #include "sprout/util/error.hpp"
+#include "sprout/util/files.hpp"
 
 namespace sprout::report {
 
@@ -47,13 +49,14 @@ class StoredGait {
   StoredGait& operator=(const StoredGait&) = delete;
 
   const std::string& job_id() const { return job_id_; }
-  const std::string& dir() const { return dir_; }
-  std::string result_path() const { return dir_ + "/result.json"; }
+  const std::string& dir() const { return dir_->path(); }
+  std::string result_path() const { return dir() + "/result.json"; }
   // `env render --result FILE --policy P` and `extra` (the rest of the worker's flags: --out, --steps ...).
   std::vector<std::string> render_args(const std::vector<std::string>& extra) const;
 
  private:
-  std::string job_id_, policy_, dir_;
+  std::string job_id_, policy_;
+  std::unique_ptr<util::PrivateTempDir> dir_;
 };
 
 // sprout-worker: $SPROUT_WORKER, next to this executable (install), in the build tree's worker/, or from PATH.

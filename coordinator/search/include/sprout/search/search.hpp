@@ -42,7 +42,6 @@ const char* standing_state_name(StandingState s);
 struct SearchStanding {
   std::string block;
   std::string configuration;  // its first rung's configuration id
-  std::string at_rung;        // the configuration id of its highest rung's jobs (their curves are the longest)
   std::vector<std::string> rung_ids;  // the configuration id of its jobs at each rung admitted to, from rung 0
   std::string label;          // its assignment label
   int rung = 0;               // the highest rung it was admitted to
@@ -52,6 +51,9 @@ struct SearchStanding {
   StandingState state = StandingState::running;
   int race = -1;              // a stage-wise search's race (0, 1, ...), -1 for a plain search
   std::string fixed;          // the stages its race fixed, as a plan label ("[ankles.state]"); "" in the first race
+
+  // The configuration id of its highest rung's jobs (their curves are the longest).
+  const std::string& at_rung() const { return rung_ids.back(); }
 };
 
 // The sweep file a sweep was stored with, parsed; nullopt for an unknown sweep or one stored without its source.

@@ -47,6 +47,9 @@ std::string canonical_dump(const nlohmann::json& value);
 // The job id: the first 32 lower-case hex digits of SHA-256(canonical_text(spec)).
 std::string job_id(const JobSpec& spec);
 
+// Whether `text` can name a job or configuration: min_size to 32 lower-case hex digits (an id or a prefix of one).
+bool is_id_prefix(const std::string& text, std::size_t min_size);
+
 // The id of a job's run whatever its length: 32 hex digits of SHA-256("run " + the canonical text with
 // budget.learning_episodes at its maximum, 10^8). Jobs that differ
 // only in that budget share it, and the shorter one's curves are a prefix of the longer one's (nothing in a run

@@ -20,6 +20,20 @@ void check_output_file(const std::string& path);
 // util::Error when writing fails (a full disk); the temporary file is removed either way.
 void write_file_atomically(const std::string& path, const std::string& text, bool owner_only = false);
 
+// A fresh directory only this user can enter, under the system's temporary directory, removed with all it holds
+// when the object goes. Throws util::Error when it cannot be made.
+class PrivateTempDir {
+ public:
+  explicit PrivateTempDir(const std::string& prefix);  // the directory is PREFIX-XXXXXX
+  ~PrivateTempDir();
+  PrivateTempDir(const PrivateTempDir&) = delete;
+  PrivateTempDir& operator=(const PrivateTempDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
 // The executable `program` on PATH, or "" when there is none.
 std::string find_program(const std::string& program);
 // Runs `path` with `args` (args[0] is the program's name) and waits; true when it exits with 0.
