@@ -113,7 +113,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   CHECK(b.run("return window.sproutMarker;") == 42);  // updated in place, never reloaded
   CHECK(b.run("return document.querySelector('#eta') !== null && document.querySelector('#throughput') !== null;") == true);
   CHECK(b.wait_for("document.body.innerText.includes('fail_at reached')"));  // the failure and its message
-  maybe_screenshot(b, "sweeps");
+  maybe_screenshot(b, "test-sweeps");
 
   // Workers: one row per worker of the coordinator, and the jobs they run.
   b.go(url + "#/workers");
@@ -131,7 +131,7 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   REQUIRE(page_ready(b));
   CHECK(b.wait_for("document.querySelectorAll('#configurations tr[data-configuration]').length === 4"));
   CHECK(b.wait_for("document.querySelector('#configurations').innerText.includes('/8')"));
-  maybe_screenshot(b, "configurations");
+  maybe_screenshot(b, "test-configurations");
 
   // The figure of the two configurations, once each has three runs: a median line and a quartile band each.
   REQUIRE(eventually([&] { return done_of(5) >= 3 && done_of(20) >= 3; }, 60s));

@@ -250,7 +250,7 @@ TEST_CASE("in a real browser the runs browser shows a sweep's axes, its search's
     if (r["rung"] == 2) top_rung = r["configuration"];
   REQUIRE_FALSE(top_rung.empty());
   CHECK(compare == "#/figure/race?view=paper&configs=" + top_rung);
-  maybe_screenshot(b, "search");
+  maybe_screenshot(b, "test-search");
   dash.kill(SIGTERM);
   CHECK(dash.wait_exit(10s) == 0);
 }
