@@ -56,10 +56,13 @@ pid_t spawn_worker(const std::string& exe, const std::string& endpoint, int inde
   return pid;
 }
 
-// On a terminal the bar is redrawn in place; otherwise a line is printed at every tenth of the sweep.
+// On a terminal the bar is redrawn in place. Otherwise (a log) a line is printed at every tenth of the sweep, and
+// at most once a minute between them when jobs finished: a search's total grows as its rungs are added, so its
+// tenths can stay the same for a long time.
 void draw_progress(const nlohmann::json& s, double elapsed) {
   static const bool tty = ::isatty(STDERR_FILENO) != 0;
-  static long long last_tenth = -1;
+  static long long last_tenth = -1, last_finished = -1;
+  static double last_line = 0.0;
   const long long total = s["total"], done = s["done"], diverged = s["diverged"], failed = s["failed"],
                   running = s["running"], cancelled = s["cancelled"];
   const long long finished = done + diverged + failed + cancelled;
@@ -67,8 +70,10 @@ void draw_progress(const nlohmann::json& s, double elapsed) {
   const int filled = total > 0 ? static_cast<int>(width * finished / total) : width;
   const double eta = finished > 0 ? elapsed / finished * (total - finished) : 0.0;
   const long long tenth = total > 0 ? 10 * finished / total : 10;
-  if (!tty && tenth == last_tenth) return;
+  if (!tty && tenth == last_tenth && (finished == last_finished || elapsed - last_line < 60.0)) return;
   last_tenth = tenth;
+  last_finished = finished;
+  last_line = elapsed;
   if (tty) std::fputc('\r', stderr);
   std::fprintf(stderr, "[%s%s] %lld/%lld  running %lld  diverged %lld  failed %lld  %.0fs  eta %.0fs   ",
                std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), finished, total, running,
