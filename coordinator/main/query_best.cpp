@@ -32,39 +32,14 @@ struct BestOptions {
   std::string emit_spec;
 };
 
-// The median over a configuration's finished runs of their final policy (report/claims.hpp), in the loaded returns.
-double median_final_policy(const report::Configuration& c) {
-  std::vector<double> v;
-  for (const report::Run& r : c.runs)
-    if (r.state == report::RunState::completed || r.state == report::RunState::diverged)
-      v.push_back(report::final_policy(r, c.episodes));
-  return report::quartiles(v).median;
-}
-
-// How the finished runs end: the median undiscounted final policy, and the runs holding a gait (by distance;
-// -1 for an env without a gait rule).
-struct Ends {
-  double undiscounted = NAN;
-  int gaits = -1;
-};
-Ends ends_of(const report::Configuration& c) {
-  Ends e;
-  const auto rule = report::default_gait_rule(c.env);
-  std::vector<double> v;
-  for (const report::Run& r : c.runs) {
-    if (r.state != report::RunState::completed && r.state != report::RunState::diverged) continue;
-    const report::RunEnd end = report::run_end(r, c.episodes, rule.value_or(report::GaitRule{}));
-    v.push_back(end.mean_undiscounted);
-    if (rule && !std::isnan(end.gait_fraction)) e.gaits = std::max(e.gaits, 0) + end.holds_gait();
-  }
-  e.undiscounted = report::quartiles(v).median;
-  return e;
+report::ConfigurationEnd end_of(const report::Series& s) {
+  return report::configuration_end(s.config.runs, s.config.episodes, s.config.env);
 }
 
 double criterion(const report::Series& s, const std::string& by) {
   if (by == "max") return s.ranking.max_median;
   if (by == "area") return s.ranking.area;
-  if (by == "final-policy") return median_final_policy(s.config);
+  if (by == "final-policy") return end_of(s).final_policy;
   return s.ranking.final_median;
 }
 
@@ -174,7 +149,7 @@ int query_best(const QueryOptions& qo, BestOptions o) {
       if (i > 0 && ranked[i - 1].first != score) first_equal = i;
       const bool tied = first_equal < i || (i + 1 < ranked.size() && ranked[i + 1].first == score);
       const auto& runs = s.aggregate.runs;
-      const Ends ends = ends_of(s.config);
+      const report::ConfigurationEnd ends = end_of(s);
       left_out += runs.running + runs.pending;
       auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
       auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
@@ -183,7 +158,7 @@ int query_best(const QueryOptions& qo, BestOptions o) {
                         text(s.config.label), text(s.config.method), text(s.config.plan), integer(runs.used),
                         integer(runs.diverged), integer(runs.running + runs.pending + runs.failed + runs.cancelled),
                         real(s.ranking.final_median), real(s.ranking.max_median), integer(s.ranking.max_episode),
-                        real(s.ranking.area), real(median_final_policy(s.config)),
+                        real(s.ranking.area), real(ends.final_policy),
                         real(ends.undiscounted), ends.gaits < 0 ? Cell{} : integer(ends.gaits),
                         tied ? integer(static_cast<std::int64_t>(first_equal) + 1) : Cell{},
                         rung_of.count(s.config.id) ? integer(rung_of[s.config.id]) : Cell{}, text(s.config.id)});

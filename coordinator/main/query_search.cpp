@@ -1,11 +1,16 @@
 // `sprout query search --sweep S`: where each configuration of a successive-halving search stands (issue 12): the
 // highest rung it reached, its score at each rung it completed, and whether it finished the full budget, is running,
-// waits for the rung's other configurations, was promoted, or stopped at its rung. Ranked by the highest rung
-// completed, then the score there; exact ties are marked.
+// waits for the rung's other configurations, was promoted, or stopped at its rung; and at the highest rung it
+// completed, the paper's score (best so far, as `query best` ranks) and how its runs end (the final policy, the
+// gaits held: issue 22), so that a winner is reported on both metrics. Ranked by the highest rung completed, then
+// the score there; exact ties are marked.
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "query_common.hpp"
+#include "sprout/report/claims.hpp"
+#include "sprout/report/figure.hpp"
 #include "sprout/search/search.hpp"
 #include "sprout/util/error.hpp"
 
@@ -24,19 +29,40 @@ int query_search(const QueryOptions& qo, std::string sweep) {
   const std::vector<search::Rank> ranks = search::rank_standings(standings);
   // A stage-wise search's configurations also give their race and the stages it fixed.
   const bool races = std::any_of(standings.begin(), standings.end(), [](const auto& s) { return s.race >= 0; });
-  t.columns = {"rank", "tied_with", "block", "label", "state", "rung", "episodes", "seeds", "scores", "configuration"};
+  // Each configuration's runs at every rung, for the scores of the rung it completed last.
+  report::Selection sel;
+  sel.sweeps = {sweep};
+  sel.gaits = true;
+  report::FigureOptions one_group;
+  one_group.group_by.clear();
+  const std::vector<report::Figure> figures = report::make_figures(report::load_configurations(store, sel), one_group);
+  std::map<std::string, const report::Series*> series_of;  // configuration id (of a rung's jobs) -> its series
+  for (const report::Figure& f : figures)
+    for (const report::Series& s : f.series) series_of[s.config.id] = &s;
+  t.columns = {"rank", "tied_with", "block", "label", "state", "rung", "episodes", "seeds", "scores", "best_so_far",
+               "final_policy", "final_policy_undiscounted", "gaits_end", "configuration"};
   if (races) t.columns.insert(t.columns.begin() + 3, {"race", "fixed"});
-  t.defaults = {"rank", "block", "label", "state", "rung", "episodes", "seeds", "scores"};
+  t.defaults = {"rank",   "block",  "label",       "state",        "rung",
+                "seeds",  "scores", "best_so_far", "final_policy", "gaits_end"};
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
+  auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
   for (std::size_t i = 0; i < standings.size(); ++i) {
     const search::SearchStanding& s = standings[i];
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
     // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
+    // The highest rung it completed: its last score's.
+    const auto found = s.scores.empty() ? series_of.end() : series_of.find(s.rung_ids.at(s.scores.size() - 1));
+    const report::Series* done = found == series_of.end() ? nullptr : found->second;
+    const report::ConfigurationEnd end =
+        done ? report::configuration_end(done->config.runs, done->config.episodes, done->config.env)
+             : report::ConfigurationEnd{};
     t.rows.push_back({integer(ranks[i].rank), ranks[i].tied_with ? integer(ranks[i].tied_with) : Cell{},
                       text(s.block), text(s.label), text(search::standing_state_name(s.state)), integer(s.rung),
-                      integer(s.episodes), integer(s.seeds), text(scores), text(s.configuration)});
+                      integer(s.episodes), integer(s.seeds), text(scores),
+                      real(done ? done->ranking.final_median : NAN), real(end.final_policy),
+                      real(end.undiscounted), end.gaits < 0 ? Cell{} : integer(end.gaits), text(s.configuration)});
     if (races) t.rows.back().insert(t.rows.back().begin() + 3, {integer(s.race), text(s.fixed)});
   }
   return emit(store, qo, t);
@@ -47,8 +73,9 @@ int query_search(const QueryOptions& qo, std::string sweep) {
 void add_query_search(CLI::App& query, Action& action, std::shared_ptr<QueryOptions> options) {
   auto sweep = std::make_shared<std::string>();
   auto* search = query.add_subcommand(
-      "search", "per configuration of a successive-halving search: the rung it reached, its score at each rung, and "
-                "whether it finished, runs, waits, was promoted or stopped");
+      "search", "per configuration of a successive-halving search: the rung it reached, its score at each rung, "
+                "whether it finished, runs, waits, was promoted or stopped, and at the last rung it completed its "
+                "best-so-far score, final policy and gaits held at the end");
   search->add_option("--sweep", *sweep, "the sweep (default: the database's only one)");
   search->callback([&action, options, sweep] { action = [options, sweep] { return query_search(*options, *sweep); }; });
 }

@@ -542,3 +542,37 @@ TEST_CASE("query text tables fit 120 characters by default - columns all gives e
   CHECK_THAT(cli(d.dir, {"query", "--db", shock, "--csv", "configs", "--sweep", "repro2-search-nodl-hc"}).out,
              Catch::Contains("algorithm.params.alpha_actor=0.0001 algorithm.params.alpha_critic=0.001"));
 }
+
+TEST_CASE("query search reports each configuration on both metrics at the last rung it completed - as query best does",
+          "[query]") {
+  auto& d = dummy();
+  // A committed search of both algorithms on Humanoid (halving on the final policy), with the gait columns.
+  const std::string db = d.dir.file("repro3-search-nodl-humanoid.db");
+  if (!fs::exists(db))
+    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) +
+                         "/docs/results/repro3-search-nodl-humanoid.db.xz > " + db).c_str()) == 0);
+  const auto standings = cli_json(d.dir, {"query", "--db", db, "--json", "search"});
+  const auto best = cli_json(d.dir, {"query", "--db", db, "--json", "best", "--by", "final-policy", "--group-by", "",
+                                     "--top", "1000"});
+  std::map<std::pair<std::string, std::string>, nlohmann::json> best_of;  // (block, label) at its highest rung
+  for (const auto& row : best) best_of[{row["block"], row["label"]}] = row;
+  int finished = 0, stopped = 0;
+  for (const auto& s : standings) {
+    INFO(s.dump());
+    const std::string state = s["state"];
+    if (state != "finished" && state != "stopped") continue;
+    // It completed its highest rung: the very numbers `query best` gives there, on the paper's score and the final
+    // policy (a stopped one at the rung it stopped, not a longer one it never ran).
+    ++(state == "finished" ? finished : stopped);
+    const auto& b = best_of.at({s["block"], s["label"]});
+    CHECK(b["rung"] == s["rung"]);
+    // The same function on the same runs: equal to the last bit.
+    CHECK(s["best_so_far"] == b["final_median"]);
+    CHECK(s["final_policy"] == b["final_policy_median"]);
+    CHECK(s["final_policy_undiscounted"] == b["final_policy_undiscounted_median"]);
+    CHECK(s["gaits_end"] == b["gaits_end"]);
+    CHECK(s["gaits_end"] == 0);  // Humanoid has a gait rule (a count, not null), and no run walks
+  }
+  CHECK(finished == 13);  // 6 NFAC and 7 DDPG finalists (docs/results.md)
+  CHECK(stopped > 0);
+}

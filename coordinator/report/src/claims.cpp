@@ -68,6 +68,22 @@ RunEnd run_end(const Run& run, std::size_t episodes, const GaitRule& rule) {
   return out;
 }
 
+ConfigurationEnd configuration_end(const std::vector<Run>& runs, std::size_t episodes, const std::string& env) {
+  ConfigurationEnd out;
+  const std::optional<GaitRule> rule = default_gait_rule(env);
+  std::vector<double> policies, undiscounted;
+  for (const Run& r : runs) {
+    if (r.state != RunState::completed && r.state != RunState::diverged) continue;
+    policies.push_back(final_policy(r, episodes));
+    const RunEnd end = run_end(r, episodes, rule.value_or(GaitRule{}));
+    undiscounted.push_back(end.mean_undiscounted);
+    if (rule && !std::isnan(end.gait_fraction)) out.gaits = std::max(out.gaits, 0) + end.holds_gait();
+  }
+  out.final_policy = quartiles(policies).median;
+  out.undiscounted = quartiles(undiscounted).median;
+  return out;
+}
+
 double rank_sum_p(const std::vector<double>& a, const std::vector<double>& b) {
   if (a.empty() || b.empty()) return kNaN;
   std::vector<double> pooled = a;

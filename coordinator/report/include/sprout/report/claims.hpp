@@ -47,6 +47,14 @@ struct RunEnd {
   bool holds_return() const { return mean_undiscounted >= kGaitReturn; }  // mean return >= 300 (round 1's gait)
 };
 RunEnd run_end(const Run& run, std::size_t episodes, const GaitRule& rule);
+// How a configuration's finished runs (completed or diverged) end over its `episodes`: the medians of their final
+// policy (in the loaded returns) and of its undiscounted mean, and how many hold a gait (-1: the env has no rule).
+struct ConfigurationEnd {
+  double final_policy = std::nan("");
+  double undiscounted = std::nan("");
+  int gaits = -1;
+};
+ConfigurationEnd configuration_end(const std::vector<Run>& runs, std::size_t episodes, const std::string& env);
 
 // The exact two-sided Wilcoxon rank-sum (Mann-Whitney) p-value of samples a and b: the share of all splits of the
 // pooled values into groups of their sizes whose rank sum is at least as far from its mean as the observed one,
