@@ -70,10 +70,11 @@ TEST_CASE("in a real browser the dashboard of a running sweep shows sprout statu
   const std::string log = c.coordinator().log();
   REQUIRE(std::regex_search(log, m, std::regex("dashboard at (http://127\\.0\\.0\\.1:[0-9]+/)")));
   const std::string url = m[1];
-  // One slow job (30 s, leased first) that keeps the sweep open while every page is opened; two configurations of 8
-  // seeds, each job about 1.5 s; and one job that fails.
+  // One slow job (60 s, leased first) that keeps the sweep open while every page is opened, even on a loaded machine
+  // (30 s was not enough beside a running experiment); two configurations of 8 seeds, each job about 1.5 s; and one
+  // job that fails.
   json sweep = dummy_sweep("live", 8, 100, 15);
-  sweep["grid"] = json::array({{{"name", "slow"}, {"seeds", 1}, {"set", {{"algorithm.params.sleep_ms", 2000}}}},
+  sweep["grid"] = json::array({{{"name", "slow"}, {"seeds", 1}, {"set", {{"algorithm.params.sleep_ms", 4000}}}},
                                {{"name", "steps"}, {"axes", {{"env.params.steps", {5, 20}}}}},
                                {{"name", "broken"}, {"seeds", 1}, {"set", {{"algorithm.params.fail_at", 3}}}}});
   c.submit(sweep);
