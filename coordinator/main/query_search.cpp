@@ -33,12 +33,11 @@ int query_search(const QueryOptions& qo, std::string sweep) {
   report::Selection sel;
   sel.sweeps = {sweep};
   sel.gaits = true;
-  report::FigureOptions one_group;
-  one_group.group_by.clear();
-  const std::vector<report::Figure> figures = report::make_figures(report::load_configurations(store, sel), one_group);
-  std::map<std::string, const report::Series*> series_of;  // configuration id (of a rung's jobs) -> its series
-  for (const report::Figure& f : figures)
-    for (const report::Series& s : f.series) series_of[s.config.id] = &s;
+  std::map<std::string, report::Series> series_of;  // configuration id (of a rung's jobs) -> its best-so-far series
+  for (report::Configuration& c : report::load_configurations(store, sel)) {
+    const std::string id = c.id;
+    series_of.emplace(id, report::make_series(std::move(c), report::Metric::best));
+  }
   t.columns = {"rank", "tied_with", "block", "label", "state", "rung", "episodes", "seeds", "scores", "best_so_far",
                "final_policy", "final_policy_undiscounted", "gaits_end", "configuration"};
   if (races) t.columns.insert(t.columns.begin() + 3, {"race", "fixed"});
@@ -51,13 +50,13 @@ int query_search(const QueryOptions& qo, std::string sweep) {
     const search::SearchStanding& s = standings[i];
     std::string scores;
     for (double v : s.scores) scores += (scores.empty() ? "" : " ") + (std::isnan(v) ? std::string("NaN") : std::to_string(v));
-    // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
     // The highest rung it completed: its last score's.
     const auto found = s.scores.empty() ? series_of.end() : series_of.find(s.rung_ids.at(s.scores.size() - 1));
-    const report::Series* done = found == series_of.end() ? nullptr : found->second;
+    const report::Series* done = found == series_of.end() ? nullptr : &found->second;
     const report::ConfigurationEnd end =
         done ? report::configuration_end(done->config.runs, done->config.episodes, done->config.env)
              : report::ConfigurationEnd{};
+    // Exact ties are common (a plateau of the curve): tied_with names the first rank of this one's score.
     t.rows.push_back({integer(ranks[i].rank), ranks[i].tied_with ? integer(ranks[i].tied_with) : Cell{},
                       text(s.block), text(s.label), text(search::standing_state_name(s.state)), integer(s.rung),
                       integer(s.episodes), integer(s.seeds), text(scores),
