@@ -3,7 +3,8 @@
 // waits for the rung's other configurations, was promoted, or stopped at its rung; and at the highest rung it
 // completed, the paper's score (best so far, as `query best` ranks) and how its runs end (the final policy, the
 // gaits held: issue 22), so that a winner is reported on both metrics. Ranked by the highest rung completed, then
-// the score there; exact ties are marked.
+// the score there; exact ties are marked. `--by final-policy` orders the rows by the median final policy at the
+// highest rung completed instead (the rank stays the search's): the panels' rule for a baseline without a gait.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -17,7 +18,24 @@
 namespace sprout::cli {
 namespace {
 
-int query_search(const QueryOptions& qo, std::string sweep) {
+// The rows' order: the search's own (its rank), or by the final policy among the configurations that completed as
+// many rungs (a short rung's few seeds are no match for the last rung's), those without one last.
+void order_rows(Table& t, const std::vector<std::size_t>& rungs_completed, const std::vector<double>& final_policy,
+                const std::string& by) {
+  if (by != "final-policy") return;
+  std::vector<std::size_t> order(t.rows.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto policy = [&](std::size_t i) { return std::isnan(final_policy[i]) ? -INFINITY : final_policy[i]; };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (rungs_completed[a] != rungs_completed[b]) return rungs_completed[a] > rungs_completed[b];
+    return policy(a) > policy(b);
+  });
+  std::vector<std::vector<Cell>> rows;
+  for (std::size_t i : order) rows.push_back(std::move(t.rows[i]));
+  t.rows = std::move(rows);
+}
+
+int query_search(const QueryOptions& qo, std::string sweep, const std::string& by) {
   auto store = open_for_query(qo.db);
   sweep = sweep_or_only(store, qo.db, sweep);
   if (search::search_plans(store, sweep).empty())
@@ -46,6 +64,8 @@ int query_search(const QueryOptions& qo, std::string sweep) {
   auto integer = [](std::int64_t v) { return Cell{Cell::Kind::integer, v, 0, ""}; };
   auto real = [](double v) { return std::isnan(v) ? Cell{} : Cell{Cell::Kind::real, 0, v, ""}; };
   auto text = [](const std::string& v) { return Cell{Cell::Kind::text, 0, 0, v}; };
+  std::vector<std::size_t> rungs_completed;
+  std::vector<double> final_policy;
   for (std::size_t i = 0; i < standings.size(); ++i) {
     const search::SearchStanding& s = standings[i];
     std::string scores;
@@ -63,7 +83,17 @@ int query_search(const QueryOptions& qo, std::string sweep) {
                       real(done ? done->ranking.final_median : NAN), real(end.final_policy),
                       real(end.undiscounted), end.gaits < 0 ? Cell{} : integer(end.gaits), text(s.configuration)});
     if (races) t.rows.back().insert(t.rows.back().begin() + 3, {integer(s.race), text(s.fixed)});
+    rungs_completed.push_back(s.scores.size());
+    final_policy.push_back(end.final_policy);
   }
+  order_rows(t, rungs_completed, final_policy, by);
+  if (!qo.csv && !qo.json)
+    std::fprintf(stderr, "sprout: %s\n",
+                 by == "final-policy"
+                     ? "ordered by the rungs completed, then the median final policy at the last of them (each run's "
+                       "mean discounted test return over its last 10 % of episodes); rank: the search's own"
+                     : "ranked by the rungs completed, then the search's own score at the last of them (its "
+                       "halving.score of the halving.metric curve)");
   return emit(store, qo, t);
 }
 
@@ -75,8 +105,14 @@ void add_query_search(CLI::App& query, Action& action, std::shared_ptr<QueryOpti
       "search", "per configuration of a successive-halving search: the rung it reached, its score at each rung, "
                 "whether it finished, runs, waits, was promoted or stopped, and at the last rung it completed its "
                 "best-so-far score, final policy and gaits held at the end");
+  auto by = std::make_shared<std::string>("search");
   search->add_option("--sweep", *sweep, "the sweep (default: the database's only one)");
-  search->callback([&action, options, sweep] { action = [options, sweep] { return query_search(*options, *sweep); }; });
+  search->add_option("--by", *by, "search: the search's own ranking (default); final-policy: by the median final "
+                                  "policy among the configurations that completed as many rungs")
+      ->check(CLI::IsMember({"search", "final-policy"}));
+  search->callback([&action, options, sweep, by] {
+    action = [options, sweep, by] { return query_search(*options, *sweep, *by); };
+  });
 }
 
 }  // namespace sprout::cli

@@ -576,3 +576,31 @@ TEST_CASE("query search reports each configuration on both metrics at the last r
   CHECK(finished == 13);  // 6 NFAC and 7 DDPG finalists (docs/results.md)
   CHECK(stopped > 0);
 }
+
+TEST_CASE("query search by final-policy puts the finalist of the best final policy first - the panels' pick",
+          "[query]") {
+  auto& d = dummy();
+  const std::string db = d.dir.file("repro3-search-nodl-humanoid.db");
+  if (!fs::exists(db))
+    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) +
+                         "/docs/results/repro3-search-nodl-humanoid.db.xz > " + db).c_str()) == 0);
+  const auto ranked = cli_json(d.dir, {"query", "--db", db, "--json", "search"});
+  const auto ordered = cli_json(d.dir, {"query", "--db", db, "--json", "search", "--by", "final-policy"});
+  REQUIRE(ordered.size() == ranked.size());
+  // The finalists first (they completed the last rung), best final policy first; the rank column stays the search's.
+  std::size_t finalists = 0;
+  while (finalists < ordered.size() && ordered[finalists]["state"] == "finished") ++finalists;
+  REQUIRE(finalists == 13);
+  for (std::size_t i = 1; i < finalists; ++i) CHECK(ordered[i - 1]["final_policy"] >= ordered[i]["final_policy"]);
+  for (std::size_t i = finalists; i < ordered.size(); ++i) CHECK(ordered[i]["state"] != "finished");
+  // docs/results.md: NFAC's winner leads on both rankings (425.7); DDPG's pick by the final policy (385.3) is the
+  // search's rank 4, behind the search's own DDPG first (rank 2).
+  CHECK(ordered[0]["rank"] == 1);
+  CHECK(ordered[0]["final_policy"].get<double>() == Approx(425.7).margin(0.05));
+  std::vector<std::int64_t> ddpg_ranks;
+  for (std::size_t i = 0; i < finalists; ++i)
+    if (ordered[i]["block"] == "ddpg") ddpg_ranks.push_back(ordered[i]["rank"]);
+  REQUIRE(!ddpg_ranks.empty());
+  CHECK(ddpg_ranks.front() == 4);
+  CHECK(!std::is_sorted(ddpg_ranks.begin(), ddpg_ranks.end()));  // the two orders differ
+}
