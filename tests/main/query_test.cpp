@@ -481,6 +481,14 @@ std::size_t widest_line(const std::string& out) {
   }
   return widest;
 }
+// A committed database of docs/results (NAME.db.xz), unpacked once into the fixture's folder.
+std::string committed_db(const DummyDb& d, const std::string& name) {
+  const std::string db = d.dir.file(name + ".db");
+  if (!fs::exists(db))
+    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) + "/docs/results/" + name + ".db.xz > " + db)
+                            .c_str()) == 0);
+  return db;
+}
 std::vector<std::string> header_of(const std::string& out) {
   std::istringstream in(out);
   std::string line;
@@ -495,12 +503,8 @@ std::vector<std::string> header_of(const std::string& out) {
 TEST_CASE("query text tables fit 120 characters by default - columns all gives every column", "[query]") {
   auto& d = dummy();
   // A committed database with long labels (axes of four algorithm parameters), blocks, a search and transfers.
-  const std::string results = std::string(SPROUT_SOURCE_DIR) + "/docs/results", shock = d.dir.file("shock.db");
-  if (!fs::exists(shock))
-    REQUIRE(std::system(("xz -dc " + results + "/shock.db.xz > " + shock).c_str()) == 0);
-  const std::string stagewise = d.dir.file("stagewise-hc.db");  // a stage-wise search's
-  if (!fs::exists(stagewise))
-    REQUIRE(std::system(("xz -dc " + results + "/stagewise-hc.db.xz > " + stagewise).c_str()) == 0);
+  const std::string shock = committed_db(d, "shock");
+  const std::string stagewise = committed_db(d, "stagewise-hc");  // a stage-wise search's
   const std::string job =
       cli_json(d.dir, {"query", "--db", d.db, "--json", "seeds", "--sweep", "dummy-50"})[0]["job_id"];
   const std::vector<std::vector<std::string>> tables = {
@@ -547,10 +551,7 @@ TEST_CASE("query search reports each configuration on both metrics at the last r
           "[query]") {
   auto& d = dummy();
   // A committed search of both algorithms on Humanoid (halving on the final policy), with the gait columns.
-  const std::string db = d.dir.file("repro3-search-nodl-humanoid.db");
-  if (!fs::exists(db))
-    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) +
-                         "/docs/results/repro3-search-nodl-humanoid.db.xz > " + db).c_str()) == 0);
+  const std::string db = committed_db(d, "repro3-search-nodl-humanoid");
   const auto standings = cli_json(d.dir, {"query", "--db", db, "--json", "search"});
   const auto best = cli_json(d.dir, {"query", "--db", db, "--json", "best", "--by", "final-policy", "--group-by", "",
                                      "--top", "1000"});
@@ -580,10 +581,7 @@ TEST_CASE("query search reports each configuration on both metrics at the last r
 TEST_CASE("query search by final-policy puts the finalist of the best final policy first - the panels' pick",
           "[query]") {
   auto& d = dummy();
-  const std::string db = d.dir.file("repro3-search-nodl-humanoid.db");
-  if (!fs::exists(db))
-    REQUIRE(std::system(("xz -dc " + std::string(SPROUT_SOURCE_DIR) +
-                         "/docs/results/repro3-search-nodl-humanoid.db.xz > " + db).c_str()) == 0);
+  const std::string db = committed_db(d, "repro3-search-nodl-humanoid");
   const auto ranked = cli_json(d.dir, {"query", "--db", db, "--json", "search"});
   const auto ordered = cli_json(d.dir, {"query", "--db", db, "--json", "search", "--by", "final-policy"});
   REQUIRE(ordered.size() == ranked.size());
